@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.25)
+project(flexloc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(FLEXLOC_BUILD_TESTS "Build the test suite" ON)
+option(FLEXLOC_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
+
+# Output layout: build/bin/flexloc, build/lib/libflexloc_core.so, build/lib/flexloc/plugins/*.so
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/static)
+set(FLEXLOC_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/flexloc/plugins)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+# --- dependencies: Debian 12 packages only (DESIGN.md §4) -------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
+find_package(LAPACK REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
+find_package(NLopt CONFIG)
+find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
+find_library(GFORTRAN_LIBRARY NAMES gfortran libgfortran.so.5 REQUIRED
+             HINTS /usr/lib/gcc/x86_64-linux-gnu/12 /usr/lib/x86_64-linux-gnu)
+
+add_library(flexloc_slicot INTERFACE)
+target_link_libraries(flexloc_slicot INTERFACE ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} ${GFORTRAN_LIBRARY})
+
+include(cmake/Flexloc.cmake)
+
+if(FLEXLOC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+
+add_subdirectory(framework)
+
+# Every plugin folder with a CMakeLists.txt is one plugin.
+foreach(kind structures controllers optimizers constraints)
+  file(GLOB plugin_dirs LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/plugins/${kind}/*)
+  foreach(dir ${plugin_dirs})
+    if(EXISTS ${dir}/CMakeLists.txt)
+      add_subdirectory(${dir})
+    endif()
+  endforeach()
+endforeach()
+
+if(FLEXLOC_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(FLEXLOC_BUILD_BENCH)
+  find_package(benchmark)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,0 +1,46 @@
+# Helpers shared by the framework and the plugins.
+
+# Warnings for our own code only (dependencies are included as system headers).
+function(flexloc_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra)
+endfunction()
+
+# flexloc_add_plugin(<name> SOURCES <files...> [LIBS <targets...>])
+# Builds <name>_impl (a static library the plugin's tests link) and the loadable module
+# <name> in build/lib/flexloc/plugins/libflexloc_<name>.so.
+function(flexloc_add_plugin name)
+  cmake_parse_arguments(P "" "" "SOURCES;PLUGIN_SOURCES;LIBS" ${ARGN})
+  add_library(${name}_impl STATIC ${P_SOURCES})
+  target_link_libraries(${name}_impl PUBLIC flexloc_core ${P_LIBS})
+  target_include_directories(${name}_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(${name}_impl PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  flexloc_warnings(${name}_impl)
+  add_library(${name} MODULE ${P_PLUGIN_SOURCES})
+  target_link_libraries(${name} PRIVATE ${name}_impl)
+  set_target_properties(${name} PROPERTIES
+    OUTPUT_NAME flexloc_${name}
+    LIBRARY_OUTPUT_DIRECTORY ${FLEXLOC_PLUGIN_OUTPUT_DIR}
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    BUILD_RPATH "$ORIGIN/../..")
+  flexloc_warnings(${name})
+  add_dependencies(flexloc_plugins ${name})
+endfunction()
+
+# flexloc_add_test(<name> SOURCES <files...> [LIBS <targets...>] [LABELS <labels>])
+# One GoogleTest executable per unit, run by CTest from the source directory.
+function(flexloc_add_test name)
+  if(NOT FLEXLOC_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    FLEXLOC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" FLEXLOC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  flexloc_warnings(${name})
+  add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  if(T_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+  endif()
+endfunction()

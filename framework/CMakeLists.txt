@@ -1,0 +1,33 @@
+add_custom_target(flexloc_plugins)
+
+# flexloc_core: the SDK implementation plugins link against (parameters, control numerics,
+# weights, generalized plant, block diagonalization).
+file(GLOB core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
+add_library(flexloc_core SHARED ${core_sources})
+target_include_directories(flexloc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(flexloc_core PUBLIC Eigen3::Eigen fmt::fmt PRIVATE flexloc_slicot)
+set_target_properties(flexloc_core PROPERTIES BUILD_RPATH "$ORIGIN")
+flexloc_warnings(flexloc_core)
+
+# flexloc_engine: the host (config, plugin host, pipeline, run recording). Not part of the SDK.
+file(GLOB engine_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/engine/*.cpp)
+add_library(flexloc_engine STATIC ${engine_sources})
+target_include_directories(flexloc_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(flexloc_engine PUBLIC flexloc_core tomlplusplus::tomlplusplus
+                      nlohmann_json::nlohmann_json Boost::filesystem ${CMAKE_DL_LIBS})
+flexloc_warnings(flexloc_engine)
+
+file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(flexloc ${cli_sources})
+target_link_libraries(flexloc PRIVATE flexloc_engine CLI11::CLI11)
+set_target_properties(flexloc PROPERTIES BUILD_RPATH "$ORIGIN/../lib")
+add_dependencies(flexloc flexloc_plugins)
+flexloc_warnings(flexloc)
+
+# One test executable per unit: framework/tests/test_<unit>.cpp
+file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
+foreach(src ${test_sources})
+  get_filename_component(name ${src} NAME_WE)
+  flexloc_add_test(framework_${name} SOURCES ${src} LIBS flexloc_engine flexloc_slicot)
+endforeach()

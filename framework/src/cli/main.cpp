@@ -1,0 +1,2 @@
+#include <cstdio>
+int main() { std::puts("flexloc: under construction"); return 1; }
