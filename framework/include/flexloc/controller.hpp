@@ -16,6 +16,7 @@ namespace flexloc {
 struct EvaluationRequest {
     bool gradient = true;  ///< compute dJ/dx
     bool tables = false;   ///< fill Evaluation::tables (diagonal Gramians and AREs, Tables 6.3-6.5)
+    bool report = false;   ///< costly diagnostics for people (closed-loop H-inf norm...), not for optimizers
 };
 
 /// What a controller objective sees: the modal plant and the generalized plant built from it

@@ -1,0 +1,28 @@
+// flexloc SDK: closing the loop around a generalized plant and evaluating J = ||G_zw||_2^2.
+#pragma once
+
+#include "flexloc/controller.hpp"
+#include "flexloc/plant.hpp"
+
+namespace flexloc {
+
+/// A dynamic output-feedback controller x_K' = A_K x_K + B_K y, u = C_K x_K (D_K = 0),
+/// with derivatives with respect to the design vector.
+struct ControllerMatrices {
+    DMat AK, BK, CK;
+};
+
+/// Closed loop (4.75)-(4.76) with derivatives:
+///   A_c = [A, B2 C_K; B_K C2, A_K], B_c = [B1; B_K D21], C_c = [C1, D12 C_K], D_c = D11.
+struct DClosedLoop {
+    DMat A, B, C, D;
+};
+DClosedLoop close_loop(const GeneralizedPlant& plant, const ControllerMatrices& K);
+
+/// The common tail of every controller objective: checks stability of A_c
+/// (NumericalError("closed_loop_unstable") naming max Re lambda), computes J = H2^2 (3.21) and its
+/// adjoint gradient, fills closed_loop_stable, stability_margin, the closed loop, and with
+/// request.report the closed-loop H-inf norm ("closed_loop_hinf").
+Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest& request);
+
+}  // namespace flexloc

@@ -1,0 +1,171 @@
+// Block diagonalization of the generalized plant, Thm 2.6.1, by Sylvester equations (DESIGN.md §2).
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include <algorithm>
+
+namespace flexloc {
+
+namespace {
+
+const char* origin_name(BlockOrigin o) {
+    switch (o) {
+        case BlockOrigin::physical: return "structural mode";
+        case BlockOrigin::disturbance_weight: return "disturbance weight";
+        case BlockOrigin::error_weight: return "error weight";
+        case BlockOrigin::control_weight: return "control weight";
+        case BlockOrigin::noise_weight: return "sensor-noise weight";
+    }
+    return "block";
+}
+
+std::string block_name(const ModalBlock& b) { return fmt::format("{} {}", origin_name(b.origin), b.channel + 1); }
+
+// Solver of A_i X - X A_j = R for small blocks (sizes 1 or 2), factored once and reused for
+// the value and every derivative direction.
+class SmallSylvester {
+public:
+    SmallSylvester(const Mat& Ai, const Mat& Aj) : si_(static_cast<int>(Ai.rows())), sj_(static_cast<int>(Aj.rows())) {
+        const int m = si_ * sj_;
+        Mat K = Mat::Zero(m, m);
+        // vec(A_i X - X A_j) = (I (x) A_i - A_j' (x) I) vec(X), column-major vec
+        for (int c = 0; c < sj_; ++c)
+            for (int r = 0; r < si_; ++r) {
+                const int row = c * si_ + r;
+                for (int rr = 0; rr < si_; ++rr) K(row, c * si_ + rr) += Ai(r, rr);
+                for (int cc = 0; cc < sj_; ++cc) K(row, cc * si_ + r) -= Aj(cc, c);
+            }
+        const Eigen::JacobiSVD<Mat> svd(K);
+        const Vec sv = svd.singularValues();
+        scale_ = std::max({1.0, Ai.cwiseAbs().maxCoeff(), Aj.cwiseAbs().maxCoeff()});
+        separation_ = sv[sv.size() - 1];
+        lu_.compute(K);
+    }
+    // Eigenvalue separation of the two blocks, relative to their size.
+    double relative_separation() const { return separation_ / scale_; }
+    Mat solve(const Mat& R) const {
+        Eigen::Map<const Vec> r(R.data(), R.size());
+        Vec x = lu_.solve(r);
+        return Eigen::Map<Mat>(x.data(), si_, sj_);
+    }
+
+private:
+    int si_, sj_;
+    double scale_ = 1.0, separation_ = 0.0;
+    Eigen::PartialPivLU<Mat> lu_;
+};
+
+}  // namespace
+
+GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
+    const int K = static_cast<int>(g.blocks.size());
+    const int n = g.states();
+    const int nd = g.design_size();
+    const Mat& G = g.A.value;
+    {
+        int covered = 0;
+        for (const ModalBlock& b : g.blocks) covered += b.size;
+        if (covered != n) throw Error(fmt::format("block_diagonalize: blocks cover {} of {} states", covered, n));
+    }
+    auto blk = [&](const Mat& M, int i, int j) {
+        return M.block(g.blocks[i].offset, g.blocks[j].offset, g.blocks[i].size, g.blocks[j].size);
+    };
+    auto wblk = [&](Mat& M, int i, int j) {
+        return M.block(g.blocks[i].offset, g.blocks[j].offset, g.blocks[i].size, g.blocks[j].size);
+    };
+    // Coupling pattern, including couplings that vanish at this x but not their derivatives.
+    std::vector<std::vector<char>> coupled(K, std::vector<char>(K, 0));
+    for (int i = 0; i < K; ++i)
+        for (int j = 0; j < K; ++j) {
+            if (i == j) continue;
+            bool nz = (blk(G, i, j).array() != 0.0).any();
+            for (int k = 0; k < nd && !nz; ++k) nz = (blk(g.A.d[k], i, j).array() != 0.0).any();
+            coupled[i][j] = nz;
+        }
+    // Topological order: block i after every block j it depends on (A_g(i, j) != 0).
+    std::vector<int> order, indegree(K, 0);
+    for (int i = 0; i < K; ++i)
+        for (int j = 0; j < K; ++j) indegree[i] += coupled[i][j];
+    std::vector<char> placed(K, 0);
+    for (int round = 0; round < K; ++round) {
+        int next = -1;
+        for (int i = 0; i < K && next < 0; ++i)
+            if (!placed[i] && indegree[i] == 0) next = i;
+        if (next < 0)
+            throw NumericalError("not_block_triangular",
+                                 "block_diagonalize: the generalized plant's state matrix is not block triangular "
+                                 "(a feedback loop between subsystems); Thm 2.6.1 does not apply");
+        placed[next] = 1;
+        order.push_back(next);
+        for (int i = 0; i < K; ++i)
+            if (coupled[i][next]) --indegree[i];
+    }
+    std::vector<int> position(K);
+    for (int p = 0; p < K; ++p) position[order[p]] = p;
+
+    Mat T = Mat::Identity(n, n);
+    std::vector<Mat> dT(nd, Mat::Zero(n, n));
+    std::vector<std::vector<char>> nonzero(K, std::vector<char>(K, 0));  // T_ij present
+    for (int pi = 0; pi < K; ++pi) {
+        const int i = order[pi];
+        for (int pj = pi - 1; pj >= 0; --pj) {
+            const int j = order[pj];
+            // Right-hand side G_ij + sum_{j<k<i} T_ik G_kj (positions in topological order).
+            bool any = coupled[i][j];
+            for (int pk = pj + 1; pk < pi && !any; ++pk) any = nonzero[i][order[pk]] && coupled[order[pk]][j];
+            if (!any) continue;
+            const Mat Aii = blk(G, i, i), Ajj = blk(G, j, j);
+            const SmallSylvester syl(Aii, Ajj);
+            if (syl.relative_separation() < 1e-9)
+                throw NumericalError(
+                    "repeated_eigenvalues",
+                    fmt::format("block_diagonalize: {} and {} have (nearly) the same eigenvalues (relative "
+                                "separation {:.2e}); Thm 2.6.1 needs distinct eigenvalues: change the weight's poles",
+                                block_name(g.blocks[i]), block_name(g.blocks[j]), syl.relative_separation()));
+            Mat R = blk(G, i, j);
+            for (int pk = pj + 1; pk < pi; ++pk) {
+                const int k = order[pk];
+                if (nonzero[i][k] && coupled[k][j]) R += blk(T, i, k) * blk(G, k, j);
+            }
+            const Mat Tij = syl.solve(R);
+            wblk(T, i, j) = Tij;
+            nonzero[i][j] = 1;
+            for (int d = 0; d < nd; ++d) {
+                const Mat& dG = g.A.d[d];
+                Mat dR = blk(dG, i, j) - blk(dG, i, i) * Tij + Tij * blk(dG, j, j);
+                for (int pk = pj + 1; pk < pi; ++pk) {
+                    const int k = order[pk];
+                    if (nonzero[i][k] && coupled[k][j])
+                        dR += blk(dT[d], i, k) * blk(G, k, j) + blk(T, i, k) * blk(dG, k, j);
+                }
+                wblk(dT[d], i, j) = syl.solve(dR);
+            }
+        }
+    }
+    const Mat Tinv = T.partialPivLu().inverse();
+
+    GeneralizedPlant out = g;
+    out.A.value.setZero();
+    for (int i = 0; i < K; ++i) wblk(out.A.value, i, i) = blk(G, i, i);
+    out.B1.value = T * g.B1.value;
+    out.B2.value = T * g.B2.value;
+    out.C1.value = g.C1.value * Tinv;
+    out.C2.value = g.C2.value * Tinv;
+    for (int d = 0; d < nd; ++d) {
+        out.A.d[d].setZero();
+        for (int i = 0; i < K; ++i) wblk(out.A.d[d], i, i) = blk(g.A.d[d], i, i);
+        out.B1.d[d] = dT[d] * g.B1.value + T * g.B1.d[d];
+        out.B2.d[d] = dT[d] * g.B2.value + T * g.B2.d[d];
+        const Mat dTinv = -Tinv * dT[d] * Tinv;
+        out.C1.d[d] = g.C1.d[d] * Tinv + g.C1.value * dTinv;
+        out.C2.d[d] = g.C2.d[d] * Tinv + g.C2.value * dTinv;
+    }
+    out.block_diagonal = true;
+    return out;
+}
+
+}  // namespace flexloc

@@ -1,0 +1,183 @@
+#include "coprime.hpp"
+
+#include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace flexloc::coprime {
+
+std::vector<ParameterSpec> parameter_specs() {
+    ParameterSpec alpha{"alpha", ParamType::real, 100.0, "", "plant augmentation P_a = alpha P_yu (Fig. 4.1): larger rejects disturbances harder", 0.0, {}, true};
+    ParameterSpec beta{"beta", ParamType::real, 1.02, "", "suboptimality gamma = beta gamma_min; must exceed 1", 1.0, {}, true};
+    return {alpha, beta};
+}
+
+Parameters read_parameters(const ParameterSet& set) { return {set.real("alpha"), set.real("beta")}; }
+
+AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha) {
+    const DVec lc = diagonal_gramian(plant, plant.B2, true);
+    const DVec lo = diagonal_gramian(plant, plant.C2, false);
+    const int n = plant.states(), nd = plant.design_size();
+    const double a2 = alpha * alpha;
+    Vec s(n), t(n);
+    std::vector<Vec> ds(nd, Vec(n)), dt(nd, Vec(n));
+    for (int i = 0; i < n; ++i) {
+        // (4.71)-(4.72) in the cancellation-free form s = 2 l_o / (1 + q), t = 2 alpha^2 l_c / (1 + q),
+        // q = sqrt(1 + 4 alpha^2 l_c l_o): equal to the printed roots, finite at l_c = 0 or l_o = 0.
+        const double c = lc.value[i], o = lo.value[i];
+        const double q = std::sqrt(1.0 + 4.0 * a2 * c * o);
+        const bool reachable = c > 0.0;  // s_i does not enter the controller where B2's row is zero
+        s[i] = reachable ? 2.0 * o / (1.0 + q) : 0.0;
+        t[i] = 2.0 * a2 * c / (1.0 + q);
+        for (int k = 0; k < nd; ++k) {
+            const double dc = lc.d[k][i], dO = lo.d[k][i];
+            const double dq = 2.0 * a2 * (dc * o + c * dO) / q;
+            ds[k][i] = reachable ? 2.0 * dO / (1.0 + q) - 2.0 * o * dq / ((1.0 + q) * (1.0 + q)) : 0.0;
+            dt[k][i] = 2.0 * a2 * dc / (1.0 + q) - 2.0 * a2 * c * dq / ((1.0 + q) * (1.0 + q));
+        }
+    }
+    AreSolutions are;
+    are.S.value = s.asDiagonal();
+    are.T.value = t.asDiagonal();
+    for (int k = 0; k < nd; ++k) {
+        are.S.d.push_back(ds[k].asDiagonal());
+        are.T.d.push_back(dt[k].asDiagonal());
+    }
+    return are;
+}
+
+AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
+    const Mat& A = plant.A.value;
+    const Mat& B2 = plant.B2.value;
+    const Mat& C2 = plant.C2.value;
+    const double a2 = alpha * alpha;
+    const Mat G = a2 * B2 * B2.transpose();  // control ARE (4.9): A'S + SA - S G S + C2'C2 = 0
+    const Mat Q = C2.transpose() * C2;       // filter ARE (4.10): AT + TA' - T Q T + G = 0
+    AreSolutions are;
+    try {
+        are.S.value = control::care(A, G, Q);
+    } catch (const NumericalError& e) {
+        throw NumericalError(e.condition(), std::string("control ARE (4.9): ") + e.what());
+    }
+    try {
+        are.T.value = control::care(A.transpose(), Q, G);
+    } catch (const NumericalError& e) {
+        throw NumericalError(e.condition(), std::string("filter ARE (4.10): ") + e.what());
+    }
+    const Mat& S = are.S.value;
+    const Mat& T = are.T.value;
+    const Mat AclS = A - G * S;  // stable closed loop of (4.9)
+    const Mat AclT = A - T * Q;  // stable closed loop of (4.10)
+    for (int k = 0; k < plant.design_size(); ++k) {
+        const Mat& dA = plant.A.d[k];
+        const Mat dG = a2 * (plant.B2.d[k] * B2.transpose() + B2 * plant.B2.d[k].transpose());
+        const Mat dQ = plant.C2.d[k].transpose() * C2 + C2.transpose() * plant.C2.d[k];
+        // (5.28): AclS' dS + dS AclS + dA'S + S dA - S dG S + dQ = 0
+        const Mat MS = dA.transpose() * S + S * dA - S * dG * S + dQ;
+        are.S.d.push_back(control::lyapunov(AclS.transpose(), MS));
+        // (5.29): AclT dT + dT AclT' + dA T + T dA' - T dQ T + dG = 0
+        const Mat MT = dA * T + T * dA.transpose() - T * dQ * T + dG;
+        are.T.d.push_back(control::lyapunov(AclT, MT));
+    }
+    return are;
+}
+
+Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p) {
+    const Mat& S = are.S.value;
+    const Mat& T = are.T.value;
+    const int n = plant.states(), nd = plant.design_size();
+    const double a2 = p.alpha * p.alpha;
+    // lambda_max(S T) with its derivative (Sec. 5.9). S T has real non-negative eigenvalues; with
+    // right eigenvector v the left one is T v, so d lambda = v'T (dS T + S dT) v / (v'T v).
+    const Mat ST = S * T;
+    double lambda = 0.0;
+    Vec v;
+    const bool diagonal = S.isDiagonal(0.0) && T.isDiagonal(0.0);
+    if (diagonal) {
+        Eigen::Index k = 0;
+        lambda = ST.diagonal().maxCoeff(&k);
+        v = Vec::Unit(n, k);
+    } else {
+        Eigen::EigenSolver<Mat> es(ST);
+        Eigen::Index k = 0;
+        lambda = es.eigenvalues().real().maxCoeff(&k);
+        v = es.eigenvectors().col(k).real();
+    }
+    if (!std::isfinite(lambda) || lambda < 0.0)
+        throw NumericalError("gamma_min_invalid", fmt::format("lambda_max(S T) = {} is not a finite non-negative number", lambda));
+    const Vec Tv = T * v;
+    const double vTv = v.dot(Tv);
+    Design d;
+    d.gamma_min = std::sqrt(1.0 + lambda);
+    d.gamma = p.beta * d.gamma_min;
+    const double g2 = d.gamma * d.gamma;
+    const Mat W = (1.0 - g2) * Mat::Identity(n, n) + ST;  // (4.77)
+    const Eigen::PartialPivLU<Mat> Wt(W.transpose());
+    const Mat M = Wt.solve(T);                            // W^-T T
+    const Mat& A = plant.A.value;
+    const Mat& B2 = plant.B2.value;
+    const Mat& C2 = plant.C2.value;
+    d.K.CK.value = a2 * B2.transpose() * S;
+    d.K.BK.value = g2 * M * C2.transpose();
+    d.K.AK.value = A - B2 * d.K.CK.value + d.K.BK.value * C2;
+    d.d_gamma_min.resize(nd);
+    for (int k = 0; k < nd; ++k) {
+        const Mat& dS = are.S.d[k];
+        const Mat& dT = are.T.d[k];
+        const double dlambda = vTv != 0.0 ? Tv.dot((dS * T + S * dT) * v) / vTv : 0.0;
+        const double dgmin = dlambda / (2.0 * d.gamma_min);
+        d.d_gamma_min[k] = dgmin;
+        const double dg2 = 2.0 * d.gamma * p.beta * dgmin;
+        const Mat dW = -dg2 * Mat::Identity(n, n) + dS * T + S * dT;
+        const Mat dM = Wt.solve(dT - dW.transpose() * M);
+        const Mat& dB2 = plant.B2.d[k];
+        const Mat& dC2 = plant.C2.d[k];
+        d.K.CK.d.push_back(a2 * (dB2.transpose() * S + B2.transpose() * dS));
+        d.K.BK.d.push_back(dg2 * M * C2.transpose() + g2 * (dM * C2.transpose() + M * dC2.transpose()));
+        d.K.AK.d.push_back(plant.A.d[k] - dB2 * d.K.CK.value - B2 * d.K.CK.d[k] + d.K.BK.d[k] * C2 +
+                           d.K.BK.value * dC2);
+    }
+    return d;
+}
+
+void fill_tables(const GeneralizedPlant& plant, double alpha, Evaluation& ev) {
+    const Mat& A = plant.A.value;
+    auto gram_c = [&](const Mat& B) { return Vec(control::lyapunov(A, B * B.transpose()).diagonal()); };
+    auto gram_o = [&](const Mat& C) { return Vec(control::lyapunov(A.transpose(), C.transpose() * C).diagonal()); };
+    ev.tables["lc1_exact"] = gram_c(plant.B1.value);
+    ev.tables["lc2_exact"] = gram_c(plant.B2.value);
+    ev.tables["lo1_exact"] = gram_o(plant.C1.value);
+    ev.tables["lo2_exact"] = gram_o(plant.C2.value);
+    ev.tables["lc1_diag"] = diagonal_gramian(plant, plant.B1, true).value;
+    ev.tables["lc2_diag"] = diagonal_gramian(plant, plant.B2, true).value;
+    ev.tables["lo1_diag"] = diagonal_gramian(plant, plant.C1, false).value;
+    ev.tables["lo2_diag"] = diagonal_gramian(plant, plant.C2, false).value;
+    GeneralizedPlant value_only = plant;  // the tables need no derivatives
+    for (DMat* m : {&value_only.A, &value_only.B1, &value_only.B2, &value_only.C1, &value_only.C2}) m->d.clear();
+    const AreSolutions exact = exact_ares(value_only, alpha);
+    const AreSolutions diag = diagonal_ares(value_only, alpha);
+    ev.tables["care_exact"] = exact.S.value.diagonal();
+    ev.tables["fare_exact"] = exact.T.value.diagonal();
+    ev.tables["care_diag"] = diag.S.value.diagonal();
+    ev.tables["fare_diag"] = diag.T.value.diagonal();
+}
+
+Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolution kind,
+                    const EvaluationRequest& request) {
+    if (!plant.block_diagonal)
+        throw Error("coprime controller: the generalized plant must be block-diagonalized (Thm 2.6.1) first");
+    const AreSolutions are = kind == AreSolution::diagonal ? diagonal_ares(plant, p.alpha) : exact_ares(plant, p.alpha);
+    const Design design = design_controller(plant, are, p);
+    Evaluation ev = evaluate_closed_loop(close_loop(plant, design.K), request);
+    ev.scalars["gamma_min"] = design.gamma_min;
+    ev.scalars["gamma"] = design.gamma;
+    if (request.tables) fill_tables(plant, p.alpha, ev);
+    return ev;
+}
+
+}  // namespace flexloc::coprime

@@ -1,0 +1,55 @@
+// The improved coprime controller (Sec. 4.2) on the block-diagonalized generalized plant, with
+// the control/filter ARE solutions (4.9)-(4.10) either diagonal (4.71)-(4.72) or exact (SLICOT),
+// and all derivatives with respect to the design vector.
+#pragma once
+
+#include "flexloc/closed_loop.hpp"
+#include "flexloc/controller.hpp"
+#include "flexloc/parameters.hpp"
+
+#include <vector>
+
+namespace flexloc::coprime {
+
+struct Parameters {
+    double alpha = 100.0;  ///< plant augmentation P_a = alpha P_yu (Fig. 4.1)
+    double beta = 1.02;    ///< gamma = beta gamma_min, beta > 1 (suboptimal design)
+};
+
+/// The `alpha` and `beta` declarations shared by the coprime plugins.
+std::vector<ParameterSpec> parameter_specs();
+Parameters read_parameters(const ParameterSet& set);
+
+enum class AreSolution { diagonal, exact };
+
+/// S, T: solutions of (4.9) and (4.10) with derivatives.
+struct AreSolutions {
+    DMat S, T;
+};
+
+/// Diagonal solutions (4.71)-(4.72) from the diagonal Gramians of (A, B2) and (C2, A).
+/// Where l_c = 0 (a state u cannot reach) s_i does not enter the controller and is set to 0.
+AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha);
+/// Exact stabilizing solutions (SLICOT) with derivatives from the Lyapunov equations (5.28)-(5.29).
+AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha);
+
+struct Design {
+    ControllerMatrices K;
+    double gamma_min = 0.0;  ///< (1 + lambda_max(S T))^(1/2)
+    double gamma = 0.0;      ///< beta gamma_min
+    Vec d_gamma_min;         ///< d gamma_min / dx (Sec. 5.9)
+};
+
+/// Controller (4.77): W = (1 - gamma^2) I + S T, A_K = A - alpha^2 B2 B2' S + gamma^2 W^-T T C2' C2,
+/// B_K = gamma^2 W^-T T C2', C_K = alpha^2 B2' S.
+Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p);
+
+/// Tables 6.3-6.5: diagonal entries of the exact Gramians and ARE solutions next to the diagonal
+/// ones ("lc1_exact", "lc1_diag", ..., "care_exact", "fare_diag"), in state order.
+void fill_tables(const GeneralizedPlant& plant, double alpha, Evaluation& ev);
+
+/// The objective of coprime_improved / coprime_exact: design, close the loop, J = H2^2.
+Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolution kind,
+                    const EvaluationRequest& request);
+
+}  // namespace flexloc::coprime
