@@ -1,2 +1,68 @@
+// flexloc command line: plugins, validate, eval, run, check-gradient, modes.
+#include "cli/commands.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
 #include <cstdio>
-int main() { std::puts("flexloc: under construction"); return 1; }
+
+int main(int argc, char** argv) {
+    using namespace flexloc::cli;
+    CLI::App app{"flexloc: closed-loop actuator/sensor placement on flexible structures"};
+    app.require_subcommand(1);
+    app.set_version_flag("--version", std::string("flexloc ") + kVersion);
+
+    Options opt;
+    opt.executable = argv[0];
+    auto add_case_options = [&](CLI::App* cmd, bool with_x) {
+        cmd->add_option("config", opt.config, "case file (TOML)")->required();
+        cmd->add_option("--set", opt.overrides, "override a config value, e.g. controller.alpha=30 (repeatable)");
+        if (with_x) cmd->add_option("--x", opt.x, "design point v1,v2,... instead of the config's start point");
+        cmd->add_flag("--json", opt.json, "print one JSON object on stdout");
+    };
+    CLI::App* plugins = app.add_subcommand("plugins", "list every discovered plugin with its parameters");
+    plugins->add_flag("--json", opt.json, "print JSON");
+    CLI::App* validate = app.add_subcommand("validate", "check a config without running it");
+    add_case_options(validate, false);
+    CLI::App* eval = app.add_subcommand("eval", "evaluate J and its gradient at one design point");
+    add_case_options(eval, true);
+    eval->add_flag("--tables", opt.tables, "diagonal vs exact Gramians and ARE solutions (Tables 6.3-6.5)");
+    CLI::App* run = app.add_subcommand("run", "optimize the actuator/sensor locations");
+    add_case_options(run, true);
+    run->add_option("-o,--output", opt.output, "output directory (default out/<config name>)");
+    CLI::App* check = app.add_subcommand("check-gradient", "analytic gradient against central finite differences");
+    add_case_options(check, true);
+    check->add_option("--step", opt.step, "finite-difference step h (default 1e-6 times max(1, |x_i|))");
+    check->add_option("--tolerance", opt.tolerance, "largest accepted relative error (default 1e-6)");
+    CLI::App* modes = app.add_subcommand("modes", "natural frequencies at a design point");
+    add_case_options(modes, true);
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : kExitUsage;
+    }
+    try {
+        if (*plugins) return cmd_plugins(opt);
+        if (*validate) return cmd_validate(opt);
+        if (*eval) return cmd_eval(opt);
+        if (*run) return cmd_run(opt);
+        if (*check) return cmd_check_gradient(opt);
+        if (*modes) return cmd_modes(opt);
+    } catch (const flexloc::ConfigError& e) {
+        std::fprintf(stderr, "flexloc: config error: %s\n", e.what());
+        return kExitConfig;
+    } catch (const flexloc::NumericalError& e) {
+        std::fprintf(stderr, "flexloc: numerical failure [%s]: %s\n", e.condition().c_str(), e.what());
+        return kExitNumerical;
+    } catch (const flexloc::PluginError& e) {
+        std::fprintf(stderr, "flexloc: plugin error: %s\n", e.what());
+        return kExitConfig;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "flexloc: error: %s\n", e.what());
+        return kExitError;
+    }
+    return kExitUsage;
+}

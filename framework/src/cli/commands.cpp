@@ -1,0 +1,341 @@
+#include "cli/commands.hpp"
+
+#include "engine/config.hpp"
+#include "engine/pipeline.hpp"
+#include "engine/plugin_host.hpp"
+
+#include "flexloc/errors.hpp"
+#include "flexloc/plugin.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <unistd.h>
+
+namespace flexloc::cli {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+engine::PluginHost make_host(const Options& opt) {
+    return engine::PluginHost(engine::PluginHost::default_directories(opt.executable));
+}
+
+engine::Config load_config(const Options& opt) {
+    engine::Config config = engine::Config::load(opt.config);
+    for (const std::string& o : opt.overrides) config.apply_override(o);
+    return config;
+}
+
+json to_json(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+std::string param_default(const ParameterValue& v) {
+    struct Visitor {
+        std::string operator()(std::monostate) const { return "(required)"; }
+        std::string operator()(double d) const { return fmt::format("{:g}", d); }
+        std::string operator()(long long i) const { return fmt::format("{}", i); }
+        std::string operator()(bool b) const { return b ? "true" : "false"; }
+        std::string operator()(const std::string& s) const { return "\"" + s + "\""; }
+        std::string operator()(const std::vector<double>& l) const { return fmt::format("[{:g}]", fmt::join(l, ", ")); }
+        std::string operator()(const TransferFunction& tf) const {
+            if (tf.den.size() == 1 && tf.num.size() == 1) return fmt::format("{:g}", tf.num[0] / tf.den[0]);
+            return fmt::format("{{num = [{:g}], den = [{:g}]}}", fmt::join(tf.num, ", "), fmt::join(tf.den, ", "));
+        }
+    };
+    return std::visit(Visitor{}, v);
+}
+
+std::string range_text(const ParameterSpec& s) {
+    std::string r;
+    if (s.min) r += fmt::format("{} {:g}", s.min_exclusive ? ">" : ">=", *s.min);
+    if (s.max) r += fmt::format("{}<= {:g}", r.empty() ? "" : ", ", *s.max);
+    if (!s.choices.empty()) r += fmt::format("one of {}", fmt::join(s.choices, ", "));
+    return r;
+}
+
+json spec_json(const ParameterSpec& s) {
+    json j{{"name", s.name}, {"type", to_string(s.type)}, {"default", param_default(s.default_value)},
+           {"unit", s.unit}, {"description", s.description}, {"required", s.required()}};
+    if (s.min) j["min"] = *s.min;
+    if (s.max) j["max"] = *s.max;
+    if (!s.choices.empty()) j["choices"] = s.choices;
+    return j;
+}
+
+void print_specs(const char* title, const std::vector<ParameterSpec>& specs) {
+    if (specs.empty()) return;
+    fmt::print("    {}:\n", title);
+    for (const ParameterSpec& s : specs) {
+        const std::string range = range_text(s);
+        fmt::print("      {:<16} {:<17} default {:<14} {:<8} {}{}\n", s.name, to_string(s.type), param_default(s.default_value),
+                   s.unit.empty() ? "-" : s.unit, s.description, range.empty() ? "" : " (" + range + ")");
+    }
+}
+
+// Writes through a temporary file and a rename, so a reader never sees half a file.
+void write_file_atomic(const fs::path& path, const std::string& text) {
+    const fs::path tmp = path.string() + ".tmp";
+    {
+        std::ofstream out(tmp);
+        if (!out) throw Error(fmt::format("cannot write {}", tmp.string()));
+        out << text;
+        if (!out.flush()) throw Error(fmt::format("cannot write {}", tmp.string()));
+    }
+    fs::rename(tmp, path);
+}
+
+std::string join_x(const std::vector<std::string>& names, const Vec& x) {
+    std::vector<std::string> parts;
+    for (int i = 0; i < x.size(); ++i) parts.push_back(fmt::format("{} = {:.6g}", names[i], x[i]));
+    return fmt::format("{}", fmt::join(parts, ", "));
+}
+
+const char* origin_label(BlockOrigin o) {
+    switch (o) {
+        case BlockOrigin::physical: return "mode";
+        case BlockOrigin::disturbance_weight: return "W_dist";
+        case BlockOrigin::error_weight: return "W_er";
+        case BlockOrigin::control_weight: return "W_in";
+        case BlockOrigin::noise_weight: return "W_sn";
+    }
+    return "?";
+}
+
+// Tables 6.3-6.5 layout: one row per state, exact next to diagonal.
+void print_tables(const engine::PipelineResult& r) {
+    const auto& t = r.evaluation.tables;
+    std::vector<std::string> state_names;
+    for (const ModalBlock& b : r.plant.blocks)
+        for (int s = 0; s < b.size; ++s) state_names.push_back(fmt::format("{} {}{}", origin_label(b.origin), b.channel + 1, b.size == 2 ? (s ? "b" : "a") : ""));
+    auto table = [&](const char* title, const char* h1, const char* a, const char* b, const char* h2, const char* c, const char* d) {
+        if (!t.count(a) || !t.count(c)) return;
+        fmt::print("\n{}\n", title);
+        fmt::print("  {:<12} {:>36} {:>36}\n", "state", h1, h2);
+        fmt::print("  {:<12} {:>18}{:>18} {:>18}{:>18}\n", "", "exact", "diagonal", "exact", "diagonal");
+        for (size_t i = 0; i < state_names.size(); ++i)
+            fmt::print("  {:<12} {:>18.9f}{:>18.9f} {:>18.9f}{:>18.9f}\n", state_names[i], t.at(a)[i], t.at(b)[i], t.at(c)[i], t.at(d)[i]);
+    };
+    table("Controllability Gramians (Table 6.3)", "(A, B1)", "lc1_exact", "lc1_diag", "(A, B2)", "lc2_exact", "lc2_diag");
+    table("Observability Gramians (Table 6.4)", "(C1, A)", "lo1_exact", "lo1_diag", "(C2, A)", "lo2_exact", "lo2_diag");
+    table("ARE solutions (Table 6.5)", "CARE", "care_exact", "care_diag", "FARE", "fare_exact", "fare_diag");
+}
+
+json evaluation_json(const engine::Case& c, const Vec& x, const engine::PipelineResult& r, bool tables) {
+    const Evaluation& ev = r.evaluation;
+    json j{{"structure", c.structure_plugin}, {"controller", c.controller_plugin}, {"variables", c.variables},
+           {"x", to_json(x)}, {"J", ev.J}, {"gradient", to_json(ev.gradient)},
+           {"closed_loop_stable", ev.closed_loop_stable}, {"stability_margin", ev.stability_margin},
+           {"warnings", ev.warnings}};
+    j["gamma_min"] = ev.scalars.count("gamma_min") ? json(ev.scalars.at("gamma_min")) : json(nullptr);
+    for (const auto& [k, v] : ev.scalars) j[k] = v;
+    if (tables) {
+        json t = json::object();
+        for (const auto& [k, v] : ev.tables) t[k] = to_json(v);
+        j["tables"] = t;
+    }
+    return j;
+}
+
+Vec design_point(const engine::Case& c, const Options& opt) { return opt.x.empty() ? c.x0 : c.parse_design(opt.x); }
+
+}  // namespace
+
+int cmd_plugins(const Options& opt) {
+    const engine::PluginHost host = make_host(opt);
+    const std::vector<PluginInfo> infos = host.plugins();
+    if (opt.json) {
+        json out = json::array();
+        for (const PluginInfo& p : infos) {
+            json j{{"name", p.name}, {"kind", to_string(p.kind)}, {"version", p.version}, {"description", p.description},
+                   {"library", host.library_path(p.name, p.kind)}};
+            for (auto [key, specs] : {std::pair{"parameters", &p.parameters}, std::pair{"pair_parameters", &p.pair_parameters},
+                                      std::pair{"disturbance_parameters", &p.disturbance_parameters}}) {
+                j[key] = json::array();
+                for (const ParameterSpec& s : *specs) j[key].push_back(spec_json(s));
+            }
+            out.push_back(j);
+        }
+        json failures = json::array();
+        for (const auto& f : host.failures()) failures.push_back({{"path", f.path}, {"symbol", f.symbol}, {"reason", f.reason}});
+        std::cout << json{{"plugins", out}, {"failures", failures}}.dump(2) << "\n";
+        return 0;
+    }
+    fmt::print("plugin directories: {}\n", fmt::join(host.directories(), ":"));
+    for (const PluginInfo& p : infos) {
+        fmt::print("\n{} {} (v{})\n  {}\n", to_string(p.kind), p.name, p.version, p.description);
+        print_specs("parameters", p.parameters);
+        print_specs("[[actuator]] keys", p.pair_parameters);
+        print_specs("[[disturbance]] keys (plus weight)", p.disturbance_parameters);
+    }
+    for (const auto& f : host.failures())
+        fmt::print(stderr, "\nwarning: could not load {} ({}): {}\n", f.path, f.symbol, f.reason);
+    return 0;
+}
+
+int cmd_validate(const Options& opt) {
+    const engine::PluginHost host = make_host(opt);
+    const engine::Config config = load_config(opt);
+    const engine::Case c = engine::load_case(config, host, config.has("optimizer"));
+    if (opt.json) {
+        std::cout << json{{"valid", true}, {"structure", c.structure_plugin}, {"controller", c.controller_plugin},
+                          {"optimizer", c.optimizer_plugin}, {"variables", c.variables}, {"x0", to_json(c.x0)}}
+                         .dump(2)
+                  << "\n";
+    } else {
+        fmt::print("{}: valid\n  structure {} ({} design variables: {})\n  controller {}\n", opt.config, c.structure_plugin,
+                   c.variables.size(), fmt::join(c.variables, ", "), c.controller_plugin);
+        if (!c.optimizer_plugin.empty()) fmt::print("  optimizer {}\n", c.optimizer_plugin);
+    }
+    return 0;
+}
+
+int cmd_eval(const Options& opt) {
+    const engine::PluginHost host = make_host(opt);
+    const engine::Config config = load_config(opt);
+    const engine::Case c = engine::load_case(config, host);
+    const Vec x = design_point(c, opt);
+    EvaluationRequest request;
+    request.gradient = true;
+    request.tables = opt.tables;
+    request.report = true;
+    const engine::PipelineResult r = engine::evaluate(c, x, request);
+    if (opt.json) {
+        std::cout << evaluation_json(c, x, r, opt.tables).dump(2) << "\n";
+        return 0;
+    }
+    const Evaluation& ev = r.evaluation;
+    fmt::print("case        {}\nstructure   {} ({} modes)\ncontroller  {}\n", opt.config, c.structure_plugin, r.modal.modes(), c.controller_plugin);
+    fmt::print("x           {}\n", join_x(c.variables, x));
+    fmt::print("J = H2^2    {:.9g}\n", ev.J);
+    for (int i = 0; i < ev.gradient.size(); ++i) fmt::print("dJ/d{:<8} {:.9g}\n", c.variables[i], ev.gradient[i]);
+    fmt::print("closed loop {} (max Re lambda = {:.6g})\n", ev.closed_loop_stable ? "stable" : "UNSTABLE", ev.stability_margin);
+    for (const auto& [k, v] : ev.scalars) fmt::print("{:<11} {:.9g}\n", k, v);
+    for (const std::string& w : ev.warnings) fmt::print("warning: {}\n", w);
+    if (opt.tables) print_tables(r);
+    return 0;
+}
+
+int cmd_modes(const Options& opt) {
+    const engine::PluginHost host = make_host(opt);
+    const engine::Config config = load_config(opt);
+    const engine::Case c = engine::load_case(config, host);
+    const Vec x = design_point(c, opt);
+    const ModalPlant m = c.structure->modal_plant(x, false);
+    if (opt.json) {
+        std::cout << json{{"x", to_json(x)}, {"omega", to_json(m.omega.value)}, {"zeta", to_json(m.zeta)}}.dump(2) << "\n";
+        return 0;
+    }
+    fmt::print("{:>5} {:>16} {:>14} {:>10}\n", "mode", "omega [rad/s]", "f [Hz]", "zeta");
+    for (int i = 0; i < m.modes(); ++i)
+        fmt::print("{:>5} {:>16.8g} {:>14.8g} {:>10.4g}\n", i + 1, m.omega.value[i], m.omega.value[i] / (2 * M_PI), m.zeta[i]);
+    return 0;
+}
+
+int cmd_check_gradient(const Options& opt) {
+    const engine::PluginHost host = make_host(opt);
+    const engine::Config config = load_config(opt);
+    const engine::Case c = engine::load_case(config, host);
+    const Vec x = design_point(c, opt);
+    EvaluationRequest with_gradient;
+    const engine::PipelineResult r = engine::evaluate(c, x, with_gradient);
+    EvaluationRequest value_only;
+    value_only.gradient = false;
+    const Vec& g = r.evaluation.gradient;
+    json rows = json::array();
+    double worst = 0.0;
+    if (!opt.json) fmt::print("{:<12} {:>18} {:>18} {:>12} {:>12}\n", "variable", "analytic", "central FD", "abs error", "rel error");
+    for (int i = 0; i < x.size(); ++i) {
+        const double h = opt.step > 0 ? opt.step : 1e-6 * std::max(1.0, std::abs(x[i]));
+        Vec xp = x, xm = x;
+        xp[i] += h;
+        xm[i] -= h;
+        // Keep the stencil inside the bounds by shifting it (one-sided points would lose accuracy).
+        if (xp[i] > c.bounds.upper[i]) { xp[i] -= h; xm[i] -= h; }
+        if (xm[i] < c.bounds.lower[i]) { xp[i] += h; xm[i] += h; }
+        const double fd = (engine::evaluate(c, xp, value_only).evaluation.J - engine::evaluate(c, xm, value_only).evaluation.J) / (xp[i] - xm[i]);
+        const double abs_err = std::abs(g[i] - fd);
+        // Relative to the component, with a floor at 1e-9 of the gradient's size so a component that
+        // is zero by symmetry does not divide by zero.
+        const double rel_err = abs_err / std::max({std::abs(g[i]), std::abs(fd), 1e-9 * g.cwiseAbs().maxCoeff(), 1e-300});
+        worst = std::max(worst, rel_err);
+        rows.push_back({{"variable", c.variables[i]}, {"analytic", g[i]}, {"fd", fd}, {"abs_error", abs_err}, {"rel_error", rel_err}, {"step", h}});
+        if (!opt.json) fmt::print("{:<12} {:>18.10g} {:>18.10g} {:>12.3e} {:>12.3e}\n", c.variables[i], g[i], fd, abs_err, rel_err);
+    }
+    const bool ok = worst <= opt.tolerance;
+    if (opt.json)
+        std::cout << json{{"x", to_json(x)}, {"J", r.evaluation.J}, {"components", rows}, {"max_rel_error", worst}, {"tolerance", opt.tolerance}, {"ok", ok}}.dump(2) << "\n";
+    else
+        fmt::print("max relative error {:.3e} {} tolerance {:.1e}: {}\n", worst, ok ? "<=" : ">", opt.tolerance, ok ? "OK" : "FAILED");
+    return ok ? 0 : kExitGradient;
+}
+
+int cmd_run(const Options& opt) {
+    const engine::PluginHost host = make_host(opt);
+    const engine::Config config = load_config(opt);
+    const engine::Case c = engine::load_case(config, host, true);
+    const Vec x0 = design_point(c, opt);
+    const fs::path dir = opt.output.empty() ? fs::path("out") / fs::path(opt.config).stem() : fs::path(opt.output);
+    fs::create_directories(dir);
+    write_file_atomic(dir / "config.toml", config.resolved_toml());
+
+    // Start point first: a config error or an unstable start is reported before any iteration.
+    EvaluationRequest start_request;
+    start_request.gradient = false;
+    const engine::PipelineResult start = engine::evaluate(c, x0, start_request);
+
+    std::FILE* progress = opt.json ? stderr : stdout;
+    const bool tty = isatty(fileno(progress));
+    std::ofstream history(dir / "history.csv");
+    history << "iteration";
+    for (const std::string& v : c.variables) history << "," << v;
+    history << ",J,gradient_norm,step,f_evals,g_evals\n";
+    fmt::print(progress, "optimizing {} with {} ({} variables), J0 = {:.9g}\n", opt.config, c.optimizer_plugin, c.variables.size(), start.evaluation.J);
+    fmt::print(progress, "{:>5} {:>16} {:>12} {:>12} {:>6}  x\n", "iter", "J", "|grad|", "step", "evals");
+    auto reporter = [&](const IterationRecord& rec) {
+        history << rec.iteration;
+        for (int i = 0; i < rec.x.size(); ++i) history << "," << fmt::format("{:.17g}", rec.x[i]);
+        history << fmt::format(",{:.17g},{:.17g},{:.17g},{},{}\n", rec.J, rec.gradient_norm, rec.step, rec.f_evals, rec.g_evals);
+        history.flush();
+        std::vector<std::string> xs;
+        for (int i = 0; i < rec.x.size(); ++i) xs.push_back(fmt::format("{:.6f}", rec.x[i]));
+        fmt::print(progress, "{:>5} {:>16.9g} {:>12.4e} {:>12.4e} {:>6}  {}\n", rec.iteration, rec.J, rec.gradient_norm, rec.step, rec.f_evals, fmt::join(xs, " "));
+        if (tty) std::fflush(progress);
+    };
+    engine::CaseProblem problem(c, reporter);
+    std::shared_ptr<Optimizer> optimizer = host.create_optimizer(c.optimizer_plugin, c.optimizer_parameters);
+    const auto t0 = std::chrono::steady_clock::now();
+    OptimizationResult result = optimizer->minimize(problem, x0);
+    result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EvaluationRequest final_request;
+    final_request.report = true;
+    const engine::PipelineResult final_eval = engine::evaluate(c, result.x, final_request);
+    json out{{"config", opt.config}, {"structure", c.structure_plugin}, {"controller", c.controller_plugin},
+             {"optimizer", c.optimizer_plugin}, {"variables", c.variables}, {"x0", to_json(x0)}, {"J0", start.evaluation.J},
+             {"x", to_json(result.x)}, {"J", result.J}, {"iterations", result.iterations}, {"evaluations", result.f_evals},
+             {"f_evals", result.f_evals}, {"g_evals", result.g_evals}, {"wall_s", result.wall_s},
+             {"stop_reason", result.stop_reason}, {"converged", result.converged},
+             {"closed_loop_stable", final_eval.evaluation.closed_loop_stable},
+             {"stability_margin", final_eval.evaluation.stability_margin}, {"gradient", to_json(final_eval.evaluation.gradient)}};
+    for (const auto& [k, v] : final_eval.evaluation.scalars) out[k] = v;
+    write_file_atomic(dir / "result.json", out.dump(2) + "\n");
+    if (opt.json) {
+        std::cout << out.dump(2) << "\n";
+    } else {
+        fmt::print("\n{}\nx* = {}\nJ* = {:.9g} (from {:.9g}), {} iterations, {} evaluations, {:.3f} s\n", result.stop_reason,
+                   join_x(c.variables, result.x), result.J, start.evaluation.J, result.iterations, result.f_evals, result.wall_s);
+        fmt::print("closed loop {} (max Re lambda = {:.6g}); results in {}\n", final_eval.evaluation.closed_loop_stable ? "stable" : "UNSTABLE",
+                   final_eval.evaluation.stability_margin, dir.string());
+    }
+    return 0;
+}
+
+}  // namespace flexloc::cli

@@ -1,0 +1,143 @@
+#include "engine/pipeline.hpp"
+
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <sstream>
+
+namespace flexloc::engine {
+
+std::vector<ParameterSpec> weight_specs() {
+    return {
+        {"plugin", ParamType::string, std::string("transfer_function"), "", "weighting: SISO transfer functions per channel", {}, {}, false, {"transfer_function"}},
+        {"error", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "", "W_er: weight of every performance output (number or {num, den})", {}, {}},
+        {"control", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "", "W_in: weight of every control input (number or {num, den})", {}, {}},
+        {"sensor_noise", ParamType::transfer_function, TransferFunction{{1e-5}, {1.0}}, "", "W_sn: weight of every sensor noise (number or {num, den}); nonzero keeps D21 full rank", {}, {}},
+    };
+}
+
+ParameterSpec disturbance_weight_spec() {
+    return {"weight", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "",
+            "W_dist of this disturbance channel (number or {num = [...], den = [...]})", {}, {}};
+}
+
+namespace {
+
+std::vector<std::string> names_of(const std::vector<ParameterSpec>& specs) {
+    std::vector<std::string> names;
+    for (const ParameterSpec& s : specs) names.push_back(s.name);
+    return names;
+}
+
+}  // namespace
+
+Case load_case(const Config& config, const PluginHost& host, bool need_optimizer) {
+    config.check_sections(kTables, kArrays);
+    Case c;
+    // Structure, its pairs and disturbances.
+    c.structure_plugin = config.plugin_name("structure");
+    const PluginDescriptor& sd = host.find(c.structure_plugin, PluginKind::structure);
+    c.setup.structure = config.parameters("structure", sd.info.parameters);
+    const int npairs = config.array_size("actuator");
+    for (int i = 0; i < npairs; ++i) c.setup.pairs.push_back(config.array_entry("actuator", i, sd.info.pair_parameters));
+    const int ndist = config.array_size("disturbance");
+    const ParameterSpec wspec = disturbance_weight_spec();
+    std::vector<TransferFunction> dist_weights;
+    for (int i = 0; i < ndist; ++i) {
+        c.setup.disturbances.push_back(config.array_entry("disturbance", i, sd.info.disturbance_parameters, {"weight"}));
+        const ParameterSet w = config.array_entry("disturbance", i, {wspec}, names_of(sd.info.disturbance_parameters));
+        dist_weights.push_back(w.transfer_function("weight"));
+    }
+    c.structure = host.create_structure(c.structure_plugin, c.setup);
+    c.variables = c.structure->design_variables();
+    c.bounds = c.structure->design_bounds();
+    c.x0 = c.structure->initial_design();
+
+    // Weights: one SISO weight per channel; sizes from the modal plant at the start point.
+    const ParameterSet ws = config.parameters("weights", weight_specs(), {});
+    const ModalPlant m0 = c.structure->modal_plant(c.x0, false);
+    c.weights.disturbance = dist_weights;
+    c.weights.error.assign(m0.error_output.value.rows(), ws.transfer_function("error"));
+    c.weights.control.assign(m0.control_input.value.cols(), ws.transfer_function("control"));
+    c.weights.sensor_noise.assign(m0.sensor_output.value.rows(), ws.transfer_function("sensor_noise"));
+    if (static_cast<int>(dist_weights.size()) != m0.disturbance_input.value.cols())
+        throw Error(fmt::format("structure '{}' reports {} disturbances for {} [[disturbance]] entries",
+                                c.structure_plugin, m0.disturbance_input.value.cols(), dist_weights.size()));
+    // Realize every weight now so a bad one is reported with its key before any evaluation.
+    auto check_weight = [&](const TransferFunction& tf, const std::string& key) {
+        try {
+            realize_modal(tf);
+        } catch (const NumericalError& e) {
+            throw config.error(key, e.what(), "give a stable, proper transfer function with distinct poles");
+        }
+    };
+    for (const char* key : {"error", "control", "sensor_noise"}) check_weight(ws.transfer_function(key), std::string("weights.") + key);
+    for (int i = 0; i < ndist; ++i) check_weight(dist_weights[i], fmt::format("disturbance[{}].weight", i + 1));
+    c.weighting = std::make_shared<TransferFunctionWeighting>(c.weights);
+
+    c.controller_plugin = config.plugin_name("controller");
+    const PluginDescriptor& cd = host.find(c.controller_plugin, PluginKind::controller);
+    c.controller = host.create_controller(c.controller_plugin, config.parameters("controller", cd.info.parameters));
+
+    if (need_optimizer || config.has("optimizer")) {
+        c.optimizer_plugin = config.plugin_name("optimizer", "gradient_descent");
+        const PluginDescriptor& od = host.find(c.optimizer_plugin, PluginKind::optimizer);
+        c.optimizer_parameters = config.parameters("optimizer", od.info.parameters);
+    }
+    return c;
+}
+
+Vec Case::parse_design(const std::string& text) const {
+    std::vector<double> values;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        try {
+            size_t used = 0;
+            values.push_back(std::stod(item, &used));
+            if (item.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(item);
+        } catch (const std::exception&) {
+            throw Error(fmt::format("--x: '{}' is not a number (give {} comma-separated values: {})", item,
+                                    variables.size(), fmt::join(variables, ", ")));
+        }
+    }
+    if (values.size() != variables.size())
+        throw Error(fmt::format("--x: {} values given, the design vector has {} ({})", values.size(), variables.size(),
+                                fmt::join(variables, ", ")));
+    return Eigen::Map<Vec>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& request) {
+    if (x.size() != c.x0.size())
+        throw Error(fmt::format("design vector has {} entries, expected {}", x.size(), c.x0.size()));
+    for (int i = 0; i < x.size(); ++i) {
+        if (!std::isfinite(x[i])) throw Error(fmt::format("design variable {} is not finite", c.variables[i]));
+        if (x[i] < c.bounds.lower[i] || x[i] > c.bounds.upper[i])
+            throw Error(fmt::format("design variable {} = {} is outside its bounds [{}, {}]", c.variables[i], x[i],
+                                    c.bounds.lower[i], c.bounds.upper[i]));
+    }
+    PipelineResult r;
+    r.modal = c.structure->modal_plant(x, request.gradient);
+    GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
+    r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(g) : std::move(g);
+    r.evaluation = c.controller->evaluate(EvaluationContext{r.modal, r.plant}, request);
+    return r;
+}
+
+ObjectiveValue CaseProblem::evaluate(const Vec& x, bool gradient) {
+    ++f_evals_;
+    if (gradient) ++g_evals_;
+    EvaluationRequest request;
+    request.gradient = gradient;
+    const PipelineResult r = engine::evaluate(case_, x, request);
+    return {r.evaluation.J, r.evaluation.gradient};
+}
+
+void CaseProblem::report(const IterationRecord& record) {
+    if (reporter_) reporter_(record);
+}
+
+}  // namespace flexloc::engine

@@ -1,0 +1,190 @@
+// First modal form, modal weight realization, generalized plant and block diagonalization.
+#include "synthetic_plant.hpp"
+
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+#include "flexloc/weights.hpp"
+
+#include <gtest/gtest.h>
+
+#include <complex>
+
+using namespace flexloc;
+using cd = std::complex<double>;
+using CMat = Eigen::MatrixXcd;
+
+namespace {
+
+CMat frequency_response(const Mat& A, const Mat& B, const Mat& C, const Mat& D, cd s) {
+    const long n = A.rows();
+    CMat sI_A = s * CMat::Identity(n, n) - A.cast<cd>();
+    return C.cast<cd>() * sI_A.partialPivLu().solve(B.cast<cd>()) + D.cast<cd>();
+}
+
+cd tf_value(const TransferFunction& tf, cd s) {
+    auto pv = [&](const std::vector<double>& c) {
+        cd v = 0;
+        for (double ci : c) v = v * s + ci;
+        return v;
+    };
+    return pv(tf.num) / pv(tf.den);
+}
+
+const TransferFunction lowpass{{10.0}, {0.03, 1.0}};
+// Sec. 6.1.3 bandpass (the printed "2.417^6" is 2.417e6)
+const TransferFunction bandpass{{16.0, 0.0, 0.0}, {1.0, 5.657, 3125.0, 8794.0, 2.417e6}};
+
+SignalWeights thesis_weights(int nd, int nu, int ne, const TransferFunction& dist) {
+    SignalWeights w;
+    w.disturbance.assign(nd, dist);
+    w.sensor_noise.assign(nu, TransferFunction{{1e-5}, {1.0}});
+    w.error.assign(ne, TransferFunction{{1.0}, {1.0}});
+    w.control.assign(nu, TransferFunction{{1.0 / 2.5}, {1.0}});
+    return w;
+}
+
+// Relative difference of a derivative matrix against central differences of f.
+template <class F>
+double fd_error(F f, const Vec& x, int k, const Mat& analytic, double h = 1e-6) {
+    Vec xp = x, xm = x;
+    xp[k] += h;
+    xm[k] -= h;
+    const Mat fd = (f(xp) - f(xm)) / (2 * h);
+    return (fd - analytic).norm() / std::max(1e-12, fd.norm() + analytic.norm());
+}
+
+}  // namespace
+
+TEST(RealizeModal, MatchesTransferFunction) {
+    for (const TransferFunction& tf : {lowpass, bandpass, TransferFunction{{2.0, 3.0}, {1.0, 4.0}},
+                                       TransferFunction{{0.5}, {1.0}}, TransferFunction{{1.0, 2.0, 5.0}, {1.0, 3.0, 2.0}}}) {
+        const StateSpace ss = realize_modal(tf);
+        for (double w : {0.0, 0.3, 1.0, 7.0, 38.0, 41.0, 300.0}) {
+            const cd s(0.01, w);
+            const cd want = tf_value(tf, s);
+            const cd got = frequency_response(ss.A, ss.B, ss.C, ss.D, s)(0, 0);
+            EXPECT_NEAR(std::abs(got - want) / std::abs(want), 0.0, 1e-9) << "w = " << w;
+        }
+    }
+}
+
+TEST(RealizeModal, BlocksAreFirstModalForm) {
+    const StateSpace ss = realize_modal(bandpass);
+    ASSERT_EQ(ss.A.rows(), 4);
+    const auto blocks = modal_blocks_of(ss.A, BlockOrigin::disturbance_weight, 0, 0);
+    ASSERT_EQ(blocks.size(), 2u);
+    for (const ModalBlock& b : blocks) {
+        EXPECT_EQ(b.size, 2);
+        const int o = b.offset;
+        EXPECT_DOUBLE_EQ(ss.A(o, o), 0.0);
+        EXPECT_DOUBLE_EQ(ss.A(o + 1, o), -ss.A(o, o + 1));
+        EXPECT_LT(ss.A(o + 1, o + 1), 0.0);
+        EXPECT_DOUBLE_EQ(ss.B(o, 0), 0.0);  // input on the second state
+    }
+    // Off-block entries are zero.
+    EXPECT_EQ(ss.A.block(0, 2, 2, 2).norm(), 0.0);
+    EXPECT_EQ(ss.A.block(2, 0, 2, 2).norm(), 0.0);
+}
+
+TEST(RealizeModal, RefusesBadWeights) {
+    auto condition = [](const TransferFunction& tf) {
+        try {
+            realize_modal(tf);
+        } catch (const NumericalError& e) {
+            return e.condition();
+        }
+        return std::string("none");
+    };
+    EXPECT_EQ(condition({{1.0}, {1.0, 2.0, 1.0}}), "weight_repeated_poles");  // (s + 1)^2
+    EXPECT_EQ(condition({{1.0}, {1.0, -1.0}}), "weight_unstable");
+    EXPECT_EQ(condition({{1.0, 0.0, 0.0}, {1.0, 1.0}}), "weight_improper");
+    EXPECT_EQ(condition({{1.0}, {0.0}}), "weight_invalid");
+}
+
+TEST(FirstModalForm, DerivativesMatchFiniteDifferences) {
+    const Vec x = (Vec(2) << 0.31, 0.77).finished();
+    const ModalStateSpace m = first_modal_form(test_support::synthetic_modal_plant(x, true));
+    auto at = [](const Vec& y) { return first_modal_form(test_support::synthetic_modal_plant(y, false)); };
+    for (int k = 0; k < 2; ++k) {
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).A.value; }, x, k, m.A.d[k]), 1e-8);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).B2.value; }, x, k, m.B2.d[k]), 1e-8);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C1.value; }, x, k, m.C1.d[k]), 1e-8);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C2.value; }, x, k, m.C2.d[k]), 1e-8);
+    }
+    // Collocated rate sensors: C_m2 = B_m2' Omega^2 (proof of Lemma 4.1.2).
+    Vec w2(8);
+    for (int i = 0; i < 4; ++i) w2[2 * i] = w2[2 * i + 1] = std::pow(test_support::synthetic_modal_plant(x, false).omega.value[i], 2);
+    EXPECT_LT((m.C2.value - m.B2.value.transpose() * w2.asDiagonal()).norm(), 1e-12 * m.C2.value.norm());
+}
+
+class BlockDiagonalization : public ::testing::TestWithParam<int> {};
+
+TEST_P(BlockDiagonalization, KeepsTransferFunctionsAndDiagonalizes) {
+    const TransferFunction dist = GetParam() == 0 ? lowpass : bandpass;
+    SignalWeights w = thesis_weights(1, 2, 3, dist);
+    w.error[2] = TransferFunction{{2.0}, {0.5, 1.0}};  // a dynamic error weight too
+    const Vec x = (Vec(2) << 0.25, 0.65).finished();
+    const GeneralizedPlant g = TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(x, true));
+    const GeneralizedPlant b = block_diagonalize(g);
+    ASSERT_TRUE(b.block_diagonal);
+    // A is exactly blockdiag of the listed blocks.
+    Mat off = b.A.value;
+    for (const ModalBlock& blk : b.blocks) off.block(blk.offset, blk.offset, blk.size, blk.size).setZero();
+    EXPECT_EQ(off.norm(), 0.0);
+    // Same input/output behaviour (state transformation).
+    Mat Bg(g.states(), g.B1.value.cols() + g.B2.value.cols()), Bb = Bg;
+    Bg << g.B1.value, g.B2.value;
+    Bb << b.B1.value, b.B2.value;
+    Mat Cg(g.C1.value.rows() + g.C2.value.rows(), g.states()), Cb = Cg;
+    Cg << g.C1.value, g.C2.value;
+    Cb << b.C1.value, b.C2.value;
+    const Mat D = Mat::Zero(Cg.rows(), Bg.cols());
+    for (double om : {0.1, 1.0, 4.0, 9.0, 39.5, 100.0}) {
+        const CMat Gg = frequency_response(g.A.value, Bg, Cg, D, cd(0, om));
+        const CMat Gb = frequency_response(b.A.value, Bb, Cb, D, cd(0, om));
+        EXPECT_LT((Gg - Gb).norm(), 1e-9 * Gg.norm()) << "omega = " << om;
+    }
+    // Derivatives against central differences.
+    auto at = [&](const Vec& y) { return block_diagonalize(TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(y, false))); };
+    for (int k = 0; k < 2; ++k) {
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-7);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-7);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-7);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-7);
+        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-7);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(LowpassAndBandpass, BlockDiagonalization, ::testing::Values(0, 1));
+
+TEST(BlockDiagonalization, PlantRowsOfB1BecomeWeightedParticipation) {
+    // DESIGN.md §2: with x_m' = x_m + Y x_w, the plant's B1 rows become W(lambda_i) b_i, i.e. the
+    // plant's forced response to d at its own pole carries the weight's gain there.
+    SignalWeights w = thesis_weights(1, 2, 3, lowpass);
+    const Vec x = (Vec(2) << 0.25, 0.65).finished();
+    const ModalPlant mp = test_support::synthetic_modal_plant(x, false);
+    const GeneralizedPlant b = block_diagonalize(TransferFunctionWeighting(w).generalized_plant(mp));
+    const ModalStateSpace m = first_modal_form(mp);
+    for (int i = 0; i < mp.modes(); ++i) {
+        const cd lambda(-mp.zeta[i] * mp.omega.value[i], mp.omega.value[i] * std::sqrt(1 - mp.zeta[i] * mp.zeta[i]));
+        const double gain = std::abs(tf_value(lowpass, lambda));
+        const double got = b.B1.value.block(2 * i, 0, 2, 1).norm();
+        const double plain = m.B1.value.block(2 * i, 0, 2, 1).norm();
+        EXPECT_NEAR(got / plain, gain, 1e-6 * gain) << "mode " << i + 1;
+    }
+}
+
+TEST(BlockDiagonalization, RefusesWeightPoleOnStructuralMode) {
+    // A weight whose complex poles coincide with mode 2 (omega = 4, zeta = 0.01) cannot be separated.
+    const double w0 = 4.0, z = 0.01;
+    SignalWeights w = thesis_weights(1, 2, 3, TransferFunction{{1.0}, {1.0, 2 * z * w0, w0 * w0}});
+    const Vec x = (Vec(2) << 0.0, 0.65).finished();  // x0 = 0 keeps omega_2 = 4 exactly
+    const GeneralizedPlant g = TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(x, false));
+    try {
+        block_diagonalize(g);
+        FAIL() << "expected repeated_eigenvalues";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "repeated_eigenvalues");
+        EXPECT_NE(std::string(e.what()).find("disturbance weight 1"), std::string::npos) << e.what();
+    }
+}

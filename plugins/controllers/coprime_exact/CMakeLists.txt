@@ -1,0 +1,1 @@
+flexloc_add_plugin(coprime_exact PLUGIN_SOURCES plugin.cpp LIBS flexloc_coprime_common)

@@ -1,0 +1,33 @@
+#include "coprime.hpp"
+
+#include "flexloc/plugin.hpp"
+
+namespace {
+
+class CoprimeImproved final : public flexloc::ControllerObjective {
+public:
+    explicit CoprimeImproved(const flexloc::ParameterSet& set) : p_(flexloc::coprime::read_parameters(set)) {}
+    flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
+        return flexloc::coprime::evaluate(c.plant, p_, flexloc::coprime::AreSolution::diagonal, r);
+    }
+
+private:
+    flexloc::coprime::Parameters p_;
+};
+
+flexloc::PluginDescriptor describe() {
+    flexloc::PluginDescriptor d;
+    d.info.name = "coprime_improved";
+    d.info.kind = flexloc::PluginKind::controller;
+    d.info.version = "1.0";
+    d.info.description = "Improved coprime controller (Sec. 4.2): diagonal AREs (4.71)-(4.72), controller (4.77); J = closed-loop H2^2";
+    d.info.parameters = flexloc::coprime::parameter_specs();
+    d.create_controller = [](const flexloc::ParameterSet& s) {
+        return std::make_unique<CoprimeImproved>(s);
+    };
+    return d;
+}
+
+}  // namespace
+
+FLEXLOC_PLUGIN(describe)
