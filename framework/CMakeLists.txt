@@ -29,5 +29,10 @@ flexloc_warnings(flexloc)
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
 foreach(src ${test_sources})
   get_filename_component(name ${src} NAME_WE)
-  flexloc_add_test(framework_${name} SOURCES ${src} LIBS flexloc_engine flexloc_slicot)
+  flexloc_add_test(framework_${name} SOURCES ${src} LIBS flexloc_engine flexloc_slicot flexloc_test_support)
 endforeach()
+
+# Test helpers other units' tests may use (synthetic plants with exact derivatives).
+add_library(flexloc_test_support INTERFACE)
+target_include_directories(flexloc_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/tests/support)
+target_link_libraries(flexloc_test_support INTERFACE flexloc_core)

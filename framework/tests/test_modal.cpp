@@ -1,4 +1,5 @@
 // First modal form, modal weight realization, generalized plant and block diagonalization.
+#include "finite_difference.hpp"
 #include "synthetic_plant.hpp"
 
 #include "flexloc/errors.hpp"
@@ -41,16 +42,6 @@ SignalWeights thesis_weights(int nd, int nu, int ne, const TransferFunction& dis
     w.error.assign(ne, TransferFunction{{1.0}, {1.0}});
     w.control.assign(nu, TransferFunction{{1.0 / 2.5}, {1.0}});
     return w;
-}
-
-// Relative difference of a derivative matrix against central differences of f.
-template <class F>
-double fd_error(F f, const Vec& x, int k, const Mat& analytic, double h = 1e-6) {
-    Vec xp = x, xm = x;
-    xp[k] += h;
-    xm[k] -= h;
-    const Mat fd = (f(xp) - f(xm)) / (2 * h);
-    return (fd - analytic).norm() / std::max(1e-12, fd.norm() + analytic.norm());
 }
 
 }  // namespace
@@ -106,10 +97,10 @@ TEST(FirstModalForm, DerivativesMatchFiniteDifferences) {
     const ModalStateSpace m = first_modal_form(test_support::synthetic_modal_plant(x, true));
     auto at = [](const Vec& y) { return first_modal_form(test_support::synthetic_modal_plant(y, false)); };
     for (int k = 0; k < 2; ++k) {
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).A.value; }, x, k, m.A.d[k]), 1e-8);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).B2.value; }, x, k, m.B2.d[k]), 1e-8);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C1.value; }, x, k, m.C1.d[k]), 1e-8);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C2.value; }, x, k, m.C2.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, m.A.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, m.B2.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, m.C1.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, m.C2.d[k]), 1e-8);
     }
     // Collocated rate sensors: C_m2 = B_m2' Omega^2 (proof of Lemma 4.1.2).
     Vec w2(8);
@@ -147,11 +138,11 @@ TEST_P(BlockDiagonalization, KeepsTransferFunctionsAndDiagonalizes) {
     // Derivatives against central differences.
     auto at = [&](const Vec& y) { return block_diagonalize(TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(y, false))); };
     for (int k = 0; k < 2; ++k) {
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-7);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-7);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-7);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-7);
-        EXPECT_LT(fd_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-7);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-7);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-7);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-7);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-7);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-7);
     }
 }
 

@@ -5,4 +5,4 @@ target_include_directories(flexloc_coprime_common PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(flexloc_coprime_common PUBLIC flexloc_core)
 set_target_properties(flexloc_coprime_common PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 flexloc_warnings(flexloc_coprime_common)
-# (enabled once written) flexloc_add_test(coprime_common_test SOURCES test_coprime.cpp LIBS flexloc_coprime_common flexloc_engine flexloc_slicot)
+flexloc_add_test(coprime_common_test SOURCES test_coprime.cpp LIBS flexloc_coprime_common flexloc_engine flexloc_slicot flexloc_test_support)

@@ -1,0 +1,149 @@
+// Improved coprime controller: diagonal vs exact AREs, every derivative against finite differences.
+#include "coprime.hpp"
+#include "finite_difference.hpp"
+#include "synthetic_plant.hpp"
+
+#include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+#include "flexloc/weights.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace flexloc;
+using test_support::fd_relative_error;
+using test_support::scalar;
+
+namespace {
+
+SignalWeights weights() {
+    SignalWeights w;
+    w.disturbance = {TransferFunction{{10.0}, {0.03, 1.0}}};
+    w.sensor_noise.assign(2, TransferFunction{{1e-3}, {1.0}});
+    w.error.assign(3, TransferFunction{{1.0}, {1.0}});
+    w.control.assign(2, TransferFunction{{0.4}, {1.0}});
+    return w;
+}
+
+GeneralizedPlant plant_at(const Vec& x, bool derivatives, double zeta = 0.01) {
+    return block_diagonalize(
+        TransferFunctionWeighting(weights()).generalized_plant(test_support::synthetic_modal_plant(x, derivatives, 4, zeta)));
+}
+
+const Vec x0 = (Vec(2) << 0.3, 0.8).finished();
+const coprime::Parameters params{5.0, 1.05};
+
+}  // namespace
+
+TEST(DiagonalAre, SolvesTheScalarQuadratics) {
+    const GeneralizedPlant g = plant_at(x0, false);
+    const coprime::AreSolutions are = coprime::diagonal_ares(g, params.alpha);
+    const Vec lc = diagonal_gramian(g, g.B2, true).value, lo = diagonal_gramian(g, g.C2, false).value;
+    const double a2 = params.alpha * params.alpha;
+    for (int i = 0; i < g.states(); ++i) {
+        const double s = are.S.value(i, i), t = are.T.value(i, i);
+        if (lc[i] > 0) EXPECT_NEAR(s * s * a2 * lc[i] + s - lo[i], 0.0, 1e-12 * std::max(1.0, lo[i]));  // Thm 4.2.4
+        EXPECT_NEAR(t * t * lo[i] + t - a2 * lc[i], 0.0, 1e-12 * std::max(1.0, a2 * lc[i]));
+        EXPECT_GE(s, 0.0);
+        EXPECT_GE(t, 0.0);
+    }
+}
+
+TEST(DiagonalAre, ApproachesTheExactSolutionAsDampingVanishes) {
+    // The diagonal solution neglects off-diagonal Gramian terms of order zeta: its error on the
+    // physical modes must shrink with zeta.
+    auto error = [](double zeta) {
+        const GeneralizedPlant g = plant_at(x0, false, zeta);
+        const Vec d = coprime::diagonal_ares(g, params.alpha).S.value.diagonal();
+        const Vec e = coprime::exact_ares(g, params.alpha).S.value.diagonal();
+        return ((d - e).head(g.physical_states).cwiseQuotient(e.head(g.physical_states))).cwiseAbs().maxCoeff();
+    };
+    const double e1 = error(0.01), e2 = error(0.001);
+    EXPECT_LT(e2, e1);
+    EXPECT_LT(e2, 0.05);
+}
+
+TEST(ExactAre, SolvesBothRiccatiEquations) {
+    const GeneralizedPlant g = plant_at(x0, false);
+    const coprime::AreSolutions are = coprime::exact_ares(g, params.alpha);
+    const Mat& A = g.A.value;
+    const Mat G = params.alpha * params.alpha * g.B2.value * g.B2.value.transpose();
+    const Mat Q = g.C2.value.transpose() * g.C2.value;
+    const Mat& S = are.S.value;
+    const Mat& T = are.T.value;
+    EXPECT_LT((A.transpose() * S + S * A - S * G * S + Q).norm(), 1e-8 * Q.norm());  // (4.9)
+    EXPECT_LT((A * T + T * A.transpose() - T * Q * T + G).norm(), 1e-8 * G.norm());  // (4.10)
+}
+
+class CoprimeDerivatives : public ::testing::TestWithParam<coprime::AreSolution> {};
+
+TEST_P(CoprimeDerivatives, AreAndControllerAndObjective) {
+    const coprime::AreSolution kind = GetParam();
+    auto ares = [&](const GeneralizedPlant& g) {
+        return kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, params.alpha) : coprime::exact_ares(g, params.alpha);
+    };
+    for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
+        const GeneralizedPlant g = plant_at(x, true);
+        const coprime::AreSolutions are = ares(g);
+        const coprime::Design d = coprime::design_controller(g, are, params);
+        EvaluationRequest req;
+        const Evaluation ev = coprime::evaluate(g, params, kind, req);
+        for (int k = 0; k < 2; ++k) {
+            auto at = [&](const Vec& y) { return plant_at(y, false); };
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return ares(at(y)).S.value; }, x, k, are.S.d[k]), 1e-6);
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return ares(at(y)).T.value; }, x, k, are.T.d[k]), 1e-6);
+            auto design_at = [&](const Vec& y) { const GeneralizedPlant gy = at(y); return coprime::design_controller(gy, ares(gy), params); };
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return scalar(design_at(y).gamma_min); }, x, k, scalar(d.d_gamma_min[k])), 1e-6);
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return design_at(y).K.AK.value; }, x, k, d.K.AK.d[k]), 1e-6);
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return design_at(y).K.BK.value; }, x, k, d.K.BK.d[k]), 1e-6);
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return design_at(y).K.CK.value; }, x, k, d.K.CK.d[k]), 1e-6);
+            EvaluationRequest value_only;
+            value_only.gradient = false;
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return scalar(coprime::evaluate(at(y), params, kind, value_only).J); }, x, k,
+                                        scalar(ev.gradient[k])),
+                      1e-6);
+        }
+        EXPECT_TRUE(ev.closed_loop_stable);
+        EXPECT_LT(ev.stability_margin, 0.0);
+        EXPECT_NEAR(ev.scalars.at("gamma"), params.beta * ev.scalars.at("gamma_min"), 1e-12);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(DiagonalAndExact, CoprimeDerivatives,
+                         ::testing::Values(coprime::AreSolution::diagonal, coprime::AreSolution::exact));
+
+TEST(Coprime, ObjectiveIsTheClosedLoopH2NormSquared) {
+    // J against an independent frequency-domain integral of trace(G* G) / pi over [0, inf).
+    const GeneralizedPlant g = plant_at(x0, false);
+    EvaluationRequest req;
+    req.gradient = false;
+    const Evaluation ev = coprime::evaluate(g, params, coprime::AreSolution::diagonal, req);
+    ASSERT_TRUE(ev.closed_loop.has_value());
+    const Mat& A = ev.closed_loop->A;
+    const Mat& B = ev.closed_loop->B;
+    const Mat& C = ev.closed_loop->C;
+    using CMat = Eigen::MatrixXcd;
+    // Substitution w = tan(theta) maps [0, inf) to [0, pi/2); composite Simpson with many nodes
+    // resolves the lightly damped peaks (zeta = 0.01) to well below the 1e-4 tolerance.
+    const int n = 400000;
+    double integral = 0.0;
+    for (int i = 0; i <= n; ++i) {
+        const double th = (M_PI / 2) * i / n * (1 - 1e-12);
+        const double w = std::tan(th), jac = 1.0 + w * w;
+        const CMat G = C.cast<std::complex<double>>() *
+                       (std::complex<double>(0, w) * CMat::Identity(A.rows(), A.rows()) - A.cast<std::complex<double>>())
+                           .partialPivLu()
+                           .solve(B.cast<std::complex<double>>());
+        const double f = G.squaredNorm() * jac;
+        const double weight = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
+        integral += weight * f;
+    }
+    integral *= (M_PI / 2) / n / 3.0 / M_PI;
+    EXPECT_NEAR(ev.J, integral, 1e-4 * ev.J);
+}
+
+TEST(Coprime, RequiresABlockDiagonalPlant) {
+    const GeneralizedPlant g = TransferFunctionWeighting(weights()).generalized_plant(test_support::synthetic_modal_plant(x0, false));
+    EvaluationRequest req;
+    EXPECT_THROW(coprime::evaluate(g, params, coprime::AreSolution::diagonal, req), Error);
+}

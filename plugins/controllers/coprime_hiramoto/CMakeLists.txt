@@ -1,0 +1,2 @@
+flexloc_add_plugin(coprime_hiramoto SOURCES hiramoto.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_coprime_common)
+flexloc_add_test(coprime_hiramoto_test SOURCES test_hiramoto.cpp LIBS coprime_hiramoto_impl flexloc_engine flexloc_slicot flexloc_test_support)

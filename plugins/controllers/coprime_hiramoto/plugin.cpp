@@ -1,0 +1,32 @@
+#include "hiramoto.hpp"
+
+#include "flexloc/plugin.hpp"
+
+namespace {
+
+class Hiramoto final : public flexloc::ControllerObjective {
+public:
+    explicit Hiramoto(const flexloc::ParameterSet& s) : p_(flexloc::hiramoto::read_parameters(s)) {}
+    bool needs_block_diagonal_plant() const override { return false; }
+    flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
+        return flexloc::hiramoto::evaluate(c, p_, r);
+    }
+
+private:
+    flexloc::hiramoto::Parameters p_;
+};
+
+flexloc::PluginDescriptor describe() {
+    flexloc::PluginDescriptor d;
+    d.info.name = "coprime_hiramoto";
+    d.info.kind = flexloc::PluginKind::controller;
+    d.info.version = "1.0";
+    d.info.description = "Coprime controller of Hiramoto et al. (Lemma 4.1.2, (4.15)-(4.17)): damping neglected, no weights; baseline of Figs. 6.7-6.8";
+    d.info.parameters = flexloc::hiramoto::parameter_specs();
+    d.create_controller = [](const flexloc::ParameterSet& s) { return std::make_unique<Hiramoto>(s); };
+    return d;
+}
+
+}  // namespace
+
+FLEXLOC_PLUGIN(describe)
