@@ -31,3 +31,11 @@ foreach(src ${test_sources})
   get_filename_component(name ${src} NAME_WE)
   flexloc_add_test(framework_${name} SOURCES ${src} LIBS flexloc_engine flexloc_slicot)
 endforeach()
+
+# Fixture plugin libraries for the plugin host test (kept out of the real plugin directory).
+if(FLEXLOC_BUILD_TESTS)
+  add_subdirectory(tests/fixtures)
+  if(TARGET framework_test_plugin_host)
+    add_dependencies(framework_test_plugin_host flexloc_test_fixtures)
+  endif()
+endif()

@@ -1,0 +1,240 @@
+#include "engine/plugin_host.hpp"
+
+#include <gtest/gtest.h>
+
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+using flexloc::ConfigError;
+using flexloc::engine::LoadFailure;
+using flexloc::PluginError;
+using flexloc::PluginKind;
+using flexloc::engine::PluginHost;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kFixtures = std::string(FLEXLOC_BINARY_DIR) + "/tests/fixtures/plugins";
+const std::string kExtra = std::string(FLEXLOC_BINARY_DIR) + "/tests/fixtures/extra";
+
+std::string fixture(const std::string& name, const std::string& dir = kFixtures) {
+    return dir + "/libflexloc_fixture_" + name + ".so";
+}
+
+const LoadFailure* failure_for(const PluginHost& host, const std::string& path) {
+    for (const auto& failure : host.failures())
+        if (failure.path == path) return &failure;
+    return nullptr;
+}
+
+// True while the library is mapped in this process (RTLD_NOLOAD does not load it).
+bool is_loaded(const std::string& path) {
+    void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_NOLOAD);
+    if (!handle) return false;
+    ::dlclose(handle);
+    return true;
+}
+
+flexloc::StructureSetup beam_setup(double length, std::vector<double> positions) {
+    flexloc::StructureSetup setup;
+    setup.structure = flexloc::ParameterSet("structure", {"run.toml", 1, 1});
+    setup.structure.set("length", length);
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+        flexloc::ParameterSet pair("actuator[" + std::to_string(i + 1) + "]", {"run.toml", 0, 0});
+        pair.set("position", positions[i]);
+        setup.pairs.push_back(pair);
+    }
+    return setup;
+}
+
+std::string message_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const PluginError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a PluginError";
+    return "";
+}
+
+}  // namespace
+
+TEST(PluginHost, GoodPluginsLoadSortedByKindThenName) {
+    const PluginHost host({kFixtures});
+    const auto plugins = host.plugins();
+    ASSERT_EQ(plugins.size(), 2u);
+    EXPECT_EQ(plugins[0].name, "fixture_beam");
+    EXPECT_EQ(plugins[0].kind, PluginKind::structure);
+    EXPECT_EQ(plugins[0].parameters.at(0).name, "length");
+    EXPECT_EQ(plugins[0].pair_parameters.at(0).name, "position");
+    EXPECT_EQ(plugins[1].name, "fixture_controller");
+    EXPECT_EQ(plugins[1].kind, PluginKind::controller);
+    EXPECT_EQ(host.library_path("fixture_beam", PluginKind::structure), fixture("good_structure"));
+    EXPECT_EQ(host.find("fixture_controller", PluginKind::controller).info.description, "test fixture controller");
+}
+
+TEST(PluginHost, CreatesWorkingObjects) {
+    const PluginHost host({kFixtures});
+    const auto beam = host.create_structure("fixture_beam", beam_setup(2.0, {0.25, 0.75}));
+    ASSERT_TRUE(beam);
+    EXPECT_EQ(beam->design_variables(), (std::vector<std::string>{"pair1.x", "pair2.x"}));
+    EXPECT_DOUBLE_EQ(beam->design_bounds().upper[1], 2.0);
+    EXPECT_DOUBLE_EQ(beam->initial_design()[0], 0.25);
+    const auto plant = beam->modal_plant(beam->initial_design(), false);
+    EXPECT_EQ(plant.modes(), 2);
+
+    flexloc::ParameterSet parameters("controller", {"run.toml", 5, 1});
+    parameters.set("gain", 3.5);
+    const auto controller = host.create_controller("fixture_controller", parameters);
+    ASSERT_TRUE(controller);
+    const flexloc::ModalPlant modal;
+    const flexloc::GeneralizedPlant generalized;
+    EXPECT_DOUBLE_EQ(controller->evaluate({modal, generalized}, {}).J, 3.5);
+}
+
+TEST(PluginHost, EachBrokenLibraryIsAFailureAndTheGoodOnesStillLoad) {
+    const PluginHost host({kFixtures});
+    EXPECT_NO_THROW(host.find("fixture_beam", PluginKind::structure));
+    EXPECT_NO_THROW(host.find("fixture_controller", PluginKind::controller));
+    EXPECT_EQ(host.failures().size(), 6u);
+
+    struct Expected {
+        std::string library, symbol, reason_part;
+    };
+    const std::vector<Expected> expected = {
+        {"wrong_abi", "flexloc_abi_tag", "ABI mismatch: the library was built as 'flexloc-sdk-0;some other compiler"},
+        {"no_symbols", "flexloc_abi_tag", "undefined symbol: flexloc_abi_tag"},
+        {"no_descriptor", "flexloc_plugin", "undefined symbol: flexloc_plugin"},
+        {"throwing_descriptor", "flexloc_plugin", "fixture describe failed on purpose"},
+        {"undefined_symbol", "dlopen", "undefined symbol: fixture_symbol_nobody_defines"},
+        {"missing_factory", "flexloc_plugin", "controller plugin 'fixture_no_factory' does not set create_controller"},
+    };
+    for (const auto& e : expected) {
+        const LoadFailure* failure = failure_for(host, fixture(e.library));
+        ASSERT_NE(failure, nullptr) << e.library;
+        EXPECT_EQ(failure->symbol, e.symbol) << e.library;
+        EXPECT_NE(failure->reason.find(e.reason_part), std::string::npos) << e.library << ": " << failure->reason;
+    }
+    // The ABI mismatch names the tag the host wanted, too.
+    EXPECT_NE(failure_for(host, fixture("wrong_abi"))->reason.find(flexloc::engine::host_abi_tag()),
+              std::string::npos);
+}
+
+TEST(PluginHost, FileThatIsNotALibrary) {
+    const fs::path dir = fs::temp_directory_path() / ("flexloc_test_host_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const std::string garbage = (dir / "libgarbage.so").string();
+    std::ofstream(garbage) << "this is not an ELF file\n";
+    std::ofstream((dir / "readme.txt").string()) << "ignored: not a .so\n";
+    const PluginHost host({dir.string(), kFixtures});
+    const LoadFailure* failure = failure_for(host, garbage);
+    ASSERT_NE(failure, nullptr);
+    EXPECT_EQ(failure->symbol, "dlopen");
+    EXPECT_NE(failure->reason.find(garbage), std::string::npos) << failure->reason;  // dlerror names the file
+    EXPECT_EQ(host.failures().size(), 7u);  // the fixture failures plus this one; readme.txt not tried
+    EXPECT_EQ(host.plugins().size(), 2u);
+    fs::remove_all(dir);
+}
+
+TEST(PluginHost, DuplicateNameKeepsTheFirst) {
+    const PluginHost host({kFixtures, kExtra});
+    const LoadFailure* failure = failure_for(host, fixture("duplicate_structure", kExtra));
+    ASSERT_NE(failure, nullptr);
+    EXPECT_EQ(failure->symbol, "flexloc_plugin");
+    EXPECT_NE(failure->reason.find("duplicate plugin: a structure plugin named 'fixture_beam' is already loaded from " +
+                                   fixture("good_structure")),
+              std::string::npos)
+        << failure->reason;
+    EXPECT_EQ(host.library_path("fixture_beam", PluginKind::structure), fixture("good_structure"));
+}
+
+TEST(PluginHost, DirectoryListedTwiceLoadsOnce) {
+    const PluginHost host({kFixtures, kFixtures + "/."});
+    EXPECT_EQ(host.plugins().size(), 2u);
+    EXPECT_EQ(host.failures().size(), 6u);
+}
+
+TEST(PluginHost, MissingDirectoryIsSkipped) {
+    const PluginHost host({"/nonexistent/flexloc/plugins"});
+    EXPECT_TRUE(host.plugins().empty());
+    EXPECT_TRUE(host.failures().empty());
+    const std::string message = message_of([&] { host.find("beam_modal", PluginKind::structure); });
+    EXPECT_EQ(message,
+              "no structure plugin named 'beam_modal'; available: none; searched /nonexistent/flexloc/plugins");
+}
+
+TEST(PluginHost, FindErrorListsAvailableAndFailures) {
+    const PluginHost host({kFixtures});
+    const std::string message = message_of([&] { host.find("coprime", PluginKind::controller); });
+    EXPECT_EQ(message.rfind("no controller plugin named 'coprime'; available: fixture_controller; 6 libraries failed "
+                            "to load:",
+                            0),
+              0u)
+        << message;
+    EXPECT_NE(message.find(fixture("wrong_abi") + " (flexloc_abi_tag): ABI mismatch"), std::string::npos) << message;
+    EXPECT_NE(message.find("fixture describe failed on purpose"), std::string::npos) << message;
+
+    const std::string wrong_kind = message_of([&] { host.create_controller("fixture_beam", {}); });
+    EXPECT_NE(wrong_kind.find("('fixture_beam' is a structure plugin)"), std::string::npos) << wrong_kind;
+}
+
+TEST(PluginHost, ObjectsKeepTheirLibraryLoaded) {
+    const std::string path = fixture("good_structure");
+    std::shared_ptr<flexloc::StructureModel> beam;
+    {
+        const PluginHost host({kFixtures});
+        ASSERT_TRUE(is_loaded(path));
+        beam = host.create_structure("fixture_beam", beam_setup(1.0, {0.1, 0.2, 0.3}));
+    }
+    // The host is gone; the object's code (virtual calls, its destructor) still runs.
+    ASSERT_TRUE(is_loaded(path));
+    EXPECT_EQ(beam->design_variables().size(), 3u);
+    EXPECT_EQ(beam->modal_plant(beam->initial_design(), false).modes(), 3);
+    beam.reset();
+    // The last reference released the library.
+    EXPECT_FALSE(is_loaded(path));
+}
+
+TEST(PluginHost, FactoryConfigErrorReachesTheCallerUnchanged) {
+    const PluginHost host({kFixtures});
+    flexloc::ParameterSet parameters("controller", {"run.toml", 5, 1});
+    parameters.set("gain", -1.0, flexloc::SourceLocation{"run.toml", 7, 1});
+    try {
+        (void)host.create_controller("fixture_controller", parameters);
+        FAIL() << "expected a ConfigError";
+    } catch (const ConfigError& e) {
+        EXPECT_EQ(e.key(), "controller.gain");
+        EXPECT_EQ(e.where().line, 7);
+        EXPECT_EQ(std::string(e.what()), "run.toml:7: controller.gain: negative gain (fix: use gain >= 0)");
+    }
+}
+
+TEST(PluginHost, DefaultDirectoriesHonourPluginPath) {
+    ::setenv("FLEXLOC_PLUGIN_PATH", ("/nonexistent/a::" + kExtra + ":").c_str(), 1);
+    const auto directories = PluginHost::default_directories("/opt/flexloc/bin/flexloc");
+    ASSERT_EQ(directories.size(), 3u);
+    EXPECT_EQ(directories[0], "/opt/flexloc/lib/flexloc/plugins");
+    EXPECT_EQ(directories[1], "/nonexistent/a");
+    EXPECT_EQ(directories[2], kExtra);
+
+    // Plugins in a FLEXLOC_PLUGIN_PATH directory are found.
+    const PluginHost host(PluginHost::default_directories("/opt/flexloc/bin/flexloc"));
+    EXPECT_EQ(host.library_path("fixture_beam", PluginKind::structure), fixture("duplicate_structure", kExtra));
+    ::unsetenv("FLEXLOC_PLUGIN_PATH");
+    EXPECT_EQ(PluginHost::default_directories("/opt/flexloc/bin/flexloc").size(), 1u);
+}
+
+TEST(PluginHost, RelativeExecutableUsesProcSelfExe) {
+    ::unsetenv("FLEXLOC_PLUGIN_PATH");
+    const fs::path self = fs::canonical("/proc/self/exe");
+    const std::string expected = (self.parent_path().parent_path() / "lib" / "flexloc" / "plugins").string();
+    EXPECT_EQ(PluginHost::default_directories("framework_test_plugin_host").at(0), expected);
+    EXPECT_EQ(PluginHost::default_directories("./tests/x").at(0), expected);
+    EXPECT_EQ(PluginHost::default_directories("").at(0), expected);
+}
