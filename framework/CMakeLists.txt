@@ -36,3 +36,11 @@ endforeach()
 add_library(flexloc_test_support INTERFACE)
 target_include_directories(flexloc_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/tests/support)
 target_link_libraries(flexloc_test_support INTERFACE flexloc_core)
+
+# Fixture plugin libraries for the plugin host test (kept out of the real plugin directory).
+if(FLEXLOC_BUILD_TESTS)
+  add_subdirectory(tests/fixtures)
+  if(TARGET framework_test_plugin_host)
+    add_dependencies(framework_test_plugin_host flexloc_test_fixtures)
+  endif()
+endif()
