@@ -1,5 +1,13 @@
 // flexloc SDK: control numerics a controller plugin builds on. Exact solvers come from SLICOT;
 // everything returns or throws, never a silent NaN.
+//
+// Errors: inputs of the wrong shape, or "symmetric" inputs that are not, throw flexloc::Error
+// (a caller's bug). NaN/Inf inputs and failed numerical conditions throw NumericalError with a
+// condition name: "non_finite_input", the ones listed per function, and "slicot_bad_argument"
+// (SLICOT/LAPACK rejected an argument; reported by an xerbla_ override, never an exit).
+//
+// "Stable" means max Re(lambda) < -100 eps ||A||_F: eigenvalues within roundoff of the imaginary
+// axis count as unstable.
 #pragma once
 
 #include "flexloc/plant.hpp"
@@ -7,31 +15,45 @@
 
 namespace flexloc::control {
 
-/// X with A X + X A' + Q = 0 (SLICOT SB03MD). A must be stable; Q symmetric.
-/// Throws NumericalError("lyapunov_singular") when A has eigenvalues with lambda_i + lambda_j ~ 0.
+/// X = X' with A X + X A' + Q = 0 (SLICOT SB03MD, Bartels-Stewart on the real Schur form);
+/// Q symmetric. For stable A and Q >= 0, X is the Gramian; A need not be stable, the solution is
+/// unique whenever no lambda_i + lambda_j = 0. For A' X + X A + Q = 0 pass A.transpose().
+/// Throws NumericalError("lyapunov_singular") when A has eigenvalues with lambda_i + lambda_j ~ 0,
+/// "lyapunov_schur_failed" when the QR algorithm does not converge.
 Mat lyapunov(const Mat& A, const Mat& Q);
 
 /// Stabilizing X = X' >= 0 with A' X + X A - X G X + Q = 0 (SLICOT SB02MD, Schur method);
 /// G = B R^-1 B' and Q symmetric positive semidefinite.
-/// Throws NumericalError("care_no_stabilizing_solution") when there is none.
+/// The returned X is checked: finite, symmetric (to sqrt(eps) relative) and A - G X stable.
+/// Throws NumericalError("care_no_stabilizing_solution") when there is none (or a check fails;
+/// the message names the check and the value), "care_schur_failed" when the Schur reduction or
+/// reordering fails.
 Mat care(const Mat& A, const Mat& G, const Mat& Q);
 
 /// Stabilizing X of A'X + XA - (XB + L) R^-1 (B'X + L') + Q = 0 without forming R^-1
 /// (SLICOT SB02OD, generalized Schur method on the extended pencil): use it when R is badly
-/// scaled. Throws NumericalError("care_no_stabilizing_solution").
+/// scaled or tiny. L may be empty (no cross term); R may be indefinite but not singular.
+/// Checks X like the overload above, with closed loop A - B R^-1 (B'X + L').
+/// Throws NumericalError("care_no_stabilizing_solution"), "care_singular_r", "care_schur_failed",
+/// "care_failed" (singular extended pencil).
 Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L);
 
-/// max Re(lambda(A)).
+/// max Re(lambda(A)) (Eigen's real Schur QR); -infinity for an empty A.
 double spectral_abscissa(const Mat& A);
 
-/// H-infinity norm of (A, B, C, D) (SLICOT AB13DD); A must be stable.
+/// H-infinity norm of (A, B, C, D) (SLICOT AB13DD, relative accuracy 1e-10); D may be empty
+/// (zero). A must be stable: otherwise NumericalError("unstable_system"); "hinf_failed" when
+/// AB13DD does not converge.
 double hinf_norm(const Mat& A, const Mat& B, const Mat& C, const Mat& D);
 
 /// Closed-loop H2^2 = trace(C L_c C'), A L_c + L_c A' + B B' = 0 (3.21), and its directional
 /// derivatives by one adjoint Gramian L_o (A' L_o + L_o A + C' C = 0):
 ///   dJ = trace(L_o (dA L_c + L_c dA' + dB B' + B dB')) + 2 trace(dC L_c C').
-/// dA, dB, dC may be empty (no gradient). D must be zero (else H2 is infinite): throws
-/// NumericalError("h2_feedthrough"); an unstable A throws NumericalError("closed_loop_unstable").
+/// dA, dB, dC hold one matrix per design variable, or are empty (that derivative is zero); all
+/// empty means no gradient. An empty matrix inside a list is a zero derivative too.
+/// Cost: one real Schur form of A shared by both Lyapunov solves, then O(n^2) per design variable
+/// (each trace is a Frobenius product with L_o L_c, L_o B or C L_c).
+/// An unstable A throws NumericalError("closed_loop_unstable") (the message gives max Re lambda).
 struct H2Result {
     double J = 0.0;
     Vec gradient;
@@ -39,5 +61,10 @@ struct H2Result {
 };
 H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<Mat>& dA,
                     const std::vector<Mat>& dB, const std::vector<Mat>& dC);
+
+/// The same for a closed loop (4.75)-(4.76). Its D must be zero or empty (else H2 is infinite):
+/// throws NumericalError("h2_feedthrough").
+H2Result h2_squared(const ClosedLoop& loop, const std::vector<Mat>& dA, const std::vector<Mat>& dB,
+                    const std::vector<Mat>& dC);
 
 }  // namespace flexloc::control

@@ -1,0 +1,576 @@
+// Exact control numerics of the SDK (flexloc/control.hpp) on top of SLICOT 5.0.
+//
+// Every routine validates shapes and finiteness first (a shape error is a programming error:
+// flexloc::Error; a failed numerical condition: flexloc::NumericalError with a condition name),
+// copies its inputs into Fortran-ordered work arrays (Eigen is column-major already), calls
+// SLICOT, turns INFO into a named condition, and checks what SLICOT returned.
+#include "flexloc/control.hpp"
+
+#include "core/slicot.hpp"
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace flexloc::control {
+
+namespace {
+
+using slicot::fortran_int;
+using slicot::fortran_logical;
+
+constexpr double machine_epsilon = std::numeric_limits<double>::epsilon();
+// Relative asymmetry ||X - X'||_F / ||X||_F above which a returned "symmetric" solution is
+// rejected: far above the roundoff of a backward-stable solver, far below a wrong solution.
+const double symmetry_tolerance = std::sqrt(machine_epsilon);
+
+// "Stable" means max Re(lambda) < -stability_margin(A): eigenvalues within a small multiple of
+// the QR algorithm's roundoff (eps ||A||) of the imaginary axis count as unstable, so a
+// numerically marginal closed loop is never accepted as stable by the sign of roundoff.
+double stability_margin(const Mat& A) { return 100.0 * machine_epsilon * A.norm(); }
+
+fortran_int to_fortran(Eigen::Index value) {
+    if (value > static_cast<Eigen::Index>(std::numeric_limits<fortran_int>::max()))
+        throw Error(fmt::format("flexloc::control: dimension {} exceeds the Fortran INTEGER range", value));
+    return static_cast<fortran_int>(value);
+}
+
+// Leading dimension of a Fortran array with `rows` rows (LAPACK wants at least 1).
+fortran_int leading_dimension(Eigen::Index rows) { return to_fortran(std::max<Eigen::Index>(1, rows)); }
+
+std::string shape(const Mat& M) { return fmt::format("{}x{}", M.rows(), M.cols()); }
+
+void require_shape(const char* function, const char* name, const Mat& M, Eigen::Index rows, Eigen::Index cols) {
+    if (M.rows() != rows || M.cols() != cols)
+        throw Error(fmt::format("flexloc::control::{}: {} is {}, expected {}x{}", function, name, shape(M), rows, cols));
+}
+
+void require_square(const char* function, const char* name, const Mat& M) {
+    if (M.rows() != M.cols())
+        throw Error(fmt::format("flexloc::control::{}: {} is {}, must be square", function, name, shape(M)));
+}
+
+void require_finite(const char* function, const char* name, const Mat& M) {
+    if (!M.allFinite())
+        throw NumericalError("non_finite_input",
+                             fmt::format("flexloc::control::{}: {} contains NaN or Inf", function, name));
+}
+
+double relative_asymmetry(const Mat& M) {
+    const double size = M.norm();
+    if (size == 0.0) return 0.0;
+    return (M - M.transpose()).norm() / size;
+}
+
+// Inputs documented as symmetric: roundoff-level asymmetry is fine (we use the symmetric part),
+// anything larger is a caller's bug, not a numerical condition.
+void require_symmetric(const char* function, const char* name, const Mat& M) {
+    const double asymmetry = relative_asymmetry(M);
+    if (asymmetry > symmetry_tolerance)
+        throw Error(fmt::format("flexloc::control::{}: {} must be symmetric (||{} - {}'||/||{}|| = {:.3g})", function,
+                                name, name, name, name, asymmetry));
+}
+
+void symmetrize(Mat& M) {
+    // In place: M = (M + M') / 2 without an aliasing temporary.
+    const Eigen::Index n = M.rows();
+    for (Eigen::Index j = 0; j < n; ++j)
+        for (Eigen::Index i = j + 1; i < n; ++i) {
+            const double mean = 0.5 * (M(i, j) + M(j, i));
+            M(i, j) = mean;
+            M(j, i) = mean;
+        }
+}
+
+// max Re over eigenvalues given as separate real parts (SLICOT's WR arrays).
+double max_real_part(const double* real_parts, Eigen::Index count) {
+    double largest = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < count; ++i) largest = std::max(largest, real_parts[i]);
+    return largest;
+}
+
+// min |lambda_i + lambda_j| over the eigenvalues wr + i wi: how close A X + X A' is to singular.
+double min_eigenvalue_pair_sum(const Vec& wr, const Vec& wi) {
+    double closest = std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < wr.size(); ++i)
+        for (Eigen::Index j = i; j < wr.size(); ++j)
+            closest = std::min(closest, std::abs(std::complex<double>(wr[i] + wr[j], wi[i] + wi[j])));
+    return closest;
+}
+
+// Workspace of SB03MD (DICO = 'C', JOB = 'X'). The documented minimum is N*N for FACT = 'F' and
+// max(N*N, 3N) for FACT = 'N'; DGEES (called inside for FACT = 'N') runs blocked with about
+// N*(block size + 2) more, so give it room.
+fortran_int sb03md_workspace(Eigen::Index n) { return to_fortran(std::max<Eigen::Index>(1, n * n + 40 * n)); }
+
+// A reusable SB03MD context: the real Schur form of A computed by the first solve is kept and
+// reused (FACT = 'F') by the next. Buffers keep their capacity between calls (thread_local use).
+struct LyapunovWork {
+    Mat schur;     // A on entry to factor_and_solve, its real Schur form S after
+    Mat vectors;   // U with A = U S U'
+    Vec wr, wi;    // eigenvalues of A
+    std::vector<double> dwork;
+    fortran_int iwork_unused = 0;  // IWORK is not referenced for JOB = 'X'
+
+    void resize(Eigen::Index n) {
+        vectors.resize(n, n);
+        wr.resize(n);
+        wi.resize(n);
+        dwork.resize(static_cast<std::size_t>(sb03md_workspace(n)));
+    }
+
+    // SB03MD on `rhs_then_solution` (C on entry, X on exit, scaled). trana 'T' solves
+    // A X + X A' = scale C (op(A) = A'), 'N' solves A' X + X A = scale C. Returns SCALE.
+    // With FACT = 'N' the eigenvalues wr, wi are valid on return, also when the equation is
+    // singular: a caller that must name instability first passes check_singular = false and
+    // calls throw_if_singular() itself.
+    double call(char fact, char trana, Mat& rhs_then_solution, const char* function, bool check_singular = true) {
+        const fortran_int n = to_fortran(schur.rows());
+        const fortran_int ld = leading_dimension(n);
+        const fortran_int ldwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
+        const char dico = 'C', job = 'X';
+        double scale = 1.0, sep = 0.0, ferr = 0.0;
+        fortran_int info = 0;
+        slicot::clear_argument_error();
+        sb03md_(&dico, &job, &fact, &trana, &n, schur.data(), &ld, vectors.data(), &ld, rhs_then_solution.data(), &ld,
+                &scale, &sep, &ferr, wr.data(), wi.data(), &iwork_unused, dwork.data(), &ldwork, &info, 1, 1, 1, 1);
+        slicot::check_arguments("SB03MD", info);
+        if (info > 0 && info <= n)
+            throw NumericalError("lyapunov_schur_failed",
+                                 fmt::format("flexloc::control::{}: SB03MD: the QR algorithm did not converge "
+                                             "(INFO = {}); no real Schur form of A",
+                                             function, info));
+        last_info = info;
+        last_scale = scale;
+        if (check_singular) throw_if_singular(function);
+        return scale;
+    }
+
+    void throw_if_singular(const char* function) const {
+        const auto n = to_fortran(schur.rows());
+        if (last_info == n + 1)
+            throw NumericalError(
+                "lyapunov_singular",
+                fmt::format("flexloc::control::{}: SB03MD: A and -A' have (almost) common eigenvalues, "
+                            "min |lambda_i + lambda_j| = {:.3g}; the Lyapunov equation is singular",
+                            function, min_eigenvalue_pair_sum(wr, wi)));
+        if (!(last_scale > 0.0))
+            throw NumericalError("lyapunov_singular",
+                                 fmt::format("flexloc::control::{}: SB03MD returned scale = {} (solution overflows)",
+                                             function, last_scale));
+    }
+
+    fortran_int last_info = 0;
+    double last_scale = 1.0;
+};
+
+// Finish a Lyapunov solution: divide SLICOT's overflow guard SCALE out, make it exactly
+// symmetric, and refuse non-finite results.
+void finish_lyapunov_solution(Mat& X, double scale, const char* function, const char* what) {
+    if (scale != 1.0) X /= scale;
+    symmetrize(X);
+    if (!X.allFinite())
+        throw NumericalError("lyapunov_singular",
+                             fmt::format("flexloc::control::{}: the {} is not finite", function, what));
+}
+
+// The three checks a returned CARE solution must pass (see control.hpp).
+void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function) {
+    if (!X.allFinite())
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: solution check 'finite' failed: X contains NaN or Inf",
+                                         function));
+    const double asymmetry = relative_asymmetry(X);
+    if (asymmetry > symmetry_tolerance)
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: solution check 'symmetric' failed: "
+                                         "||X - X'||_F / ||X||_F = {:.3g} > {:.3g}",
+                                         function, asymmetry, symmetry_tolerance));
+    symmetrize(X);
+    if (!closed_loop_A.allFinite())
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: solution check 'stabilizing' failed: the closed-loop "
+                                         "matrix is not finite",
+                                         function));
+    const double abscissa = spectral_abscissa(closed_loop_A), margin = stability_margin(closed_loop_A);
+    if (!(abscissa < -margin))
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: solution check 'stabilizing' failed: "
+                                         "max Re(lambda(closed loop)) = {:.6g} >= -{:.3g}",
+                                         function, abscissa, margin));
+}
+
+}  // namespace
+
+Mat lyapunov(const Mat& A, const Mat& Q) {
+    constexpr const char* function = "lyapunov";
+    require_square(function, "A", A);
+    require_shape(function, "Q", Q, A.rows(), A.rows());
+    require_finite(function, "A", A);
+    require_finite(function, "Q", Q);
+    require_symmetric(function, "Q", Q);
+    const Eigen::Index n = A.rows();
+    if (n == 0) return Mat(0, 0);
+
+    LyapunovWork work;
+    work.schur = A;
+    work.resize(n);
+    // SB03MD solves op(A)' X + X op(A) = scale C; with op(A) = A' (TRANA = 'T') that is
+    // A X + X A' = scale C, so C = -Q gives A X + X A' + Q = 0 after dividing by scale.
+    Mat X = -0.5 * (Q + Q.transpose());
+    const double scale = work.call('N', 'T', X, function);
+    finish_lyapunov_solution(X, scale, function, "Lyapunov solution");
+    return X;
+}
+
+Mat care(const Mat& A, const Mat& G, const Mat& Q) {
+    constexpr const char* function = "care";
+    require_square(function, "A", A);
+    const Eigen::Index n = A.rows();
+    require_shape(function, "G", G, n, n);
+    require_shape(function, "Q", Q, n, n);
+    require_finite(function, "A", A);
+    require_finite(function, "G", G);
+    require_finite(function, "Q", Q);
+    require_symmetric(function, "G", G);
+    require_symmetric(function, "Q", Q);
+    if (n == 0) return Mat(0, 0);
+
+    Mat a = A;
+    Mat g = 0.5 * (G + G.transpose());
+    Mat x = 0.5 * (Q + Q.transpose());  // Q on entry, X on exit
+    Mat s(2 * n, 2 * n), u(2 * n, 2 * n);
+    Vec wr(2 * n), wi(2 * n);
+    std::vector<fortran_int> iwork(static_cast<std::size_t>(2 * n));
+    std::vector<fortran_logical> bwork(static_cast<std::size_t>(2 * n));
+    // Documented minimum max(2, 6N); DGEES on the 2N Hamiltonian runs blocked with more.
+    std::vector<double> dwork(static_cast<std::size_t>(std::max<Eigen::Index>(2, 6 * n + 2 * n * 40)));
+
+    const fortran_int fn = to_fortran(n), ld = leading_dimension(n), ld2 = leading_dimension(2 * n);
+    const fortran_int ldwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
+    const char dico = 'C', hinv = 'D' /* not used for DICO = 'C' */, uplo = 'U', scal = 'G', sort = 'S';
+    double rcond = 0.0;
+    fortran_int info = 0;
+    slicot::clear_argument_error();
+    sb02md_(&dico, &hinv, &uplo, &scal, &sort, &fn, a.data(), &ld, g.data(), &ld, x.data(), &ld, &rcond, wr.data(),
+            wi.data(), s.data(), &ld2, u.data(), &ld2, iwork.data(), dwork.data(), &ldwork, bwork.data(), &info, 1, 1,
+            1, 1, 1);
+    slicot::check_arguments("SB02MD", info);
+    switch (info) {
+        case 0: break;
+        case 2:
+        case 3:
+            throw NumericalError("care_schur_failed",
+                                 fmt::format("flexloc::control::care: SB02MD: the Hamiltonian could not be {} "
+                                             "(INFO = {})",
+                                             info == 2 ? "reduced to real Schur form" : "reordered", info));
+        case 4:
+            throw NumericalError("care_no_stabilizing_solution",
+                                 "flexloc::control::care: SB02MD: the Hamiltonian has fewer than N stable eigenvalues "
+                                 "(eigenvalues on the imaginary axis: (A, G) not stabilizable or (Q, A) not "
+                                 "detectable there)");
+        case 5:
+            throw NumericalError("care_no_stabilizing_solution",
+                                 fmt::format("flexloc::control::care: SB02MD: U11 of the stable invariant subspace is "
+                                             "singular (rcond = {:.3g}): (A, G) is not stabilizable",
+                                             rcond));
+        default:
+            throw NumericalError("care_failed", fmt::format("flexloc::control::care: SB02MD: INFO = {}", info));
+    }
+    const Mat closed_loop_A = A - G * x;
+    check_care_solution(x, closed_loop_A, function);
+    return x;
+}
+
+Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L) {
+    constexpr const char* function = "care";
+    require_square(function, "A", A);
+    const Eigen::Index n = A.rows();
+    require_shape(function, "B", B, n, B.cols());
+    const Eigen::Index m = B.cols();
+    require_shape(function, "Q", Q, n, n);
+    require_shape(function, "R", R, m, m);
+    const bool has_cross_term = L.size() != 0 && !L.isZero(0.0);
+    if (L.size() != 0) require_shape(function, "L", L, n, m);
+    require_finite(function, "A", A);
+    require_finite(function, "B", B);
+    require_finite(function, "Q", Q);
+    require_finite(function, "R", R);
+    require_finite(function, "L", L);
+    require_symmetric(function, "Q", Q);
+    require_symmetric(function, "R", R);
+    if (n == 0) return Mat(0, 0);
+
+    // Equilibrate the inputs, u = S u~ with S = diag(|R_ii|^-1/2): (B S, S R S, L S) has the same
+    // X exactly (the quadratic term (XB + L) R^-1 (B'X + L') is invariant) and a unit-diagonal
+    // R. SB02OD's extended pencil loses accuracy roughly like 1/min R_ii without it (scalar
+    // CARE with r = 1e-10: relative error 4e-8 unscaled, 4e-11 scaled).
+    Vec input_scale = Vec::Ones(m);
+    for (Eigen::Index i = 0; i < m; ++i)
+        if (R(i, i) != 0.0) input_scale[i] = 1.0 / std::sqrt(std::abs(R(i, i)));
+    Mat a = A;
+    Mat b = B * input_scale.asDiagonal();
+    Mat q = 0.5 * (Q + Q.transpose());
+    Mat r = input_scale.asDiagonal() * (0.5 * (R + R.transpose())) * input_scale.asDiagonal();
+    Mat l = has_cross_term ? Mat(L * input_scale.asDiagonal()) : Mat::Zero(1, 1);
+    // Copies for the closed-loop check below (SB02OD works on b, r, l in place).
+    const Mat scaled_B = b, scaled_L = l;
+
+    // R^-1 is only needed for the closed-loop check (R may be indefinite, e.g. in H-infinity
+    // problems). A singular R has no closed-loop formula: refuse it up front.
+    const Eigen::FullPivLU<Mat> r_factor(r);
+    if (m > 0 && !r_factor.isInvertible())
+        throw NumericalError("care_singular_r", fmt::format("flexloc::control::care: R ({}x{}) is singular", m, m));
+    Mat x(n, n);
+    Vec alfar(2 * n), alfai(2 * n), beta(2 * n);
+    const Eigen::Index pencil = 2 * n + m;
+    Mat s(pencil, pencil), t(pencil, 2 * n), u(2 * n, 2 * n);
+    std::vector<fortran_int> iwork(static_cast<std::size_t>(std::max<Eigen::Index>({1, m, 2 * n})));
+    std::vector<fortran_logical> bwork(static_cast<std::size_t>(2 * n));
+    // Documented minimum max(7(2N+1)+16, 16N, 2N+M, 3M); the QZ steps run faster with more.
+    const Eigen::Index minimum_work = std::max<Eigen::Index>({7 * (2 * n + 1) + 16, 16 * n, 2 * n + m, 3 * m});
+    std::vector<double> dwork(static_cast<std::size_t>(minimum_work + 64 * pencil));
+
+    const fortran_int fn = to_fortran(n), fm = to_fortran(m), p_unused = 0;
+    const fortran_int ldn = leading_dimension(n), ldr = leading_dimension(m);
+    const fortran_int ldl = has_cross_term ? leading_dimension(n) : 1;
+    const fortran_int lds = leading_dimension(pencil), ldu = leading_dimension(2 * n);
+    const fortran_int ldwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
+    // JOBB = 'B': B and R are given and R is never inverted (the point of this overload).
+    const char dico = 'C', jobb = 'B', fact = 'N', uplo = 'U', jobl = has_cross_term ? 'N' : 'Z', sort = 'S';
+    const double tolerance = 0.0;  // SLICOT default: machine epsilon
+    double rcond = 0.0;
+    fortran_int info = 0;
+    slicot::clear_argument_error();
+    sb02od_(&dico, &jobb, &fact, &uplo, &jobl, &sort, &fn, &fm, &p_unused, a.data(), &ldn, b.data(), &ldn, q.data(),
+            &ldn, r.data(), &ldr, l.data(), &ldl, &rcond, x.data(), &ldn, alfar.data(), alfai.data(), beta.data(),
+            s.data(), &lds, t.data(), &lds, u.data(), &ldu, &tolerance, iwork.data(), dwork.data(), &ldwork,
+            bwork.data(), &info, 1, 1, 1, 1, 1, 1);
+    slicot::check_arguments("SB02OD", info);
+    switch (info) {
+        case 0: break;
+        case 1:
+            throw NumericalError("care_failed",
+                                 "flexloc::control::care: SB02OD: the extended matrix pencil is singular "
+                                 "(INFO = 1)");
+        case 2:
+        case 3:
+            throw NumericalError("care_schur_failed",
+                                 fmt::format("flexloc::control::care: SB02OD: the QZ algorithm {} (INFO = {})",
+                                             info == 2 ? "failed" : "could not reorder the eigenvalues", info));
+        case 4:
+        case 5:
+            throw NumericalError("care_no_stabilizing_solution",
+                                 fmt::format("flexloc::control::care: SB02OD: the pencil has no N-dimensional stable "
+                                             "deflating subspace (INFO = {})",
+                                             info));
+        case 6:
+            throw NumericalError("care_no_stabilizing_solution",
+                                 fmt::format("flexloc::control::care: SB02OD: Y1 of the stable deflating subspace is "
+                                             "singular (rcond = {:.3g}): (A, B) is not stabilizable",
+                                             rcond));
+        default:
+            throw NumericalError("care_failed", fmt::format("flexloc::control::care: SB02OD: INFO = {}", info));
+    }
+    // Closed loop A - B K with the optimal gain K = R^-1 (B'X + L'), identical in the scaled
+    // inputs; the (scaled) R^-1 is applied by a pivoted LU solve, never formed.
+    Mat gain_rhs = scaled_B.transpose() * x;
+    if (has_cross_term) gain_rhs += scaled_L.transpose();
+    const Mat closed_loop_A = A - scaled_B * r_factor.solve(gain_rhs);
+    check_care_solution(x, closed_loop_A, function);
+    return x;
+}
+
+double spectral_abscissa(const Mat& A) {
+    require_square("spectral_abscissa", "A", A);
+    require_finite("spectral_abscissa", "A", A);
+    if (A.rows() == 0) return -std::numeric_limits<double>::infinity();
+    const Eigen::EigenSolver<Mat> solver(A, /*computeEigenvectors=*/false);
+    if (solver.info() != Eigen::Success)
+        throw NumericalError("eigenvalues_failed", "flexloc::control::spectral_abscissa: the QR algorithm failed");
+    return solver.eigenvalues().real().maxCoeff();
+}
+
+double hinf_norm(const Mat& A, const Mat& B, const Mat& C, const Mat& D) {
+    constexpr const char* function = "hinf_norm";
+    require_square(function, "A", A);
+    const Eigen::Index n = A.rows(), m = B.cols(), p = C.rows();
+    require_shape(function, "B", B, n, m);
+    require_shape(function, "C", C, p, n);
+    const bool has_feedthrough = D.size() != 0 && !D.isZero(0.0);
+    if (D.size() != 0) require_shape(function, "D", D, p, m);
+    require_finite(function, "A", A);
+    require_finite(function, "B", B);
+    require_finite(function, "C", C);
+    require_finite(function, "D", D);
+    if (m == 0 || p == 0) return 0.0;
+    if (n == 0) return has_feedthrough ? Eigen::JacobiSVD<Mat>(D).singularValues()(0) : 0.0;
+    const double abscissa = spectral_abscissa(A), margin = stability_margin(A);
+    if (!(abscissa < -margin))
+        throw NumericalError("unstable_system",
+                             fmt::format("flexloc::control::hinf_norm: A is not stable, max Re(lambda) = {:.6g} >= "
+                                         "-{:.3g}; the H-infinity norm is infinite",
+                                         abscissa, margin));
+
+    Mat a = A, b = B, c = C;
+    Mat d = has_feedthrough ? D : Mat::Zero(1, 1);
+    double e_unused = 0.0;
+    double fpeak[2] = {0.0, 1.0};  // no estimate of the peak frequency
+    double gpeak[2] = {0.0, 0.0};
+    std::vector<fortran_int> iwork(static_cast<std::size_t>(n));
+    // The documented easily computable upper bound of the real and complex workspaces.
+    const Eigen::Index real_work = 15 * n * n + p * p + m * m + (6 * n + 3) * (p + m) + 4 * p * m + n * m + 22 * n +
+                                   7 * std::min(p, m);
+    std::vector<double> dwork(static_cast<std::size_t>(std::max<Eigen::Index>(1, real_work)));
+    const Eigen::Index complex_work = (n + m) * (n + p) + 2 * std::min(p, m) + std::max(p, m);
+    std::vector<std::complex<double>> cwork(static_cast<std::size_t>(std::max<Eigen::Index>(1, complex_work)));
+
+    const fortran_int fn = to_fortran(n), fm = to_fortran(m), fp = to_fortran(p);
+    const fortran_int lda = leading_dimension(n), lde = 1, ldc = leading_dimension(p);
+    const fortran_int ldd = has_feedthrough ? leading_dimension(p) : 1;
+    const fortran_int ldwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
+    const fortran_int lcwork = to_fortran(static_cast<Eigen::Index>(cwork.size()));
+    const char dico = 'C', jobe = 'I', equil = 'S', jobd = has_feedthrough ? 'D' : 'Z';
+    // Relative accuracy of the peak gain; the iteration converges quadratically.
+    const double tolerance = 1e-10;
+    fortran_int info = 0;
+    slicot::clear_argument_error();
+    ab13dd_(&dico, &jobe, &equil, &jobd, &fn, &fm, &fp, fpeak, a.data(), &lda, &e_unused, &lde, b.data(), &lda,
+            c.data(), &ldc, d.data(), &ldd, gpeak, &tolerance, iwork.data(), dwork.data(), &ldwork, cwork.data(),
+            &lcwork, &info, 1, 1, 1, 1);
+    slicot::check_arguments("AB13DD", info);
+    if (info != 0) {
+        static constexpr const char* reasons[] = {"", "E is singular", "the QR/QZ eigenvalue algorithm did not converge",
+                                                  "the SVD did not converge", "the iteration did not converge"};
+        throw NumericalError("hinf_failed", fmt::format("flexloc::control::hinf_norm: AB13DD: {} (INFO = {})",
+                                                        info <= 4 ? reasons[info] : "unknown failure", info));
+    }
+    // GPEAK is coded like FPEAK: the value is GPEAK(1), infinite when GPEAK(2) = 0.
+    if (gpeak[1] == 0.0) return std::numeric_limits<double>::infinity();
+    return gpeak[0];
+}
+
+namespace {
+
+// Derivative k of a design-variable list: an empty list, or an empty matrix in it, means zero.
+const Mat* derivative_or_null(const std::vector<Mat>& derivatives, std::size_t k) {
+    if (derivatives.empty() || derivatives[k].size() == 0) return nullptr;
+    return &derivatives[k];
+}
+
+}  // namespace
+
+H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<Mat>& dA, const std::vector<Mat>& dB,
+                    const std::vector<Mat>& dC) {
+    constexpr const char* function = "h2_squared";
+    require_square(function, "A", A);
+    const Eigen::Index n = A.rows(), m = B.cols(), p = C.rows();
+    require_shape(function, "B", B, n, m);
+    require_shape(function, "C", C, p, n);
+    require_finite(function, "A", A);
+    require_finite(function, "B", B);
+    require_finite(function, "C", C);
+
+    const std::size_t design_size = std::max({dA.size(), dB.size(), dC.size()});
+    for (const auto* list : {&dA, &dB, &dC})
+        if (!list->empty() && list->size() != design_size)
+            throw Error(fmt::format("flexloc::control::h2_squared: dA, dB, dC have {}, {}, {} entries; each must be "
+                                    "empty or have one per design variable",
+                                    dA.size(), dB.size(), dC.size()));
+    for (std::size_t k = 0; k < design_size; ++k) {
+        if (const Mat* d = derivative_or_null(dA, k)) require_shape(function, "dA[k]", *d, n, n);
+        if (const Mat* d = derivative_or_null(dB, k)) require_shape(function, "dB[k]", *d, n, m);
+        if (const Mat* d = derivative_or_null(dC, k)) require_shape(function, "dC[k]", *d, p, n);
+    }
+
+    H2Result result;
+    result.gradient = Vec::Zero(static_cast<Eigen::Index>(design_size));
+    if (n == 0) {
+        result.Lc.resize(0, 0);
+        result.Lo.resize(0, 0);
+        return result;
+    }
+
+    // One real Schur factorization A = U S U' serves both Gramians: SB03MD factors A while
+    // solving for L_c (FACT = 'N') and reuses S, U for L_o (FACT = 'F'). thread_local keeps the
+    // work arrays allocated across optimizer evaluations.
+    thread_local LyapunovWork work;
+    work.schur = A;
+    work.resize(n);
+
+    // A L_c + L_c A' + B B' = 0 (3.21): op(A) = A' (TRANA = 'T'), C = -B B'.
+    result.Lc.resize(n, n);
+    result.Lc.noalias() = -B * B.transpose();
+    const double controllability_scale = work.call('N', 'T', result.Lc, function, /*check_singular=*/false);
+    // The Schur form gives the eigenvalues for free: refuse an unstable closed loop before
+    // interpreting the Gramians (they exist for unstable A too, but are not the H2 norm).
+    const double abscissa = max_real_part(work.wr.data(), n), margin = stability_margin(A);
+    if (!(abscissa < -margin))
+        throw NumericalError("closed_loop_unstable",
+                             fmt::format("flexloc::control::h2_squared: A is not stable, max Re(lambda) = {:.6g} >= "
+                                         "-{:.3g}",
+                                         abscissa, margin));
+    work.throw_if_singular(function);
+    finish_lyapunov_solution(result.Lc, controllability_scale, function, "controllability Gramian L_c");
+
+    // A' L_o + L_o A + C' C = 0: op(A) = A (TRANA = 'N') on the same Schur factors.
+    result.Lo.resize(n, n);
+    result.Lo.noalias() = -C.transpose() * C;
+    const double observability_scale = work.call('F', 'N', result.Lo, function);
+    finish_lyapunov_solution(result.Lo, observability_scale, function, "observability Gramian L_o");
+
+    // J = trace(C L_c C') = sum((C L_c) .* C).
+    thread_local Mat C_Lc;
+    C_Lc.resize(p, n);
+    C_Lc.noalias() = C * result.Lc;
+    result.J = C_Lc.cwiseProduct(C).sum();
+    if (design_size == 0) return result;
+
+    // dJ = trace(L_o (dA L_c + L_c dA' + dB B' + B dB')) + 2 trace(dC L_c C'). With L_o, L_c
+    // symmetric each trace is a Frobenius inner product with a matrix formed once:
+    //   trace(L_o (dA L_c + L_c dA')) = 2 <dA, L_o L_c>,  trace(L_o (dB B' + B dB')) = 2 <dB, L_o B>,
+    //   trace(dC L_c C') = <dC, C L_c>,
+    // so each design variable costs O(n^2), not a matrix product.
+    thread_local Mat Lo_Lc, Lo_B;
+    const bool any_dA = !dA.empty(), any_dB = !dB.empty();
+    if (any_dA) {
+        Lo_Lc.resize(n, n);
+        Lo_Lc.noalias() = result.Lo * result.Lc;
+    }
+    if (any_dB) {
+        Lo_B.resize(n, m);
+        Lo_B.noalias() = result.Lo * B;
+    }
+    for (std::size_t k = 0; k < design_size; ++k) {
+        double derivative = 0.0;
+        if (const Mat* d = derivative_or_null(dA, k)) derivative += d->cwiseProduct(Lo_Lc).sum();
+        if (const Mat* d = derivative_or_null(dB, k)) derivative += d->cwiseProduct(Lo_B).sum();
+        if (const Mat* d = derivative_or_null(dC, k)) derivative += d->cwiseProduct(C_Lc).sum();
+        result.gradient[static_cast<Eigen::Index>(k)] = 2.0 * derivative;
+    }
+    return result;
+}
+
+H2Result h2_squared(const ClosedLoop& loop, const std::vector<Mat>& dA, const std::vector<Mat>& dB,
+                    const std::vector<Mat>& dC) {
+    if (loop.D.size() != 0) {
+        require_shape("h2_squared", "D", loop.D, loop.C.rows(), loop.B.cols());
+        const double feedthrough = loop.D.cwiseAbs().maxCoeff();
+        if (feedthrough != 0.0)
+            throw NumericalError("h2_feedthrough",
+                                 fmt::format("flexloc::control::h2_squared: the closed loop has a feedthrough "
+                                             "(max |D_ij| = {:.3g}); its H2 norm is infinite",
+                                             feedthrough));
+    }
+    return h2_squared(loop.A, loop.B, loop.C, dA, dB, dC);
+}
+
+}  // namespace flexloc::control
