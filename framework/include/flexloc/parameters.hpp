@@ -37,10 +37,10 @@ struct ParameterSpec {
     ParameterValue default_value;  ///< std::monostate: the parameter is required
     std::string unit;              ///< "" for dimensionless
     std::string description;       ///< one line
-    std::optional<double> min;     ///< for real/integer/real_list entries
-    std::optional<double> max;
+    std::optional<double> min = {};  ///< for real/integer/real_list entries
+    std::optional<double> max = {};
     bool min_exclusive = false;    ///< value must be > min rather than >= min
-    std::vector<std::string> choices;  ///< allowed strings, empty for any
+    std::vector<std::string> choices = {};  ///< allowed strings, empty for any
 
     bool required() const { return std::holds_alternative<std::monostate>(default_value); }
 };

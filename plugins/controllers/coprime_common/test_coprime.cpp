@@ -42,7 +42,9 @@ TEST(DiagonalAre, SolvesTheScalarQuadratics) {
     const double a2 = params.alpha * params.alpha;
     for (int i = 0; i < g.states(); ++i) {
         const double s = are.S.value(i, i), t = are.T.value(i, i);
-        if (lc[i] > 0) EXPECT_NEAR(s * s * a2 * lc[i] + s - lo[i], 0.0, 1e-12 * std::max(1.0, lo[i]));  // Thm 4.2.4
+        if (lc[i] > 0) {
+            EXPECT_NEAR(s * s * a2 * lc[i] + s - lo[i], 0.0, 1e-12 * std::max(1.0, lo[i]));  // Thm 4.2.4
+        }
         EXPECT_NEAR(t * t * lo[i] + t - a2 * lc[i], 0.0, 1e-12 * std::max(1.0, a2 * lc[i]));
         EXPECT_GE(s, 0.0);
         EXPECT_GE(t, 0.0);
