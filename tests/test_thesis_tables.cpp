@@ -94,11 +94,12 @@ TEST_F(ThesisTables, Table64ObservabilityGramians) {
     expect_printed(tables()["lo1_diag"], per_state(lo1_diag), "lo1_diag");
     // The (C2, A) entries reach 1e6 where 9 printed decimals are 15-16 significant digits: the
     // thesis' own exact and diagonal columns differ there by 1 unit (986960.440108941 vs ...942),
-    // and Lyapunov solvers differ at ~1e-13 relative. Compare to 1e-13 relative or the printed digits.
+    // and even the closed form (4.62) evaluated in another operation order differs from the printed
+    // value by 6e-14 relative. Compare to 2e-13 relative (or the printed digits where larger).
     for (const char* name : {"lo2_exact", "lo2_diag"}) {
         const auto& got = tables()[name];
         for (size_t i = 0; i < 20; ++i)
-            EXPECT_NEAR(got[i].get<double>(), per_state(lo2)[i], std::max(0.5e-9, 1e-13 * per_state(lo2)[i])) << name << " " << i + 1;
+            EXPECT_NEAR(got[i].get<double>(), per_state(lo2)[i], std::max(0.5e-9, 2e-13 * per_state(lo2)[i])) << name << " " << i + 1;
     }
 }
 

@@ -50,11 +50,17 @@ TEST(RealizeModal, MatchesTransferFunction) {
     for (const TransferFunction& tf : {lowpass, bandpass, TransferFunction{{2.0, 3.0}, {1.0, 4.0}},
                                        TransferFunction{{0.5}, {1.0}}, TransferFunction{{1.0, 2.0, 5.0}, {1.0, 3.0, 2.0}}}) {
         const StateSpace ss = realize_modal(tf);
-        for (double w : {0.0, 0.3, 1.0, 7.0, 38.0, 41.0, 300.0}) {
+        const std::vector<double> grid = {0.0, 0.3, 1.0, 7.0, 38.0, 41.0, 300.0};
+        // Errors relative to the largest gain on the grid: far below the peak a partial-fraction
+        // realization sums large residues to a tiny value (the bandpass at s ~ 0), a conditioning
+        // limit of any modal realization, not an error of this one.
+        double peak = 0.0;
+        for (double w : grid) peak = std::max(peak, std::abs(tf_value(tf, cd(0.01, w))));
+        for (double w : grid) {
             const cd s(0.01, w);
             const cd want = tf_value(tf, s);
             const cd got = frequency_response(ss.A, ss.B, ss.C, ss.D, s)(0, 0);
-            EXPECT_NEAR(std::abs(got - want) / std::abs(want), 0.0, 1e-9) << "w = " << w;
+            EXPECT_LT(std::abs(got - want) / peak, 1e-12) << "w = " << w;
         }
     }
 }
@@ -135,34 +141,38 @@ TEST_P(BlockDiagonalization, KeepsTransferFunctionsAndDiagonalizes) {
         const CMat Gb = frequency_response(b.A.value, Bb, Cb, D, cd(0, om));
         EXPECT_LT((Gg - Gb).norm(), 1e-9 * Gg.norm()) << "omega = " << om;
     }
-    // Derivatives against central differences.
+    // Derivatives against central differences. 1e-6: the bandpass' coefficients span 1 to 2.4e6,
+    // so the differences lose about 7 digits to cancellation.
     auto at = [&](const Vec& y) { return block_diagonalize(TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(y, false))); };
     for (int k = 0; k < 2; ++k) {
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-7);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-7);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-7);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-7);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-7);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-6);
     }
 }
 
 INSTANTIATE_TEST_SUITE_P(LowpassAndBandpass, BlockDiagonalization, ::testing::Values(0, 1));
 
 TEST(BlockDiagonalization, PlantRowsOfB1BecomeWeightedParticipation) {
-    // DESIGN.md §2: with x_m' = x_m + Y x_w, the plant's B1 rows become W(lambda_i) b_i, i.e. the
-    // plant's forced response to d at its own pole carries the weight's gain there.
+    // DESIGN.md §2: with x_m' = x_m + Y x_w the plant's B1 rows become W(A_i) b_i, the weight
+    // evaluated at the mode's own 2x2 state matrix: for W = D + r/(s - a),
+    // B_i' = (D I + r (A_i - a I)^-1) B_i.
     SignalWeights w = thesis_weights(1, 2, 3, lowpass);
     const Vec x = (Vec(2) << 0.25, 0.65).finished();
     const ModalPlant mp = test_support::synthetic_modal_plant(x, false);
     const GeneralizedPlant b = block_diagonalize(TransferFunctionWeighting(w).generalized_plant(mp));
     const ModalStateSpace m = first_modal_form(mp);
+    const double a = -1.0 / 0.03, r = 10.0 / 0.03;
     for (int i = 0; i < mp.modes(); ++i) {
-        const cd lambda(-mp.zeta[i] * mp.omega.value[i], mp.omega.value[i] * std::sqrt(1 - mp.zeta[i] * mp.zeta[i]));
-        const double gain = std::abs(tf_value(lowpass, lambda));
-        const double got = b.B1.value.block(2 * i, 0, 2, 1).norm();
-        const double plain = m.B1.value.block(2 * i, 0, 2, 1).norm();
-        EXPECT_NEAR(got / plain, gain, 1e-6 * gain) << "mode " << i + 1;
+        const Mat Ai = m.A.value.block(2 * i, 2 * i, 2, 2);
+        const Mat want = r * (Ai - a * Mat::Identity(2, 2)).inverse() * m.B1.value.block(2 * i, 0, 2, 1);
+        const Mat got = b.B1.value.block(2 * i, 0, 2, 1);
+        EXPECT_LT((got - want).norm(), 1e-12 * want.norm()) << "mode " << i + 1;
     }
+    // The weight state's own row is the weight's input matrix, unchanged.
+    EXPECT_DOUBLE_EQ(b.B1.value(8, 0), realize_modal(lowpass).B(0, 0));
 }
 
 TEST(BlockDiagonalization, RefusesWeightPoleOnStructuralMode) {

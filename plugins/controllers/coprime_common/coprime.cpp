@@ -103,10 +103,20 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
         lambda = ST.diagonal().maxCoeff(&k);
         v = Vec::Unit(n, k);
     } else {
-        Eigen::EigenSolver<Mat> es(ST);
-        Eigen::Index k = 0;
-        lambda = es.eigenvalues().real().maxCoeff(&k);
-        v = es.eigenvectors().col(k).real();
+        // With S = L L' (Cholesky), S T is similar to the symmetric L' T L: its eigenvalues come out
+        // to full accuracy, and v = L u. A semidefinite S falls back to the general eigensolver.
+        const Eigen::LLT<Mat> llt(S);
+        if (llt.info() == Eigen::Success) {
+            const Mat L = llt.matrixL();
+            const Eigen::SelfAdjointEigenSolver<Mat> es(L.transpose() * T * L);
+            lambda = es.eigenvalues()[n - 1];
+            v = L * es.eigenvectors().col(n - 1);
+        } else {
+            Eigen::EigenSolver<Mat> es(ST);
+            Eigen::Index k = 0;
+            lambda = es.eigenvalues().real().maxCoeff(&k);
+            v = es.eigenvectors().col(k).real();
+        }
     }
     if (!std::isfinite(lambda) || lambda < 0.0)
         throw NumericalError("gamma_min_invalid", fmt::format("lambda_max(S T) = {} is not a finite non-negative number", lambda));

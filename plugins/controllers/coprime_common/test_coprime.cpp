@@ -95,7 +95,9 @@ TEST_P(CoprimeDerivatives, AreAndControllerAndObjective) {
             EXPECT_LT(fd_relative_error([&](const Vec& y) { return ares(at(y)).S.value; }, x, k, are.S.d[k]), 1e-6);
             EXPECT_LT(fd_relative_error([&](const Vec& y) { return ares(at(y)).T.value; }, x, k, are.T.d[k]), 1e-6);
             auto design_at = [&](const Vec& y) { const GeneralizedPlant gy = at(y); return coprime::design_controller(gy, ares(gy), params); };
-            EXPECT_LT(fd_relative_error([&](const Vec& y) { return scalar(design_at(y).gamma_min); }, x, k, scalar(d.d_gamma_min[k])), 1e-6);
+            // gamma_min varies slowly (dgamma/dx ~ 3e-3 here) while the exact ARE solutions carry ~1e-12
+            // solver noise: h = 1e-4 keeps both the noise and the O(h^2) truncation below 1e-7.
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return scalar(design_at(y).gamma_min); }, x, k, scalar(d.d_gamma_min[k]), 1e-4), 1e-6);
             EXPECT_LT(fd_relative_error([&](const Vec& y) { return design_at(y).K.AK.value; }, x, k, d.K.AK.d[k]), 1e-6);
             EXPECT_LT(fd_relative_error([&](const Vec& y) { return design_at(y).K.BK.value; }, x, k, d.K.BK.d[k]), 1e-6);
             EXPECT_LT(fd_relative_error([&](const Vec& y) { return design_at(y).K.CK.value; }, x, k, d.K.CK.d[k]), 1e-6);
