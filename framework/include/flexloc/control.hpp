@@ -58,6 +58,7 @@ struct H2Result {
     double J = 0.0;
     Vec gradient;
     Mat Lc, Lo;
+    double spectral_abscissa = 0.0;  ///< max Re(lambda(A)), from the Schur form the solve used
 };
 H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<Mat>& dA,
                     const std::vector<Mat>& dB, const std::vector<Mat>& dC);

@@ -8,8 +8,13 @@
 
 #include <cstdio>
 
+// OpenBLAS threads only cost time on flexloc's small dense matrices (tens to hundreds of states);
+// parallelism belongs to sweeps and multi-starts. Weak, so another BLAS links fine.
+extern "C" void openblas_set_num_threads(int) __attribute__((weak));
+
 int main(int argc, char** argv) {
     using namespace flexloc::cli;
+    if (openblas_set_num_threads) openblas_set_num_threads(1);
     CLI::App app{"flexloc: closed-loop actuator/sensor placement on flexible structures"};
     app.require_subcommand(1);
     app.set_version_flag("--version", std::string("flexloc ") + kVersion);

@@ -56,24 +56,28 @@ DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
 
 Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest& request) {
     Evaluation ev;
-    ev.stability_margin = control::spectral_abscissa(loop.A.value);
-    if (!std::isfinite(ev.stability_margin))
+    if (!loop.A.value.allFinite())
         throw NumericalError("closed_loop_not_finite", "closed loop: the state matrix has non-finite entries");
-    if (ev.stability_margin >= 0.0)
-        throw NumericalError("closed_loop_unstable",
-                             fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; the "
-                                         "approximate ARE solutions do not stabilize this plant here (try another "
-                                         "start point, a smaller alpha or a larger beta)",
-                                         ev.stability_margin));
     if (loop.D.value.size() > 0 && loop.D.value.cwiseAbs().maxCoeff() > 0.0)
         throw NumericalError("h2_feedthrough",
                              "closed loop has a direct feedthrough D_c = D11 != 0, so its H2 norm is infinite");
-    ev.closed_loop_stable = true;
     static const std::vector<Mat> none;
-    const control::H2Result h2 = control::h2_squared(loop.A.value, loop.B.value, loop.C.value,
-                                                     request.gradient ? loop.A.d : none,
-                                                     request.gradient ? loop.B.d : none,
-                                                     request.gradient ? loop.C.d : none);
+    control::H2Result h2;
+    try {
+        // h2_squared checks stability on the Schur form it factors anyway.
+        h2 = control::h2_squared(loop.A.value, loop.B.value, loop.C.value, request.gradient ? loop.A.d : none,
+                                 request.gradient ? loop.B.d : none, request.gradient ? loop.C.d : none);
+    } catch (const NumericalError& e) {
+        if (e.condition() != "closed_loop_unstable") throw;
+        throw NumericalError("closed_loop_unstable",
+                             fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; the controller "
+                                         "does not stabilize the plant at this design point (approximate ARE "
+                                         "solutions do not guarantee stability: try another start point, a smaller "
+                                         "alpha or a larger beta)",
+                                         control::spectral_abscissa(loop.A.value)));
+    }
+    ev.stability_margin = h2.spectral_abscissa;
+    ev.closed_loop_stable = true;
     ev.J = h2.J;
     if (request.gradient) ev.gradient = h2.gradient;
     if (!std::isfinite(ev.J) || (request.gradient && !ev.gradient.allFinite()))

@@ -518,6 +518,7 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
                              fmt::format("flexloc::control::h2_squared: A is not stable, max Re(lambda) = {:.6g} >= "
                                          "-{:.3g}",
                                          abscissa, margin));
+    result.spectral_abscissa = abscissa;
     work.throw_if_singular(function);
     finish_lyapunov_solution(result.Lc, controllability_scale, function, "controllability Gramian L_c");
 
