@@ -605,6 +605,36 @@ TEST_F(ConfigTest, ResolvedTomlRoundTrip) {
     EXPECT_EQ(again.root(), config.root());
 }
 
+TEST_F(ConfigTest, ResolvedTomlIsReadable) {
+    Config config = load("title = \"run \\\"one\\\"\"\n\n[structure]\nplugin = \"beam\"\nlength = 1.0\n"
+                         "[structure.material]\nE = 7e10\n\n[controller]\nbeta = 1.5\nalpha = 30\n"
+                         "weight = {num = [10], den = [0.03, 1]}\n\n[[actuator]]\nposition = 0.2\n"
+                         "[actuator.patch]\nwidth = 0.01\n");
+    config.apply_override("controller.gamma=2");
+    const std::string resolved = config.resolved_toml();
+    const std::string expected = "title = \"run \\\"one\\\"\"\n"
+                                 "\n[structure]\nplugin = \"beam\"\nlength = 1.0\n"
+                                 "\n[structure.material]\nE = 70000000000.0\n"
+                                 "\n[controller]\nbeta = 1.5\nalpha = 30\nweight = { den = [0.03, 1], num = [10] }\n"
+                                 "gamma = 2\n"
+                                 "\n[[actuator]]\nposition = 0.2\n"
+                                 "\n[actuator.patch]\nwidth = 0.01\n";
+    EXPECT_EQ(resolved, expected);
+    const Config again = Config::parse(resolved, "resolved.toml");
+    EXPECT_EQ(again.root(), config.root());
+}
+
+TEST_F(ConfigTest, ResolvedTomlKeepsSpecialValues) {
+    Config config = load("[a]\nx = nan\ny = -inf\nz = 1e-300\n\"odd key\" = \"tab\\there\"\nd = 1979-05-27\n");
+    const Config again = Config::parse(config.resolved_toml(), "resolved.toml");
+    const toml::table& a = *again.table("a");
+    EXPECT_TRUE(std::isnan(a["x"].value<double>().value()));
+    EXPECT_EQ(a["y"].value<double>().value(), -std::numeric_limits<double>::infinity());
+    EXPECT_EQ(a["z"].value<double>().value(), 1e-300);
+    EXPECT_EQ(a["odd key"].value<std::string>().value(), "tab\there");
+    EXPECT_EQ(a["d"].as_date()->get().year, 1979);
+}
+
 // ---- edit distance --------------------------------------------------------------------------------------
 
 TEST(EditDistance, Basics) {

@@ -75,6 +75,8 @@ public:
 
 private:
     Config(std::string path, toml::table root) : path_(std::move(path)), root_(std::move(root)) {}
+    void write_table(std::string& out, const toml::table& table, const std::string& path,
+                     const std::string& header) const;
 
     std::string path_;
     toml::table root_;
