@@ -185,10 +185,18 @@ TEST(PluginHost, FindErrorListsAvailableAndFailures) {
 }
 
 TEST(PluginHost, ObjectsKeepTheirLibraryLoaded) {
-    const std::string path = fixture("good_structure");
+    // while_used: the library may go as soon as nothing needs it, so what keeps it here is the
+    // object. Other tests load the fixture for the process lifetime, so this one loads a private
+    // copy (a different file is a different library to the dynamic loader).
+    const fs::path dir = fs::temp_directory_path() / ("flexloc_test_lifetime_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const std::string path = (dir / "libcopy_of_good_structure.so").string();
+    fs::copy_file(fixture("good_structure"), path, fs::copy_options::overwrite_existing);
+    ASSERT_FALSE(is_loaded(path));
     std::shared_ptr<flexloc::StructureModel> beam;
     {
-        const PluginHost host({kFixtures});
+        const PluginHost host({dir.string()}, flexloc::engine::LibraryLifetime::while_used);
+        ASSERT_EQ(host.library_path("fixture_beam", PluginKind::structure), path);
         ASSERT_TRUE(is_loaded(path));
         beam = host.create_structure("fixture_beam", beam_setup(1.0, {0.1, 0.2, 0.3}));
     }
@@ -199,6 +207,16 @@ TEST(PluginHost, ObjectsKeepTheirLibraryLoaded) {
     beam.reset();
     // The last reference released the library.
     EXPECT_FALSE(is_loaded(path));
+    fs::remove_all(dir);
+}
+
+TEST(PluginHost, LibrariesStayLoadedByDefault) {
+    const std::string path = fixture("good_structure");
+    {
+        const PluginHost host({kFixtures});
+        host.create_structure("fixture_beam", beam_setup(1.0, {0.5})).reset();
+    }
+    EXPECT_TRUE(is_loaded(path));
 }
 
 TEST(PluginHost, FactoryConfigErrorReachesTheCallerUnchanged) {
@@ -213,6 +231,22 @@ TEST(PluginHost, FactoryConfigErrorReachesTheCallerUnchanged) {
         EXPECT_EQ(e.where().line, 7);
         EXPECT_EQ(std::string(e.what()), "run.toml:7: controller.gain: negative gain (fix: use gain >= 0)");
     }
+}
+
+TEST(PluginHost, PluginExceptionOutlivesHostAndObjects) {
+    // The usual error path: a command owns the host, a plugin throws, the handler runs after the
+    // host (and every object) was destroyed during unwinding. The exception object was made by
+    // plugin code (its vtable lives in the library), so the library must still be mapped here.
+    flexloc::ParameterSet parameters("controller", {"run.toml", 5, 1});
+    parameters.set("gain", -2.0, flexloc::SourceLocation{"run.toml", 9, 1});
+    try {
+        const PluginHost host({kFixtures});
+        (void)host.create_controller("fixture_controller", parameters);
+        FAIL() << "expected a ConfigError";
+    } catch (const ConfigError& e) {
+        EXPECT_EQ(std::string(e.what()), "run.toml:9: controller.gain: negative gain (fix: use gain >= 0)");
+    }
+    EXPECT_TRUE(is_loaded(fixture("good_controller")));
 }
 
 TEST(PluginHost, DefaultDirectoriesHonourPluginPath) {

@@ -82,7 +82,8 @@ std::vector<std::string> PluginHost::default_directories(const std::string& exec
     return directories;
 }
 
-PluginHost::PluginHost(const std::vector<std::string>& directories) : directories_(directories) {
+PluginHost::PluginHost(const std::vector<std::string>& directories, LibraryLifetime lifetime)
+    : directories_(directories), lifetime_(lifetime) {
     std::set<std::string> seen;  // canonical paths: a directory listed twice loads its libraries once
     for (const auto& directory : directories_) {
         std::error_code ec;
@@ -115,7 +116,10 @@ void PluginHost::load_library(const std::string& path) {
     boost::dll::fs::error_code ec;
     ::dlerror();  // clear any stale message so the one we read belongs to this library
     // rtld_now: unresolved symbols fail here, with dlerror text, rather than abort a later call.
-    library->load(path, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local, ec);
+    auto mode = boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local;
+    // Boost.DLL has no flag for RTLD_NODELETE; it passes the native bits through to dlopen.
+    if (lifetime_ == LibraryLifetime::process) mode = mode | static_cast<boost::dll::load_mode::type>(RTLD_NODELETE);
+    library->load(path, mode, ec);
     if (ec) {
         failures_.push_back({path, "dlopen", last_dl_error(ec.message())});
         return;

@@ -6,6 +6,13 @@
 // its PluginDescriptor. A library that fails any step is recorded as a LoadFailure and skipped; the
 // others still load. Objects created from a plugin hold a reference to their library, so the
 // library stays loaded while any of its objects lives, even after the PluginHost is gone.
+//
+// By default a loaded plugin library is never unmapped (RTLD_NODELETE): an exception thrown by
+// plugin code carries a vtable (and type_info) inside the library, and the usual error path
+// destroys the host and every plugin object while unwinding, before the handler in main() reads
+// the message. Unmapping there would crash. (Most C++ plugins cannot be unloaded anyway: GCC's
+// STB_GNU_UNIQUE symbols pin them.) LibraryLifetime::while_used unloads a library with its last
+// object; the tests use it to check that objects keep their library alive.
 #pragma once
 
 #include "flexloc/plugin.hpp"
@@ -32,6 +39,12 @@ struct LoadFailure {
     std::string reason;  ///< dlerror text, the mismatching tags, or the exception text
 };
 
+/// When a plugin library may be unmapped.
+enum class LibraryLifetime {
+    process,     ///< never (default): exceptions from plugin code stay valid after unwinding
+    while_used,  ///< with the last object created from it (and the host)
+};
+
 class PluginHost {
 public:
     /// `<dir of executable>/../lib/flexloc/plugins`, then each entry of FLEXLOC_PLUGIN_PATH
@@ -42,7 +55,8 @@ public:
     /// Scans each directory (missing ones are skipped) for `*.so`, in directory order and then by
     /// file name. When two libraries declare the same plugin name and kind, the first one wins and
     /// the second is a LoadFailure.
-    explicit PluginHost(const std::vector<std::string>& directories);
+    explicit PluginHost(const std::vector<std::string>& directories,
+                        LibraryLifetime lifetime = LibraryLifetime::process);
     ~PluginHost();
     PluginHost(const PluginHost&) = delete;
     PluginHost& operator=(const PluginHost&) = delete;
@@ -81,6 +95,7 @@ private:
     const LoadedPlugin& loaded(const std::string& name, PluginKind kind) const;
 
     std::vector<std::string> directories_;
+    LibraryLifetime lifetime_;
     std::map<std::pair<PluginKind, std::string>, LoadedPlugin> plugins_;
     std::vector<LoadFailure> failures_;
 };
