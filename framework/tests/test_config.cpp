@@ -209,6 +209,12 @@ TEST_F(ConfigTest, MissingFileIsConfigError) {
     EXPECT_NE(e.problem().find("No such file"), std::string::npos) << e.problem();
 }
 
+TEST_F(ConfigTest, DirectoryIsConfigError) {
+    const ConfigError e = expect_config_error([&] { Config::load(directory_.string()); });
+    EXPECT_EQ(e.where().file, directory_.string());
+    EXPECT_NE(e.problem().find("is a directory"), std::string::npos) << e.problem();
+}
+
 TEST_F(ConfigTest, SyntaxErrorHasLineAndColumn) {
     const std::string path = write("[controller]\nalpha = 3\nbeta = = 2\n");
     const ConfigError e = expect_config_error([&] { Config::load(path); });
@@ -233,7 +239,7 @@ TEST_F(ConfigTest, UnknownKeyWithSuggestion) {
     EXPECT_EQ(e.key(), "controller.alhpa");
     EXPECT_EQ(e.where().line, 3);
     EXPECT_EQ(e.problem(), "unknown key");
-    EXPECT_NE(e.fix().find("did you mean 'alpha'?"), std::string::npos) << e.fix();
+    EXPECT_EQ(e.fix(), "did you mean 'alpha' (a real number in (0, 1000] in 1)?");
     EXPECT_EQ(std::string(e.what()).rfind(config.path() + ":3: controller.alhpa: unknown key (fix: did you mean", 0),
               0u)
         << e.what();
@@ -541,7 +547,7 @@ TEST_F(ConfigTest, OverrideCreatesSectionsAndNewKeysAreValidatedLater) {
     const ConfigError e = expect_config_error([&] { config.parameters("controller", controller_specs()); });
     EXPECT_EQ(e.key(), "controller.alhpa");
     EXPECT_EQ(e.where().file, "--set controller.alhpa=3");
-    EXPECT_NE(e.fix().find("did you mean 'alpha'?"), std::string::npos);
+    EXPECT_NE(e.fix().find("did you mean 'alpha'"), std::string::npos) << e.fix();
 }
 
 TEST_F(ConfigTest, WholeTableOverrideSupersedesInnerOverrides) {

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <optional>
@@ -237,12 +238,16 @@ Config Config::parse(const std::string& text, const std::string& source_name) {
 }
 
 Config Config::load(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw ConfigError(SourceLocation{path, 0, 0}, "config", "is a directory, not a configuration file",
+                          "give the TOML file of the run, e.g. configs/thesis/beam_6_1.toml");
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         const int error_number = errno;
         throw ConfigError(SourceLocation{path, 0, 0}, "config",
                           fmt::format("cannot read the configuration file ({})", std::strerror(error_number)),
-                          "check the path; give the TOML file of the run, e.g. configs/beam_coprime.toml");
+                          "check the path; give the TOML file of the run, e.g. configs/thesis/beam_6_1.toml");
     }
     std::ostringstream text;
     text << in.rdbuf();
@@ -669,7 +674,7 @@ ParameterSet Config::parameters(const std::string& section, const std::vector<Pa
                 const std::string suggestion = closest_match(name, names);
                 std::string fix;
                 if (!suggestion.empty())
-                    fix = fmt::format("did you mean '{}'? ({})", suggestion, key_help(*find_spec(suggestion)));
+                    fix = fmt::format("did you mean '{}' ({})?", suggestion, expectation(*find_spec(suggestion)));
                 else if (names.empty())
                     fix = fmt::format("{} takes no keys here; remove it", section_header(section));
                 else
