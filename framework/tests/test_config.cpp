@@ -617,11 +617,12 @@ TEST_F(ConfigTest, ResolvedTomlIsReadable) {
                          "weight = {num = [10], den = [0.03, 1]}\n\n[[actuator]]\nposition = 0.2\n"
                          "[actuator.patch]\nwidth = 0.01\n");
     config.apply_override("controller.gamma=2");
+    config.apply_override("controller.beta=2.5");  // replaced in place
     const std::string resolved = config.resolved_toml();
     const std::string expected = "title = \"run \\\"one\\\"\"\n"
                                  "\n[structure]\nplugin = \"beam\"\nlength = 1.0\n"
                                  "\n[structure.material]\nE = 70000000000.0\n"
-                                 "\n[controller]\nbeta = 1.5\nalpha = 30\nweight = { den = [0.03, 1], num = [10] }\n"
+                                 "\n[controller]\nbeta = 2.5\nalpha = 30\nweight = { den = [0.03, 1], num = [10] }\n"
                                  "gamma = 2\n"
                                  "\n[[actuator]]\nposition = 0.2\n"
                                  "\n[actuator.patch]\nwidth = 0.01\n";

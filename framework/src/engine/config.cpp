@@ -349,6 +349,8 @@ void Config::apply_override(const std::string& assignment) {
         parsed.insert("value", value_text);
     }
     const toml::node& value = *parsed.get("value");
+    // Where the replaced value was in the file, so resolved_toml() can keep it in place.
+    const int previous_line = node(canonical_path(*segments)) ? location(canonical_path(*segments)).line : 0;
 
     // Walk to the parent table, creating tables (and appending array entries) as needed. The first
     // node created is remembered so that a failing assignment leaves the configuration untouched
@@ -421,6 +423,7 @@ void Config::apply_override(const std::string& assignment) {
     }
 
     const std::string key = canonical_path(*segments);
+    if (previous_line > 0 && !override_original_lines_.count(key)) override_original_lines_[key] = previous_line;
     // Overrides of keys inside the replaced value no longer describe anything.
     for (auto it = overrides_.begin(); it != overrides_.end();) {
         const std::string& other = it->first;
@@ -783,8 +786,8 @@ std::string toml_inline_value(const toml::node& node) {
 
 }  // namespace
 
-// Writes `table`: its plain values first, then sub-tables, then arrays of tables, as TOML requires;
-// within each group in file order, with --set additions last. `path` is the table's dotted path
+// Writes `table`: its plain values first, then its sub-tables and arrays of tables, each group in
+// file order, with keys added by --set last. `path` is the table's dotted path
 // with entry numbers (for locations), `header` the same in TOML header syntax.
 void Config::write_table(std::string& out, const toml::table& table, const std::string& path,
                          const std::string& header) const {
@@ -793,30 +796,31 @@ void Config::write_table(std::string& out, const toml::table& table, const std::
         const toml::node* node;
         int line;
     };
-    std::vector<Entry> values, tables, arrays;
+    // Plain values must precede the headers; headers (tables and arrays of tables) may come in any
+    // order, so they keep the file's.
+    std::vector<Entry> values, sections;
     for (const auto& [key_object, node] : table) {
         const std::string key(key_object.str());
-        const int line = location(path.empty() ? key : path + "." + key).line;
+        const std::string key_path = path.empty() ? key : path + "." + key;
+        int line = location(key_path).line;
+        if (auto replaced = override_original_lines_.find(key_path); replaced != override_original_lines_.end())
+            line = replaced->second;  // a replaced value stays where the file had it
         Entry entry{key, &node, line > 0 ? line : std::numeric_limits<int>::max()};
-        if (node.is_table() && !node.as_table()->is_inline())
-            tables.push_back(entry);
-        else if (node.is_array_of_tables())
-            arrays.push_back(entry);
-        else
-            values.push_back(entry);
+        const bool header = (node.is_table() && !node.as_table()->is_inline()) || node.is_array_of_tables();
+        (header ? sections : values).push_back(entry);
     }
-    for (auto* group : {&values, &tables, &arrays})
+    for (auto* group : {&values, &sections})
         std::stable_sort(group->begin(), group->end(), [](const Entry& a, const Entry& b) { return a.line < b.line; });
 
     for (const auto& entry : values) out += toml_key(entry.key) + " = " + toml_inline_value(*entry.node) + "\n";
-    for (const auto& entry : tables) {
-        const std::string child_header = header.empty() ? toml_key(entry.key) : header + "." + toml_key(entry.key);
-        out += fmt::format("\n[{}]\n", child_header);
-        write_table(out, *entry.node->as_table(), path.empty() ? entry.key : path + "." + entry.key, child_header);
-    }
-    for (const auto& entry : arrays) {
+    for (const auto& entry : sections) {
         const std::string child_header = header.empty() ? toml_key(entry.key) : header + "." + toml_key(entry.key);
         const std::string child_path = path.empty() ? entry.key : path + "." + entry.key;
+        if (const toml::table* child = entry.node->as_table()) {
+            out += fmt::format("\n[{}]\n", child_header);
+            write_table(out, *child, child_path, child_header);
+            continue;
+        }
         const toml::array& array = *entry.node->as_array();
         for (std::size_t i = 0; i < array.size(); ++i) {
             out += fmt::format("\n[[{}]]\n", child_header);

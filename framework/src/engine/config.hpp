@@ -81,6 +81,7 @@ private:
     std::string path_;
     toml::table root_;
     std::map<std::string, std::string> overrides_;
+    std::map<std::string, int> override_original_lines_;  ///< file line of each value --set replaced
 };
 
 /// Edit distance (with adjacent transpositions, case-insensitive) used for "did you mean".
