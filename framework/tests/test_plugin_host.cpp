@@ -169,6 +169,16 @@ TEST(PluginHost, MissingDirectoryIsSkipped) {
               "no structure plugin named 'beam_modal'; available: none; searched /nonexistent/flexloc/plugins");
 }
 
+TEST(PluginHost, PathThatIsNotADirectoryIsAFailure) {
+    const std::string file = fixture("good_structure");
+    const PluginHost host({file, kFixtures});
+    const LoadFailure* failure = failure_for(host, file);
+    ASSERT_NE(failure, nullptr);
+    EXPECT_EQ(failure->symbol, "opendir");
+    EXPECT_NE(failure->reason.find("Not a directory"), std::string::npos) << failure->reason;
+    EXPECT_EQ(host.plugins().size(), 2u);
+}
+
 TEST(PluginHost, FindErrorListsAvailableAndFailures) {
     const PluginHost host({kFixtures});
     const std::string message = message_of([&] { host.find("coprime", PluginKind::controller); });
