@@ -190,6 +190,10 @@ TEST(PluginHost, FindErrorListsAvailableAndFailures) {
     EXPECT_NE(message.find(fixture("wrong_abi") + " (flexloc_abi_tag): ABI mismatch"), std::string::npos) << message;
     EXPECT_NE(message.find("fixture describe failed on purpose"), std::string::npos) << message;
 
+    const std::string typo = message_of([&] { host.find("fixture_controler", PluginKind::controller); });
+    EXPECT_NE(typo.find("available: fixture_controller (did you mean 'fixture_controller'?);"), std::string::npos)
+        << typo;
+
     const std::string wrong_kind = message_of([&] { host.create_controller("fixture_beam", {}); });
     EXPECT_NE(wrong_kind.find("('fixture_beam' is a structure plugin)"), std::string::npos) << wrong_kind;
 }

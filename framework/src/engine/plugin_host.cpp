@@ -1,5 +1,7 @@
 #include "engine/plugin_host.hpp"
 
+#include "engine/config.hpp"  // closest_match
+
 #include <boost/dll/shared_library.hpp>
 #include <dlfcn.h>
 #include <fmt/format.h>
@@ -204,6 +206,8 @@ const PluginHost::LoadedPlugin& PluginHost::loaded(const std::string& name, Plug
     }
     std::string message = fmt::format("no {} plugin named '{}'; available: {}", to_string(kind), name,
                                       available.empty() ? std::string("none") : fmt::format("{}", fmt::join(available, ", ")));
+    if (const std::string suggestion = closest_match(name, available); !suggestion.empty())
+        message += fmt::format(" (did you mean '{}'?)", suggestion);
     if (!other_kinds.empty())
         message += fmt::format(" ('{}' is a {} plugin)", name, fmt::join(other_kinds, "/"));
     if (!failures_.empty()) {
