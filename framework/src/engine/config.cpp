@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <optional>
@@ -237,12 +238,16 @@ Config Config::parse(const std::string& text, const std::string& source_name) {
 }
 
 Config Config::load(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw ConfigError(SourceLocation{path, 0, 0}, "config", "is a directory, not a configuration file",
+                          "give the TOML file of the run, e.g. configs/thesis/beam_6_1.toml");
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         const int error_number = errno;
         throw ConfigError(SourceLocation{path, 0, 0}, "config",
                           fmt::format("cannot read the configuration file ({})", std::strerror(error_number)),
-                          "check the path; give the TOML file of the run, e.g. configs/beam_coprime.toml");
+                          "check the path; give the TOML file of the run, e.g. configs/thesis/beam_6_1.toml");
     }
     std::ostringstream text;
     text << in.rdbuf();
@@ -344,6 +349,8 @@ void Config::apply_override(const std::string& assignment) {
         parsed.insert("value", value_text);
     }
     const toml::node& value = *parsed.get("value");
+    // Where the replaced value was in the file, so resolved_toml() can keep it in place.
+    const int previous_line = node(canonical_path(*segments)) ? location(canonical_path(*segments)).line : 0;
 
     // Walk to the parent table, creating tables (and appending array entries) as needed. The first
     // node created is remembered so that a failing assignment leaves the configuration untouched
@@ -416,6 +423,7 @@ void Config::apply_override(const std::string& assignment) {
     }
 
     const std::string key = canonical_path(*segments);
+    if (previous_line > 0 && !override_original_lines_.count(key)) override_original_lines_[key] = previous_line;
     // Overrides of keys inside the replaced value no longer describe anything.
     for (auto it = overrides_.begin(); it != overrides_.end();) {
         const std::string& other = it->first;
@@ -669,7 +677,7 @@ ParameterSet Config::parameters(const std::string& section, const std::vector<Pa
                 const std::string suggestion = closest_match(name, names);
                 std::string fix;
                 if (!suggestion.empty())
-                    fix = fmt::format("did you mean '{}'? ({})", suggestion, key_help(*find_spec(suggestion)));
+                    fix = fmt::format("did you mean '{}' ({})?", suggestion, expectation(*find_spec(suggestion)));
                 else if (names.empty())
                     fix = fmt::format("{} takes no keys here; remove it", section_header(section));
                 else
@@ -709,10 +717,124 @@ ParameterSet Config::array_entry(const std::string& name, int index0, const std:
     return parameters(fmt::format("{}[{}]", name, index0 + 1), specs, ignored_keys);
 }
 
-std::string Config::resolved_toml() const {
-    std::ostringstream out;
-    out << toml::toml_formatter(root_) << '\n';
+namespace {
+
+// ---- TOML output ------------------------------------------------------------------------------
+// Our own writer rather than toml++'s: toml++ prints doubles with 17 significant digits
+// (0.20000000000000001); fmt's shortest round-trip form keeps DIR/config.toml readable and exact.
+
+std::string toml_string(const std::string& text) {
+    std::string out = "\"";
+    for (const char c : text) {
+        switch (c) {
+            case '"': out += "\\\""; break;
+            case '\\': out += "\\\\"; break;
+            case '\n': out += "\\n"; break;
+            case '\t': out += "\\t"; break;
+            case '\r': out += "\\r"; break;
+            default:
+                if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+                    out += fmt::format("\\u{:04X}", static_cast<unsigned>(static_cast<unsigned char>(c)));
+                else
+                    out += c;
+        }
+    }
+    return out + "\"";
+}
+
+std::string toml_key(std::string_view key) {
+    const bool bare = !key.empty() && std::all_of(key.begin(), key.end(), is_bare_key_char);
+    return bare ? std::string(key) : toml_string(std::string(key));
+}
+
+std::string toml_float(double x) {
+    if (std::isnan(x)) return "nan";
+    if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+    std::string text = fmt::format("{}", x);
+    // "30" would read back as an integer.
+    if (text.find_first_of(".eE") == std::string::npos) text += ".0";
+    return text;
+}
+
+std::string toml_inline_value(const toml::node& node) {
+    if (auto v = node.as_string()) return toml_string(v->get());
+    if (auto v = node.as_integer()) return fmt::format("{}", v->get());
+    if (auto v = node.as_floating_point()) return toml_float(v->get());
+    if (auto v = node.as_boolean()) return v->get() ? "true" : "false";
+    if (auto array = node.as_array()) {
+        std::string out = "[";
+        for (std::size_t i = 0; i < array->size(); ++i)
+            out += (i ? ", " : "") + toml_inline_value(*array->get(i));
+        return out + "]";
+    }
+    if (auto table = node.as_table()) {
+        if (table->empty()) return "{}";
+        std::string out = "{ ";
+        bool first = true;
+        for (const auto& [key, value] : *table) {
+            out += (first ? "" : ", ") + toml_key(key.str()) + " = " + toml_inline_value(value);
+            first = false;
+        }
+        return out + " }";
+    }
+    std::ostringstream out;  // dates and times: toml++ prints them in TOML syntax
+    if (auto v = node.as_date()) out << *v;
+    if (auto v = node.as_time()) out << *v;
+    if (auto v = node.as_date_time()) out << *v;
     return out.str();
+}
+
+}  // namespace
+
+// Writes `table`: its plain values first, then its sub-tables and arrays of tables, each group in
+// file order, with keys added by --set last. `path` is the table's dotted path
+// with entry numbers (for locations), `header` the same in TOML header syntax.
+void Config::write_table(std::string& out, const toml::table& table, const std::string& path,
+                         const std::string& header) const {
+    struct Entry {
+        std::string key;
+        const toml::node* node;
+        int line;
+    };
+    // Plain values must precede the headers; headers (tables and arrays of tables) may come in any
+    // order, so they keep the file's.
+    std::vector<Entry> values, sections;
+    for (const auto& [key_object, node] : table) {
+        const std::string key(key_object.str());
+        const std::string key_path = path.empty() ? key : path + "." + key;
+        int line = location(key_path).line;
+        if (auto replaced = override_original_lines_.find(key_path); replaced != override_original_lines_.end())
+            line = replaced->second;  // a replaced value stays where the file had it
+        Entry entry{key, &node, line > 0 ? line : std::numeric_limits<int>::max()};
+        const bool header = (node.is_table() && !node.as_table()->is_inline()) || node.is_array_of_tables();
+        (header ? sections : values).push_back(entry);
+    }
+    for (auto* group : {&values, &sections})
+        std::stable_sort(group->begin(), group->end(), [](const Entry& a, const Entry& b) { return a.line < b.line; });
+
+    for (const auto& entry : values) out += toml_key(entry.key) + " = " + toml_inline_value(*entry.node) + "\n";
+    for (const auto& entry : sections) {
+        const std::string child_header = header.empty() ? toml_key(entry.key) : header + "." + toml_key(entry.key);
+        const std::string child_path = path.empty() ? entry.key : path + "." + entry.key;
+        if (const toml::table* child = entry.node->as_table()) {
+            out += fmt::format("\n[{}]\n", child_header);
+            write_table(out, *child, child_path, child_header);
+            continue;
+        }
+        const toml::array& array = *entry.node->as_array();
+        for (std::size_t i = 0; i < array.size(); ++i) {
+            out += fmt::format("\n[[{}]]\n", child_header);
+            write_table(out, *array.get(i)->as_table(), fmt::format("{}[{}]", child_path, i + 1), child_header);
+        }
+    }
+}
+
+std::string Config::resolved_toml() const {
+    std::string out;
+    write_table(out, root_, "", "");
+    // Drop the blank line a file without top-level values would start with.
+    if (!out.empty() && out.front() == '\n') out.erase(0, 1);
+    return out;
 }
 
 }  // namespace flexloc::engine

@@ -75,10 +75,13 @@ public:
 
 private:
     Config(std::string path, toml::table root) : path_(std::move(path)), root_(std::move(root)) {}
+    void write_table(std::string& out, const toml::table& table, const std::string& path,
+                     const std::string& header) const;
 
     std::string path_;
     toml::table root_;
     std::map<std::string, std::string> overrides_;
+    std::map<std::string, int> override_original_lines_;  ///< file line of each value --set replaced
 };
 
 /// Edit distance (with adjacent transpositions, case-insensitive) used for "did you mean".

@@ -1,5 +1,7 @@
 #include "engine/plugin_host.hpp"
 
+#include "engine/config.hpp"  // closest_match
+
 #include <boost/dll/shared_library.hpp>
 #include <dlfcn.h>
 #include <fmt/format.h>
@@ -82,7 +84,8 @@ std::vector<std::string> PluginHost::default_directories(const std::string& exec
     return directories;
 }
 
-PluginHost::PluginHost(const std::vector<std::string>& directories) : directories_(directories) {
+PluginHost::PluginHost(const std::vector<std::string>& directories, LibraryLifetime lifetime)
+    : directories_(directories), lifetime_(lifetime) {
     std::set<std::string> seen;  // canonical paths: a directory listed twice loads its libraries once
     for (const auto& directory : directories_) {
         std::error_code ec;
@@ -115,7 +118,10 @@ void PluginHost::load_library(const std::string& path) {
     boost::dll::fs::error_code ec;
     ::dlerror();  // clear any stale message so the one we read belongs to this library
     // rtld_now: unresolved symbols fail here, with dlerror text, rather than abort a later call.
-    library->load(path, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local, ec);
+    auto mode = boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local;
+    // Boost.DLL has no flag for RTLD_NODELETE; it passes the native bits through to dlopen.
+    if (lifetime_ == LibraryLifetime::process) mode = mode | static_cast<boost::dll::load_mode::type>(RTLD_NODELETE);
+    library->load(path, mode, ec);
     if (ec) {
         failures_.push_back({path, "dlopen", last_dl_error(ec.message())});
         return;
@@ -200,6 +206,8 @@ const PluginHost::LoadedPlugin& PluginHost::loaded(const std::string& name, Plug
     }
     std::string message = fmt::format("no {} plugin named '{}'; available: {}", to_string(kind), name,
                                       available.empty() ? std::string("none") : fmt::format("{}", fmt::join(available, ", ")));
+    if (const std::string suggestion = closest_match(name, available); !suggestion.empty())
+        message += fmt::format(" (did you mean '{}'?)", suggestion);
     if (!other_kinds.empty())
         message += fmt::format(" ('{}' is a {} plugin)", name, fmt::join(other_kinds, "/"));
     if (!failures_.empty()) {
