@@ -11,12 +11,14 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <unistd.h>
 
 namespace flexloc::cli {
@@ -252,29 +254,70 @@ int cmd_check_gradient(const Options& opt) {
     const Vec& g = r.evaluation.gradient;
     json rows = json::array();
     double worst = 0.0;
-    if (!opt.json) fmt::print("{:<12} {:>18} {:>18} {:>12} {:>12}\n", "variable", "analytic", "central FD", "abs error", "rel error");
+    if (!opt.json) fmt::print("{:<12} {:>18} {:>18} {:>12} {:>12} {:>12}\n", "variable", "analytic", "central FD", "FD uncert.", "abs error", "rel error");
     for (int i = 0; i < x.size(); ++i) {
-        const double h = opt.step > 0 ? opt.step : 1e-6 * std::max(1.0, std::abs(x[i]));
-        Vec xp = x, xm = x;
-        xp[i] += h;
-        xm[i] -= h;
-        // Keep the stencil inside the bounds by shifting it (one-sided points would lose accuracy).
-        if (xp[i] > c.bounds.upper[i]) { xp[i] -= h; xm[i] -= h; }
-        if (xm[i] < c.bounds.lower[i]) { xp[i] += h; xm[i] += h; }
-        const double fd = (engine::evaluate(c, xp, value_only).evaluation.J - engine::evaluate(c, xm, value_only).evaluation.J) / (xp[i] - xm[i]);
+        // Ridders' extrapolation: central differences at steps h0, h0/1.4, h0/1.4^2, ... extrapolated
+        // to h -> 0 in a Neville tableau; the entry with the smallest error estimate is taken and
+        // that estimate is reported as the finite difference's own uncertainty. --step fixes h0.
+        const double scale = std::max(1.0, std::abs(x[i]));
+        double h = opt.step > 0 ? opt.step : 2e-3 * scale;
+        h = std::min(h, 0.24 * (c.bounds.upper[i] - c.bounds.lower[i]));
+        // Keep the stencil inside the bounds by moving its centre; the analytic gradient at the
+        // centre then stands in for x's in the comparison (same variable, same code path).
+        const double centre = std::clamp(x[i], c.bounds.lower[i] + h, c.bounds.upper[i] - h);
+        auto central = [&](double step) {
+            Vec yp = x, ym = x;
+            yp[i] = centre + step;
+            ym[i] = centre - step;
+            return (engine::evaluate(c, yp, value_only).evaluation.J - engine::evaluate(c, ym, value_only).evaluation.J) / (2 * step);
+        };
+        constexpr int kRows = 12;
+        constexpr double kShrink = 1.4, kShrink2 = kShrink * kShrink;
+        double tableau[kRows][kRows];
+        double fd = 0.0, uncertainty = std::numeric_limits<double>::infinity();
+        tableau[0][0] = central(h);
+        for (int r = 1; r < kRows; ++r) {
+            h /= kShrink;
+            tableau[0][r] = central(h);
+            double factor = kShrink2;
+            for (int k = 1; k <= r; ++k) {
+                tableau[k][r] = (tableau[k - 1][r] * factor - tableau[k - 1][r - 1]) / (factor - 1.0);
+                factor *= kShrink2;
+                const double err = std::max(std::abs(tableau[k][r] - tableau[k - 1][r]), std::abs(tableau[k][r] - tableau[k - 1][r - 1]));
+                if (err <= uncertainty) {
+                    uncertainty = err;
+                    fd = tableau[k][r];
+                }
+            }
+        }
+        if (centre != x[i]) {
+            Vec y = x;
+            y[i] = centre;
+            fd += g[i] - engine::evaluate(c, y, with_gradient).evaluation.gradient[i];
+        }
         const double abs_err = std::abs(g[i] - fd);
         // Relative to the component, with a floor at 1e-9 of the gradient's size so a component that
         // is zero by symmetry does not divide by zero.
         const double rel_err = abs_err / std::max({std::abs(g[i]), std::abs(fd), 1e-9 * g.cwiseAbs().maxCoeff(), 1e-300});
         worst = std::max(worst, rel_err);
-        rows.push_back({{"variable", c.variables[i]}, {"analytic", g[i]}, {"fd", fd}, {"abs_error", abs_err}, {"rel_error", rel_err}, {"step", h}});
-        if (!opt.json) fmt::print("{:<12} {:>18.10g} {:>18.10g} {:>12.3e} {:>12.3e}\n", c.variables[i], g[i], fd, abs_err, rel_err);
+        rows.push_back({{"variable", c.variables[i]}, {"analytic", g[i]}, {"fd", fd}, {"fd_uncertainty", uncertainty}, {"abs_error", abs_err}, {"rel_error", rel_err}});
+        if (!opt.json) fmt::print("{:<12} {:>18.10g} {:>18.10g} {:>12.3e} {:>12.3e} {:>12.3e}\n", c.variables[i], g[i], fd, uncertainty, abs_err, rel_err);
     }
-    const bool ok = worst <= opt.tolerance;
+    // Pass/fail is norm-wise, max_i |a_i - fd_i| / max_i |fd_i|: a component thousands of times
+    // smaller than the largest can sit below the finite difference's resolution (the objective's
+    // rounding noise over the step), which the per-component errors above then show.
+    double max_abs_err = 0.0, max_fd = 0.0;
+    for (const auto& row : rows) {
+        max_abs_err = std::max(max_abs_err, row["abs_error"].get<double>());
+        max_fd = std::max(max_fd, std::abs(row["fd"].get<double>()));
+    }
+    const double normwise = max_abs_err / std::max(max_fd, 1e-300);
+    const bool ok = normwise <= opt.tolerance;
     if (opt.json)
-        std::cout << json{{"x", to_json(x)}, {"J", r.evaluation.J}, {"components", rows}, {"max_rel_error", worst}, {"tolerance", opt.tolerance}, {"ok", ok}}.dump(2) << "\n";
+        std::cout << json{{"x", to_json(x)}, {"J", r.evaluation.J}, {"components", rows}, {"max_rel_error", worst}, {"normwise_rel_error", normwise}, {"tolerance", opt.tolerance}, {"ok", ok}}.dump(2) << "\n";
     else
-        fmt::print("max relative error {:.3e} {} tolerance {:.1e}: {}\n", worst, ok ? "<=" : ">", opt.tolerance, ok ? "OK" : "FAILED");
+        fmt::print("max component relative error {:.3e}; norm-wise relative error {:.3e} {} tolerance {:.1e}: {}\n", worst,
+                   normwise, ok ? "<=" : ">", opt.tolerance, ok ? "OK" : "FAILED");
     return ok ? 0 : kExitGradient;
 }
 

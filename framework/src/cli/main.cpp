@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     run->add_option("-o,--output", opt.output, "output directory (default out/<config name>)");
     CLI::App* check = app.add_subcommand("check-gradient", "analytic gradient against central finite differences");
     add_case_options(check, true);
-    check->add_option("--step", opt.step, "finite-difference step h (default 1e-6 times max(1, |x_i|))");
+    check->add_option("--step", opt.step, "initial step of Ridders' extrapolation (default 2e-3 times max(1, |x_i|))");
     check->add_option("--tolerance", opt.tolerance, "largest accepted relative error (default 1e-6)");
     CLI::App* modes = app.add_subcommand("modes", "natural frequencies at a design point");
     add_case_options(modes, true);

@@ -51,6 +51,22 @@ AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha) {
     return are;
 }
 
+namespace {
+
+// One Newton (Kleinman) step on A'X + XA - XGX + Q = 0 from the Schur-method solution:
+// (A - G X)' D + D (A - G X) + Res(X) = 0, X <- X + D. The Schur solution carries ~1e-11 relative
+// error on these lightly damped plants; one step brings it to rounding level, which the
+// objective's finite-difference checks (and optimizers' line searches) can see.
+Mat newton_refined_care(const Mat& A, const Mat& G, const Mat& Q, Mat X) {
+    Mat residual = A.transpose() * X + X * A - X * G * X + Q;
+    residual = (0.5 * (residual + residual.transpose())).eval();  // symmetric up to rounding
+    const Mat Acl = A - G * X;
+    X += control::lyapunov(Acl.transpose(), residual);
+    return 0.5 * (X + X.transpose());
+}
+
+}  // namespace
+
 AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
     const Mat& A = plant.A.value;
     const Mat& B2 = plant.B2.value;
@@ -60,12 +76,12 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
     const Mat Q = C2.transpose() * C2;       // filter ARE (4.10): AT + TA' - T Q T + G = 0
     AreSolutions are;
     try {
-        are.S.value = control::care(A, G, Q);
+        are.S.value = newton_refined_care(A, G, Q, control::care(A, G, Q));
     } catch (const NumericalError& e) {
         throw NumericalError(e.condition(), std::string("control ARE (4.9): ") + e.what());
     }
     try {
-        are.T.value = control::care(A.transpose(), Q, G);
+        are.T.value = newton_refined_care(A.transpose(), Q, G, control::care(A.transpose(), Q, G));
     } catch (const NumericalError& e) {
         throw NumericalError(e.condition(), std::string("filter ARE (4.10): ") + e.what());
     }
@@ -73,16 +89,25 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
     const Mat& T = are.T.value;
     const Mat AclS = A - G * S;  // stable closed loop of (4.9)
     const Mat AclT = A - T * Q;  // stable closed loop of (4.10)
+    // The right-hand sides of (5.28)-(5.29) are small sums of large, nearly cancelling terms on
+    // lightly damped plants (A'S + SA is O(zeta), so S dG S ~ dQ): they are formed in extended
+    // precision, which keeps dS and dT accurate to ~1e-9 instead of ~1e-6.
+    using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    const LMat Sl = S.cast<long double>(), Tl = T.cast<long double>();
+    const LMat B2l = B2.cast<long double>(), C2l = C2.cast<long double>();
+    const long double a2l = static_cast<long double>(a2);
     for (int k = 0; k < plant.design_size(); ++k) {
-        const Mat& dA = plant.A.d[k];
-        const Mat dG = a2 * (plant.B2.d[k] * B2.transpose() + B2 * plant.B2.d[k].transpose());
-        const Mat dQ = plant.C2.d[k].transpose() * C2 + C2.transpose() * plant.C2.d[k];
+        const LMat dA = plant.A.d[k].cast<long double>();
+        const LMat dB2 = plant.B2.d[k].cast<long double>();
+        const LMat dC2 = plant.C2.d[k].cast<long double>();
+        const LMat dG = a2l * (dB2 * B2l.transpose() + B2l * dB2.transpose());
+        const LMat dQ = dC2.transpose() * C2l + C2l.transpose() * dC2;
         // (5.28): AclS' dS + dS AclS + dA'S + S dA - S dG S + dQ = 0
-        const Mat MS = dA.transpose() * S + S * dA - S * dG * S + dQ;
-        are.S.d.push_back(control::lyapunov(AclS.transpose(), MS));
+        const LMat MS = dA.transpose() * Sl + Sl * dA - Sl * dG * Sl + dQ;
+        are.S.d.push_back(control::lyapunov(AclS.transpose(), (0.5L * (MS + MS.transpose())).cast<double>()));
         // (5.29): AclT dT + dT AclT' + dA T + T dA' - T dQ T + dG = 0
-        const Mat MT = dA * T + T * dA.transpose() - T * dQ * T + dG;
-        are.T.d.push_back(control::lyapunov(AclT, MT));
+        const LMat MT = dA * Tl + Tl * dA.transpose() - Tl * dQ * Tl + dG;
+        are.T.d.push_back(control::lyapunov(AclT, (0.5L * (MT + MT.transpose())).cast<double>()));
     }
     return are;
 }
@@ -98,10 +123,14 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
     double lambda = 0.0;
     Vec v;
     const bool diagonal = S.isDiagonal(0.0) && T.isDiagonal(0.0);
+    double second = 0.0;  // the next eigenvalue of S T, for the smoothness diagnostic
     if (diagonal) {
         Eigen::Index k = 0;
         lambda = ST.diagonal().maxCoeff(&k);
         v = Vec::Unit(n, k);
+        // Both states of a 2x2 block share s_i t_i: the competitor is the best other block's value.
+        for (const ModalBlock& b : plant.blocks)
+            if (!(k >= b.offset && k < b.offset + b.size)) second = std::max(second, ST(b.offset, b.offset));
     } else {
         // With S = L L' (Cholesky), S T is similar to the symmetric L' T L: its eigenvalues come out
         // to full accuracy, and v = L u. A semidefinite S falls back to the general eigensolver.
@@ -110,12 +139,15 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
             const Mat L = llt.matrixL();
             const Eigen::SelfAdjointEigenSolver<Mat> es(L.transpose() * T * L);
             lambda = es.eigenvalues()[n - 1];
+            if (n > 1) second = es.eigenvalues()[n - 2];
             v = L * es.eigenvectors().col(n - 1);
         } else {
             Eigen::EigenSolver<Mat> es(ST);
             Eigen::Index k = 0;
             lambda = es.eigenvalues().real().maxCoeff(&k);
             v = es.eigenvectors().col(k).real();
+            for (Eigen::Index j = 0; j < n; ++j)
+                if (j != k) second = std::max(second, es.eigenvalues()[j].real());
         }
     }
     if (!std::isfinite(lambda) || lambda < 0.0)
@@ -123,6 +155,7 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
     const Vec Tv = T * v;
     const double vTv = v.dot(Tv);
     Design d;
+    d.lambda_gap = lambda > 0.0 ? (lambda - second) / lambda : 0.0;
     d.gamma_min = std::sqrt(1.0 + lambda);
     d.gamma = p.beta * d.gamma_min;
     const double g2 = d.gamma * d.gamma;
@@ -185,6 +218,11 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolut
     const Design design = design_controller(plant, are, p);
     Evaluation ev = evaluate_closed_loop(close_loop(plant, design.K), request);
     ev.scalars["gamma_min"] = design.gamma_min;
+    if (design.lambda_gap < 1e-3)
+        ev.warnings.push_back(fmt::format("lambda_max(S T) is nearly repeated (relative gap {:.2e}): gamma_min and J "
+                                          "are not differentiable where the two eigenvalues cross, so the gradient "
+                                          "is one-sided there",
+                                          design.lambda_gap));
     ev.scalars["gamma"] = design.gamma;
     if (request.tables) fill_tables(plant, p.alpha, ev);
     return ev;

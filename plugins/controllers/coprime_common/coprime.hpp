@@ -38,6 +38,7 @@ struct Design {
     double gamma_min = 0.0;  ///< (1 + lambda_max(S T))^(1/2)
     double gamma = 0.0;      ///< beta gamma_min
     Vec d_gamma_min;         ///< d gamma_min / dx (Sec. 5.9)
+    double lambda_gap = 1.0; ///< (lambda_1 - lambda_2) / lambda_1 of S T: small means J has a kink nearby
 };
 
 /// Controller (4.77): W = (1 - gamma^2) I + S T, A_K = A - alpha^2 B2 B2' S + gamma^2 W^-T T C2' C2,
