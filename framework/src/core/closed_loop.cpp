@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace flexloc {
@@ -69,12 +70,16 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
                                  request.gradient ? loop.B.d : none, request.gradient ? loop.C.d : none);
     } catch (const NumericalError& e) {
         if (e.condition() != "closed_loop_unstable") throw;
+        const double abscissa = control::spectral_abscissa(loop.A.value);
+        const double size = std::max(1.0, loop.A.value.cwiseAbs().maxCoeff());
+        const std::string why =
+            std::abs(abscissa) <= 1e-9 * size
+                ? "marginally stable: a mode is neither damped nor reached by any actuator (e.g. every pair on "
+                  "a node of an undamped mode), so the H2 norm is infinite; move the pairs or add damping"
+                : "the controller does not stabilize the plant at this design point (approximate ARE solutions "
+                  "do not guarantee stability): try another start point, a smaller alpha or a larger beta";
         throw NumericalError("closed_loop_unstable",
-                             fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; the controller "
-                                         "does not stabilize the plant at this design point (approximate ARE "
-                                         "solutions do not guarantee stability: try another start point, a smaller "
-                                         "alpha or a larger beta)",
-                                         control::spectral_abscissa(loop.A.value)));
+                             fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; {}", abscissa, why));
     }
     ev.stability_margin = h2.spectral_abscissa;
     ev.closed_loop_stable = true;
