@@ -364,6 +364,52 @@ TEST(H2Squared, MatchesDirectTraceFormulaAndBothGramians) {
     EXPECT_LT((result.Lo - Lo).norm() / Lo.norm(), 1e-11);
 }
 
+TEST(H2Squared, GramiansMatchKroneckerSolvesAcrossSizes) {
+    // h2_squared has its own Bartels-Stewart solver on one shared Schur form: check it on sizes
+    // with real and complex eigenvalues, and on a symmetric A (real eigenvalues only).
+    std::mt19937 rng(8080);
+    for (const Eigen::Index n : {1, 2, 3, 7, 30}) {
+        const Eigen::Index m = 2, p = 3;
+        for (const bool symmetric : {false, true}) {
+            Mat A = random_stable(rng, n);
+            if (symmetric) {
+                const Mat M = random_matrix(rng, n, n);
+                A = -(M * M.transpose() + 0.1 * Mat::Identity(n, n));
+            }
+            const Mat B = random_matrix(rng, n, m), C = random_matrix(rng, p, n);
+            const auto result = control::h2_squared(A, B, C, {}, {}, {});
+            const Mat Lc = kronecker_lyapunov(A, B * B.transpose());
+            const Mat Lo = kronecker_lyapunov(A.transpose(), C.transpose() * C);
+            EXPECT_LT((result.Lc - Lc).norm() / Lc.norm(), 1e-10) << "n = " << n << " symmetric " << symmetric;
+            EXPECT_LT((result.Lo - Lo).norm() / Lo.norm(), 1e-10) << "n = " << n << " symmetric " << symmetric;
+            EXPECT_LT(lyapunov_relative_residual(A, result.Lc, B * B.transpose()), 1e-14) << "n = " << n;
+            EXPECT_LT(lyapunov_relative_residual(A.transpose(), result.Lo, C.transpose() * C), 1e-14) << "n = " << n;
+            EXPECT_NEAR(result.J / (C * Lc * C.transpose()).trace(), 1.0, 1e-10) << "n = " << n;
+        }
+    }
+}
+
+TEST(H2Squared, LightlyDampedDenseSystemAgreesWithSb03md) {
+    // 21 modes (42 states), zeta = 0.001, made dense by an orthogonal similarity: compare the
+    // shared-Schur Gramians with two independent SB03MD solves (control::lyapunov).
+    std::vector<double> frequencies;
+    Mat input(21, 2), output(3, 21);
+    std::mt19937 rng(5);
+    for (int i = 0; i < 21; ++i) frequencies.push_back(std::pow(i + 1.0, 2.0));
+    input = random_matrix(rng, 21, 2);
+    output = random_matrix(rng, 3, 21);
+    const ModalSystem s = modal_system(frequencies, 0.001, input, output);
+    const Mat Q_orthogonal = Eigen::HouseholderQR<Mat>(random_matrix(rng, 42, 42)).householderQ();
+    const Mat A = Q_orthogonal.transpose() * s.A * Q_orthogonal, B = Q_orthogonal.transpose() * s.B,
+              C = s.C * Q_orthogonal;
+    const auto result = control::h2_squared(A, B, C, {}, {}, {});
+    const Mat Lc = control::lyapunov(A, B * B.transpose());
+    const Mat Lo = control::lyapunov(A.transpose(), C.transpose() * C);
+    EXPECT_LT((result.Lc - Lc).norm() / Lc.norm(), 1e-9);
+    EXPECT_LT((result.Lo - Lo).norm() / Lo.norm(), 1e-9);
+    EXPECT_LT(lyapunov_relative_residual(A, result.Lc, B * B.transpose()), 1e-14);
+}
+
 TEST(H2Squared, GradientMatchesCentralDifferences) {
     std::mt19937 rng(31415);
     const Eigen::Index n = 10, m = 2, p = 3;

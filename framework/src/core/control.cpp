@@ -466,6 +466,146 @@ const Mat* derivative_or_null(const std::vector<Mat>& derivatives, std::size_t k
     return &derivatives[k];
 }
 
+// Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
+// quasi-triangular S, plus a final entry n.
+void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts) {
+    const Eigen::Index n = S.rows();
+    starts.clear();
+    for (Eigen::Index i = 0; i < n;) {
+        starts.push_back(i);
+        i += (i + 1 < n && S(i + 1, i) != 0.0) ? 2 : 1;
+    }
+    starts.push_back(n);
+}
+
+// Solves S X + X S' = C in place (C symmetric on entry, the symmetric X on exit) for an upper
+// quasi-triangular S: Bartels-Stewart by block rows from the bottom. Block (k, l), l >= k, reads
+//   S_kk X_kl + X_kl S_ll' = C_kl - S(k, >k) X(>k, l) - X(k, >l) S(l, >l)',
+// which needs only the already-solved trailing block X(>k, >k) and the blocks of row k to the
+// right of l. Each S_kk X + X S_ll' = R is a 1x1..4x4 Kronecker system. `row` is scratch.
+// Used by h2_squared with one Schur form for both Gramians instead of two SB03MD calls: this
+// avoids SB03MD's per-element DLASY2 calls and lets both right-hand sides be transformed as
+// thin products U' B, C U (the benchmark in bench/bench_control.cpp shows the difference).
+void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Index>& starts, Mat& X, Mat& row) {
+    const Eigen::Index n = S.rows();
+    const std::size_t blocks = starts.size() - 1;
+    row.resize(2, n);
+    // Solve S_kk Y + Y S_ll' = R (Y, R are s x q, s, q <= 2) through the Kronecker system
+    // (I_q (x) S_kk + S_ll (x) I_s) vec Y = vec R, by Gaussian elimination with partial pivoting
+    // on a fixed 4x5 array (these tiny solves run O(n^2) times: no library call overhead).
+    const auto solve_small = [&](Eigen::Index k0, Eigen::Index s, Eigen::Index l0, Eigen::Index q, auto&& rhs) {
+        const int size = static_cast<int>(s * q);
+        double K[4][5] = {};
+        for (int b = 0; b < q; ++b)
+            for (int a = 0; a < s; ++a) {
+                for (int c = 0; c < s; ++c) K[b * s + a][b * s + c] += S(k0 + a, k0 + c);
+                for (int d = 0; d < q; ++d) K[b * s + a][d * s + a] += S(l0 + b, l0 + d);
+                K[b * s + a][4] = rhs(a, b);
+            }
+        for (int col = 0; col < size; ++col) {
+            int pivot = col;
+            for (int r = col + 1; r < size; ++r)
+                if (std::abs(K[r][col]) > std::abs(K[pivot][col])) pivot = r;
+            if (pivot != col)
+                for (int c = 0; c < 5; ++c) std::swap(K[pivot][c], K[col][c]);
+            // A zero pivot means lambda_i + lambda_j = 0; the caller checks stability first, and
+            // any Inf/NaN produced here is caught by its finiteness check.
+            for (int r = col + 1; r < size; ++r) {
+                const double factor = K[r][col] / K[col][col];
+                for (int c = col; c < size; ++c) K[r][c] -= factor * K[col][c];
+                K[r][4] -= factor * K[col][4];
+            }
+        }
+        for (int r = size - 1; r >= 0; --r) {
+            double value = K[r][4];
+            for (int c = r + 1; c < size; ++c) value -= K[r][c] * K[c][4];
+            K[r][4] = value / K[r][r];
+        }
+        for (int b = 0; b < q; ++b)
+            for (int a = 0; a < s; ++a) rhs(a, b) = K[b * s + a][4];
+    };
+    for (std::size_t kb = blocks; kb-- > 0;) {
+        const Eigen::Index k0 = starts[kb], s = starts[kb + 1] - k0, tail = k0 + s, width = n - tail;
+        auto R = row.topRows(s);
+        // Right-hand sides of the whole block row, columns right of the diagonal block.
+        if (width > 0) {
+            R.rightCols(width) = X.block(k0, tail, s, width);
+            R.rightCols(width).noalias() -= S.block(k0, tail, s, width) * X.bottomRightCorner(width, width);
+        }
+        for (std::size_t lb = blocks; lb-- > kb + 1;) {
+            const Eigen::Index l0 = starts[lb], q = starts[lb + 1] - l0, right = n - (l0 + q);
+            auto block = R.middleCols(l0, q);
+            if (right > 0)
+                block -= R.rightCols(right).lazyProduct(S.block(l0, l0 + q, q, right).transpose());
+            solve_small(k0, s, l0, q, block);
+        }
+        // The diagonal block: C_kk - P - P' with P = S(k, >k) X(>k, k) = S(k, >k) X(k, >k)'.
+        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2> diagonal = X.block(k0, k0, s, s);
+        if (width > 0) {
+            const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2> P =
+                S.block(k0, tail, s, width).lazyProduct(R.rightCols(width).transpose());
+            diagonal -= P + P.transpose();
+        }
+        solve_small(k0, s, k0, s, diagonal);
+        diagonal = 0.5 * (diagonal + diagonal.transpose()).eval();
+        X.block(k0, k0, s, s) = diagonal;
+        if (width > 0) {
+            X.block(k0, tail, s, width) = R.rightCols(width);
+            X.block(tail, k0, width, s) = R.rightCols(width).transpose();
+        }
+    }
+}
+
+// Work arrays of h2_squared, kept per thread so repeated evaluations do not allocate.
+struct GramianWork {
+    Mat schur, vectors, reversed_schur;
+    Vec wr, wi;
+    std::vector<double> dwork;
+    std::vector<Eigen::Index> blocks, reversed_blocks;
+    Mat B_schur, C_schur, Xc, Xo, row, product, C_Lc, Lo_Lc, Lo_B;
+    Eigen::Index queried_size = -1;
+
+    // A = U S U' (LAPACK DGEES, no reordering). Throws when the QR algorithm fails.
+    void factor(const Mat& A, const char* function) {
+        const Eigen::Index n = A.rows();
+        schur = A;
+        vectors.resize(n, n);
+        wr.resize(n);
+        wi.resize(n);
+        const fortran_int fn = to_fortran(n), ld = leading_dimension(n);
+        fortran_int sdim = 0, info = 0;
+        const char jobvs = 'V', sort = 'N';
+        if (queried_size != n) {  // workspace query once per size
+            double optimal = 0.0;
+            const fortran_int query = -1;
+            slicot::clear_argument_error();
+            dgees_(&jobvs, &sort, nullptr, &fn, schur.data(), &ld, &sdim, wr.data(), wi.data(), vectors.data(), &ld,
+                   &optimal, &query, nullptr, &info, 1, 1);
+            slicot::check_arguments("DGEES", info);
+            dwork.resize(static_cast<std::size_t>(std::max<double>(optimal, static_cast<double>(3 * n))));
+            queried_size = n;
+        }
+        const fortran_int lwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
+        slicot::clear_argument_error();
+        dgees_(&jobvs, &sort, nullptr, &fn, schur.data(), &ld, &sdim, wr.data(), wi.data(), vectors.data(), &ld,
+               dwork.data(), &lwork, nullptr, &info, 1, 1);
+        slicot::check_arguments("DGEES", info);
+        if (info > 0)
+            throw NumericalError("lyapunov_schur_failed",
+                                 fmt::format("flexloc::control::{}: DGEES: the QR algorithm did not converge "
+                                             "(INFO = {}); no real Schur form of A",
+                                             function, info));
+        // Only the quasi-triangle is meaningful; make the rest exactly zero for the solver.
+        for (Eigen::Index j = 0; j < n; ++j)
+            for (Eigen::Index i = j + 2; i < n; ++i) schur(i, j) = 0.0;
+        quasi_triangular_blocks(schur, blocks);
+        // S' X + X S = C is S~ Z + Z S~' = P C P with S~ = P S' P (P the reversal), again upper
+        // quasi-triangular: one solver serves both Gramians.
+        reversed_schur = schur.transpose().reverse();
+        quasi_triangular_blocks(reversed_schur, reversed_blocks);
+    }
+};
+
 }  // namespace
 
 H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<Mat>& dA, const std::vector<Mat>& dB,
@@ -499,39 +639,51 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
         return result;
     }
 
-    // One real Schur factorization A = U S U' serves both Gramians: SB03MD factors A while
-    // solving for L_c (FACT = 'N') and reuses S, U for L_o (FACT = 'F'). thread_local keeps the
-    // work arrays allocated across optimizer evaluations.
-    thread_local LyapunovWork work;
-    work.schur = A;
-    work.resize(n);
-
-    // A L_c + L_c A' + B B' = 0 (3.21): op(A) = A' (TRANA = 'T'), C = -B B'.
-    result.Lc.resize(n, n);
-    result.Lc.noalias() = -B * B.transpose();
-    const double controllability_scale = work.call('N', 'T', result.Lc, function, /*check_singular=*/false);
-    // The Schur form gives the eigenvalues for free: refuse an unstable closed loop before
-    // interpreting the Gramians (they exist for unstable A too, but are not the H2 norm).
+    // One real Schur form A = U S U' serves both Gramians (thread_local: no allocation per call
+    // once the sizes are known). Its eigenvalues decide stability before anything else.
+    thread_local GramianWork work;
+    work.factor(A, function);
     const double abscissa = max_real_part(work.wr.data(), n), margin = stability_margin(A);
     if (!(abscissa < -margin))
         throw NumericalError("closed_loop_unstable",
                              fmt::format("flexloc::control::h2_squared: A is not stable, max Re(lambda) = {:.6g} >= "
                                          "-{:.3g}",
                                          abscissa, margin));
-    work.throw_if_singular(function);
-    finish_lyapunov_solution(result.Lc, controllability_scale, function, "controllability Gramian L_c");
 
-    // A' L_o + L_o A + C' C = 0: op(A) = A (TRANA = 'N') on the same Schur factors.
+    // A L_c + L_c A' + B B' = 0 (3.21) becomes S Xc + Xc S' = -(U'B)(U'B)' with L_c = U Xc U'.
+    work.B_schur.resize(n, m);
+    work.B_schur.noalias() = work.vectors.transpose() * B;
+    work.Xc.resize(n, n);
+    work.Xc.noalias() = -work.B_schur * work.B_schur.transpose();
+    solve_quasi_triangular_lyapunov(work.schur, work.blocks, work.Xc, work.row);
+
+    // A' L_o + L_o A + C'C = 0 becomes S' Xo + Xo S = -(CU)'(CU); solved reversed (see factor()).
+    work.C_schur.resize(p, n);
+    work.C_schur.noalias() = C * work.vectors;
+    work.Xo.resize(n, n);
+    work.Xo.noalias() = -work.C_schur.rowwise().reverse().transpose() * work.C_schur.rowwise().reverse();
+    solve_quasi_triangular_lyapunov(work.reversed_schur, work.reversed_blocks, work.Xo, work.row);
+    work.Xo = work.Xo.reverse().eval();
+    if (!work.Xc.allFinite() || !work.Xo.allFinite())
+        throw NumericalError("lyapunov_singular",
+                             "flexloc::control::h2_squared: a Gramian is not finite (A nearly singular in the "
+                             "Lyapunov sense)");
+
+    // J = trace(C L_c C') = trace((CU) Xc (CU)').
+    work.product.resize(p, n);
+    work.product.noalias() = work.C_schur * work.Xc;
+    result.J = work.product.cwiseProduct(work.C_schur).sum();
+
+    // The Gramians in the original coordinates (returned, and used by the gradient).
+    work.product.resize(n, n);
+    result.Lc.resize(n, n);
+    work.product.noalias() = work.vectors * work.Xc;
+    result.Lc.noalias() = work.product * work.vectors.transpose();
+    symmetrize(result.Lc);
     result.Lo.resize(n, n);
-    result.Lo.noalias() = -C.transpose() * C;
-    const double observability_scale = work.call('F', 'N', result.Lo, function);
-    finish_lyapunov_solution(result.Lo, observability_scale, function, "observability Gramian L_o");
-
-    // J = trace(C L_c C') = sum((C L_c) .* C).
-    thread_local Mat C_Lc;
-    C_Lc.resize(p, n);
-    C_Lc.noalias() = C * result.Lc;
-    result.J = C_Lc.cwiseProduct(C).sum();
+    work.product.noalias() = work.vectors * work.Xo;
+    result.Lo.noalias() = work.product * work.vectors.transpose();
+    symmetrize(result.Lo);
     if (design_size == 0) return result;
 
     // dJ = trace(L_o (dA L_c + L_c dA' + dB B' + B dB')) + 2 trace(dC L_c C'). With L_o, L_c
@@ -539,21 +691,23 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     //   trace(L_o (dA L_c + L_c dA')) = 2 <dA, L_o L_c>,  trace(L_o (dB B' + B dB')) = 2 <dB, L_o B>,
     //   trace(dC L_c C') = <dC, C L_c>,
     // so each design variable costs O(n^2), not a matrix product.
-    thread_local Mat Lo_Lc, Lo_B;
-    const bool any_dA = !dA.empty(), any_dB = !dB.empty();
-    if (any_dA) {
-        Lo_Lc.resize(n, n);
-        Lo_Lc.noalias() = result.Lo * result.Lc;
+    if (!dA.empty()) {
+        work.Lo_Lc.resize(n, n);
+        work.Lo_Lc.noalias() = result.Lo * result.Lc;
     }
-    if (any_dB) {
-        Lo_B.resize(n, m);
-        Lo_B.noalias() = result.Lo * B;
+    if (!dB.empty()) {
+        work.Lo_B.resize(n, m);
+        work.Lo_B.noalias() = result.Lo * B;
+    }
+    if (!dC.empty()) {
+        work.C_Lc.resize(p, n);
+        work.C_Lc.noalias() = C * result.Lc;
     }
     for (std::size_t k = 0; k < design_size; ++k) {
         double derivative = 0.0;
-        if (const Mat* d = derivative_or_null(dA, k)) derivative += d->cwiseProduct(Lo_Lc).sum();
-        if (const Mat* d = derivative_or_null(dB, k)) derivative += d->cwiseProduct(Lo_B).sum();
-        if (const Mat* d = derivative_or_null(dC, k)) derivative += d->cwiseProduct(C_Lc).sum();
+        if (const Mat* d = derivative_or_null(dA, k)) derivative += d->cwiseProduct(work.Lo_Lc).sum();
+        if (const Mat* d = derivative_or_null(dB, k)) derivative += d->cwiseProduct(work.Lo_B).sum();
+        if (const Mat* d = derivative_or_null(dC, k)) derivative += d->cwiseProduct(work.C_Lc).sum();
         result.gradient[static_cast<Eigen::Index>(k)] = 2.0 * derivative;
     }
     return result;

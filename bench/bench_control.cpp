@@ -1,0 +1,149 @@
+// Timings of the control numerics on the size of one optimizer evaluation: a 42-state closed
+// loop (10 lightly damped beam modes + 1 disturbance-weight state, and an observer-based
+// controller of the same order), as in the thesis' Sec. 6.1 runs.
+#include "flexloc/control.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace {
+
+using flexloc::Mat;
+namespace control = flexloc::control;
+
+struct ClosedLoopProblem {
+    Mat A_plant, B2, C2;  // 21-state generalized plant (for the CARE timings)
+    Mat G_control, Q_control;
+    Mat A, B, C;          // 42-state closed loop
+    std::vector<Mat> dA, dB, dC;  // 2 design variables
+};
+
+ClosedLoopProblem make_problem() {
+    constexpr int modes = 10, plant_states = 2 * modes + 1;
+    constexpr double zeta = 0.001, pi = 3.14159265358979323846;
+    const double actuator = 0.31, disturbance = 0.77;  // positions on a unit simply supported beam
+    ClosedLoopProblem p;
+    // First modal form (DESIGN.md Sec. 2): A_i = [0 w; -w -2 zeta w], force input [0; b/w],
+    // collocated rate sensor [0, b w]; disturbance d = W(s) w0 with W = 10 / (0.03 s + 1).
+    Mat A = Mat::Zero(plant_states, plant_states), B1 = Mat::Zero(plant_states, 1), B2 = Mat::Zero(plant_states, 1);
+    Mat C1 = Mat::Zero(modes, plant_states), C2 = Mat::Zero(1, plant_states);
+    const double weight_pole = -1.0 / 0.03, weight_b = std::sqrt(5.023035733 * 2 / 0.03),
+                 weight_c = (10.0 / 0.03) / weight_b;
+    const int w_state = 2 * modes;
+    A(w_state, w_state) = weight_pole;
+    B1(w_state, 0) = weight_b;
+    for (int i = 0; i < modes; ++i) {
+        const double w = std::pow((i + 1) * pi, 2.0), b_u = std::sin((i + 1) * pi * actuator),
+                     b_d = std::sin((i + 1) * pi * disturbance);
+        A.block(2 * i, 2 * i, 2, 2) << 0.0, w, -w, -2.0 * zeta * w;
+        A(2 * i + 1, w_state) = b_d / w * weight_c;  // the weighted disturbance force
+        B2(2 * i + 1, 0) = b_u / w;
+        C2(0, 2 * i + 1) = b_u * w;
+        C1(i, 2 * i) = 1.0;  // modal displacements
+    }
+    const double noise = 0.01, control_weight = 1e-4;
+    // Observer-based controller from two exact CAREs (the "exact" variant a plugin would run).
+    p.A_plant = A;
+    p.B2 = B2;
+    p.C2 = C2;
+    p.G_control = B2 * B2.transpose() / control_weight;
+    p.Q_control = C1.transpose() * C1;
+    const Mat X = control::care(A, p.G_control, p.Q_control);
+    const Mat Y = control::care(A.transpose(), C2.transpose() * C2 / (noise * noise), B1 * B1.transpose());
+    const Mat K = B2.transpose() * X / control_weight, L = Y * C2.transpose() / (noise * noise);
+    p.A = Mat::Zero(2 * plant_states, 2 * plant_states);
+    p.A.topLeftCorner(plant_states, plant_states) = A;
+    p.A.topRightCorner(plant_states, plant_states) = -B2 * K;
+    p.A.bottomLeftCorner(plant_states, plant_states) = L * C2;
+    p.A.bottomRightCorner(plant_states, plant_states) = A - B2 * K - L * C2;
+    p.B = Mat::Zero(2 * plant_states, 2);
+    p.B.topRows(plant_states).col(0) = B1.col(0);  // weighted disturbance
+    p.B.bottomRows(plant_states).col(1) = L * noise;  // sensor noise through the observer gain
+    p.C = Mat::Zero(modes + 1, 2 * plant_states);
+    p.C.topLeftCorner(modes, plant_states) = C1;
+    p.C.bottomRightCorner(1, plant_states) = -K;
+    std::mt19937 rng(1);
+    std::normal_distribution<double> normal;
+    const auto random = [&](Eigen::Index r, Eigen::Index c) {
+        Mat M(r, c);
+        for (Eigen::Index k = 0; k < M.size(); ++k) M.data()[k] = normal(rng);
+        return M;
+    };
+    for (int k = 0; k < 2; ++k) {
+        p.dA.push_back(random(p.A.rows(), p.A.cols()));
+        p.dB.push_back(random(p.B.rows(), p.B.cols()));
+        p.dC.push_back(random(p.C.rows(), p.C.cols()));
+    }
+    return p;
+}
+
+const ClosedLoopProblem& problem() {
+    static const ClosedLoopProblem p = make_problem();
+    return p;
+}
+
+void BM_Lyapunov42(benchmark::State& state) {
+    const auto& p = problem();
+    const Mat Q = p.B * p.B.transpose();
+    for (auto _ : state) benchmark::DoNotOptimize(control::lyapunov(p.A, Q));
+    // What the system is: its least damped closed-loop pole.
+    const Eigen::VectorXcd poles = Eigen::EigenSolver<Mat>(p.A, false).eigenvalues();
+    double min_damping = 1.0;
+    for (const auto& pole : poles) min_damping = std::min(min_damping, -pole.real() / std::abs(pole));
+    state.counters["max_re_lambda"] = poles.real().maxCoeff();
+    state.counters["min_damping_ratio"] = min_damping;
+}
+BENCHMARK(BM_Lyapunov42)->Unit(benchmark::kMicrosecond);
+
+// For comparison: the two Gramians by two independent SB03MD solves (two Schur forms).
+void BM_TwoLyapunov42(benchmark::State& state) {
+    const auto& p = problem();
+    const Mat Qc = p.B * p.B.transpose(), Qo = p.C.transpose() * p.C;
+    const Mat At = p.A.transpose();
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(control::lyapunov(p.A, Qc));
+        benchmark::DoNotOptimize(control::lyapunov(At, Qo));
+    }
+}
+BENCHMARK(BM_TwoLyapunov42)->Unit(benchmark::kMicrosecond);
+
+void BM_H2Squared42_NoGradient(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(control::h2_squared(p.A, p.B, p.C, {}, {}, {}));
+}
+BENCHMARK(BM_H2Squared42_NoGradient)->Unit(benchmark::kMicrosecond);
+
+void BM_H2Squared42_TwoDesignVariables(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(control::h2_squared(p.A, p.B, p.C, p.dA, p.dB, p.dC));
+}
+BENCHMARK(BM_H2Squared42_TwoDesignVariables)->Unit(benchmark::kMicrosecond);
+
+void BM_CareSchur21(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(control::care(p.A_plant, p.G_control, p.Q_control));
+}
+BENCHMARK(BM_CareSchur21)->Unit(benchmark::kMicrosecond);
+
+void BM_CarePencil21(benchmark::State& state) {
+    const auto& p = problem();
+    const Mat R = Mat::Constant(1, 1, 1e-4);
+    for (auto _ : state) benchmark::DoNotOptimize(control::care(p.A_plant, p.B2, p.Q_control, R, Mat()));
+}
+BENCHMARK(BM_CarePencil21)->Unit(benchmark::kMicrosecond);
+
+void BM_HinfNorm42(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(control::hinf_norm(p.A, p.B, p.C, Mat()));
+}
+BENCHMARK(BM_HinfNorm42)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
