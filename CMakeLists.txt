@@ -34,10 +34,16 @@ find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 find_library(GFORTRAN_LIBRARY NAMES gfortran libgfortran.so.5 REQUIRED
              HINTS /usr/lib/gcc/x86_64-linux-gnu/12 /usr/lib/x86_64-linux-gnu)
 
+# flexloc's xerbla_ (a bad SLICOT/LAPACK argument becomes a NumericalError, never an exit) lives in
+# its own library listed first, so it precedes SLICOT/LAPACK in every link line and load order.
+add_library(flexloc_xerbla SHARED framework/src/slicot_errors/xerbla.cpp)
+target_include_directories(flexloc_xerbla PRIVATE framework/include framework/src)
+target_link_libraries(flexloc_xerbla PRIVATE fmt::fmt)
 add_library(flexloc_slicot INTERFACE)
-target_link_libraries(flexloc_slicot INTERFACE ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} ${GFORTRAN_LIBRARY})
+target_link_libraries(flexloc_slicot INTERFACE flexloc_xerbla ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} ${GFORTRAN_LIBRARY})
 
 include(cmake/Flexloc.cmake)
+flexloc_warnings(flexloc_xerbla)
 
 if(FLEXLOC_BUILD_TESTS)
   enable_testing()

@@ -179,6 +179,34 @@ TEST(Lyapunov, RejectsBadInputs) {
     EXPECT_EQ(control::lyapunov(Mat(0, 0), Mat(0, 0)).size(), 0);
 }
 
+TEST(LyapunovSolver, ReusedFactorizationMatchesKroneckerSolves) {
+    std::mt19937 rng(606);
+    for (const Eigen::Index n : {1, 2, 5, 30}) {
+        const Mat A = random_stable(rng, n);
+        const control::LyapunovSolver solver(A);
+        EXPECT_NEAR(solver.spectral_abscissa(), max_real_eigenvalue(A), 1e-12) << "n = " << n;
+        for (int repeat = 0; repeat < 3; ++repeat) {  // several right-hand sides on one factorization
+            const Mat Q = random_symmetric(rng, n);
+            const Mat X = solver.solve(Q);
+            const Mat reference = kronecker_lyapunov(A, Q);
+            EXPECT_LT((X - reference).norm() / reference.norm(), 1e-10) << "n = " << n;
+            EXPECT_LT(lyapunov_relative_residual(A, X, Q), 1e-14) << "n = " << n;
+            const Mat Xt = solver.solve_transposed(Q);
+            const Mat reference_t = kronecker_lyapunov(A.transpose(), Q);
+            EXPECT_LT((Xt - reference_t).norm() / reference_t.norm(), 1e-10) << "n = " << n;
+            EXPECT_LT(lyapunov_relative_residual(A.transpose(), Xt, Q), 1e-14) << "n = " << n;
+        }
+    }
+}
+
+TEST(LyapunovSolver, SingularEquationIsANamedError) {
+    Mat A = Mat::Zero(2, 2);
+    A.diagonal() << 1.0, -1.0;
+    const control::LyapunovSolver solver(A);
+    expect_numerical_error([&] { solver.solve(Mat::Identity(2, 2)); }, "lyapunov_singular");
+    EXPECT_THROW(solver.solve(Mat::Identity(3, 3)), flexloc::Error);
+}
+
 // ---- CARE ----------------------------------------------------------------------------------
 
 TEST(Care, ScalarClosedForm) {
@@ -360,6 +388,7 @@ TEST(H2Squared, MatchesDirectTraceFormulaAndBothGramians) {
     const double J = (C * Lc * C.transpose()).trace();
     EXPECT_NEAR(result.J / J, 1.0, 1e-11);
     EXPECT_NEAR((B.transpose() * Lo * B).trace() / J, 1.0, 1e-11);  // the dual formula
+    EXPECT_NEAR(result.spectral_abscissa, max_real_eigenvalue(A), 1e-12);
     EXPECT_LT((result.Lc - Lc).norm() / Lc.norm(), 1e-11);
     EXPECT_LT((result.Lo - Lo).norm() / Lo.norm(), 1e-11);
 }

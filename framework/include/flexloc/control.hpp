@@ -13,6 +13,9 @@
 #include "flexloc/plant.hpp"
 #include "flexloc/types.hpp"
 
+#include <memory>
+#include <vector>
+
 namespace flexloc::control {
 
 /// X = X' with A X + X A' + Q = 0 (SLICOT SB03MD, Bartels-Stewart on the real Schur form);
@@ -21,6 +24,31 @@ namespace flexloc::control {
 /// Throws NumericalError("lyapunov_singular") when A has eigenvalues with lambda_i + lambda_j ~ 0,
 /// "lyapunov_schur_failed" when the QR algorithm does not converge.
 Mat lyapunov(const Mat& A, const Mat& Q);
+
+/// One real Schur factorization A = U S U' (LAPACK DGEES) reused by many Lyapunov equations
+/// with the same A, e.g. one per design variable in the ARE derivatives (5.28)-(5.29). Each
+/// solve costs two n^3 transforms and a Bartels-Stewart sweep on S; no new factorization.
+/// Conditions as for lyapunov().
+class LyapunovSolver {
+public:
+    explicit LyapunovSolver(const Mat& A);
+    ~LyapunovSolver();
+    LyapunovSolver(LyapunovSolver&&) noexcept;
+    LyapunovSolver& operator=(LyapunovSolver&&) noexcept;
+
+    /// X = X' with A X + X A' + Q = 0 (Q symmetric).
+    Mat solve(const Mat& Q) const;
+    /// X = X' with A' X + X A + Q = 0 (Q symmetric).
+    Mat solve_transposed(const Mat& Q) const;
+    /// max Re(lambda(A)), from the factorization.
+    double spectral_abscissa() const;
+    Eigen::Index size() const;
+
+private:
+    struct Factor;
+    Mat solve_impl(const Mat& Q, bool transposed) const;
+    std::unique_ptr<Factor> factor_;
+};
 
 /// Stabilizing X = X' >= 0 with A' X + X A - X G X + Q = 0 (SLICOT SB02MD, Schur method);
 /// G = B R^-1 B' and Q symmetric positive semidefinite.
@@ -58,6 +86,9 @@ struct H2Result {
     double J = 0.0;
     Vec gradient;
     Mat Lc, Lo;
+    /// max Re(lambda(A)) from the Schur form the Gramians were solved on: a caller needs no
+    /// separate eigenvalue computation for its stability margin.
+    double spectral_abscissa = 0.0;
 };
 H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<Mat>& dA,
                     const std::vector<Mat>& dB, const std::vector<Mat>& dC);

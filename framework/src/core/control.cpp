@@ -17,6 +17,7 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -106,71 +107,44 @@ double min_eigenvalue_pair_sum(const Vec& wr, const Vec& wi) {
     return closest;
 }
 
-// Workspace of SB03MD (DICO = 'C', JOB = 'X'). The documented minimum is N*N for FACT = 'F' and
-// max(N*N, 3N) for FACT = 'N'; DGEES (called inside for FACT = 'N') runs blocked with about
-// N*(block size + 2) more, so give it room.
+// Workspace of SB03MD (DICO = 'C', JOB = 'X', FACT = 'N'). The documented minimum is
+// max(N*N, 3N); DGEES (called inside) runs blocked with about N*(block size + 2) more.
 fortran_int sb03md_workspace(Eigen::Index n) { return to_fortran(std::max<Eigen::Index>(1, n * n + 40 * n)); }
 
-// A reusable SB03MD context: the real Schur form of A computed by the first solve is kept and
-// reused (FACT = 'F') by the next. Buffers keep their capacity between calls (thread_local use).
-struct LyapunovWork {
-    Mat schur;     // A on entry to factor_and_solve, its real Schur form S after
-    Mat vectors;   // U with A = U S U'
-    Vec wr, wi;    // eigenvalues of A
-    std::vector<double> dwork;
-    fortran_int iwork_unused = 0;  // IWORK is not referenced for JOB = 'X'
-
-    void resize(Eigen::Index n) {
-        vectors.resize(n, n);
-        wr.resize(n);
-        wi.resize(n);
-        dwork.resize(static_cast<std::size_t>(sb03md_workspace(n)));
-    }
-
-    // SB03MD on `rhs_then_solution` (C on entry, X on exit, scaled). trana 'T' solves
-    // A X + X A' = scale C (op(A) = A'), 'N' solves A' X + X A = scale C. Returns SCALE.
-    // With FACT = 'N' the eigenvalues wr, wi are valid on return, also when the equation is
-    // singular: a caller that must name instability first passes check_singular = false and
-    // calls throw_if_singular() itself.
-    double call(char fact, char trana, Mat& rhs_then_solution, const char* function, bool check_singular = true) {
-        const fortran_int n = to_fortran(schur.rows());
-        const fortran_int ld = leading_dimension(n);
-        const fortran_int ldwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
-        const char dico = 'C', job = 'X';
-        double scale = 1.0, sep = 0.0, ferr = 0.0;
-        fortran_int info = 0;
-        slicot::clear_argument_error();
-        sb03md_(&dico, &job, &fact, &trana, &n, schur.data(), &ld, vectors.data(), &ld, rhs_then_solution.data(), &ld,
-                &scale, &sep, &ferr, wr.data(), wi.data(), &iwork_unused, dwork.data(), &ldwork, &info, 1, 1, 1, 1);
-        slicot::check_arguments("SB03MD", info);
-        if (info > 0 && info <= n)
-            throw NumericalError("lyapunov_schur_failed",
-                                 fmt::format("flexloc::control::{}: SB03MD: the QR algorithm did not converge "
-                                             "(INFO = {}); no real Schur form of A",
-                                             function, info));
-        last_info = info;
-        last_scale = scale;
-        if (check_singular) throw_if_singular(function);
-        return scale;
-    }
-
-    void throw_if_singular(const char* function) const {
-        const auto n = to_fortran(schur.rows());
-        if (last_info == n + 1)
-            throw NumericalError(
-                "lyapunov_singular",
-                fmt::format("flexloc::control::{}: SB03MD: A and -A' have (almost) common eigenvalues, "
-                            "min |lambda_i + lambda_j| = {:.3g}; the Lyapunov equation is singular",
-                            function, min_eigenvalue_pair_sum(wr, wi)));
-        if (!(last_scale > 0.0))
-            throw NumericalError("lyapunov_singular",
-                                 fmt::format("flexloc::control::{}: SB03MD returned scale = {} (solution overflows)",
-                                             function, last_scale));
-    }
-
-    fortran_int last_info = 0;
-    double last_scale = 1.0;
-};
+// SB03MD with DICO = 'C', JOB = 'X', FACT = 'N', TRANA = 'T': solves A X + X A' = scale C
+// (op(A) = A', so op(A)' X + X op(A) is A X + X A'). `a` is overwritten by its Schur form,
+// `rhs_then_solution` holds C on entry and the scaled X on exit. Returns SCALE (<= 1, chosen by
+// SLICOT to avoid overflow; the caller divides it out).
+double solve_with_sb03md(Mat& a, Mat& rhs_then_solution, const char* function) {
+    const Eigen::Index size = a.rows();
+    const fortran_int n = to_fortran(size), ld = leading_dimension(size);
+    Mat vectors(size, size);
+    Vec wr(size), wi(size);
+    std::vector<double> dwork(static_cast<std::size_t>(sb03md_workspace(size)));
+    const fortran_int ldwork = to_fortran(static_cast<Eigen::Index>(dwork.size()));
+    const char dico = 'C', job = 'X', fact = 'N', trana = 'T';
+    double scale = 1.0, sep = 0.0, ferr = 0.0;  // SEP, FERR are not referenced for JOB = 'X'
+    fortran_int iwork_unused = 0, info = 0;      // neither is IWORK
+    slicot::clear_argument_error();
+    sb03md_(&dico, &job, &fact, &trana, &n, a.data(), &ld, vectors.data(), &ld, rhs_then_solution.data(), &ld, &scale,
+            &sep, &ferr, wr.data(), wi.data(), &iwork_unused, dwork.data(), &ldwork, &info, 1, 1, 1, 1);
+    slicot::check_arguments("SB03MD", info);
+    if (info > 0 && info <= n)
+        throw NumericalError("lyapunov_schur_failed",
+                             fmt::format("flexloc::control::{}: SB03MD: the QR algorithm did not converge "
+                                         "(INFO = {}); no real Schur form of A",
+                                         function, info));
+    if (info == n + 1)  // SLICOT solved a perturbed equation: refuse it
+        throw NumericalError("lyapunov_singular",
+                             fmt::format("flexloc::control::{}: SB03MD: A and -A' have (almost) common eigenvalues, "
+                                         "min |lambda_i + lambda_j| = {:.3g}; the Lyapunov equation is singular",
+                                         function, min_eigenvalue_pair_sum(wr, wi)));
+    if (!(scale > 0.0))
+        throw NumericalError("lyapunov_singular",
+                             fmt::format("flexloc::control::{}: SB03MD returned scale = {} (solution overflows)",
+                                         function, scale));
+    return scale;
+}
 
 // Finish a Lyapunov solution: divide SLICOT's overflow guard SCALE out, make it exactly
 // symmetric, and refuse non-finite results.
@@ -220,13 +194,10 @@ Mat lyapunov(const Mat& A, const Mat& Q) {
     const Eigen::Index n = A.rows();
     if (n == 0) return Mat(0, 0);
 
-    LyapunovWork work;
-    work.schur = A;
-    work.resize(n);
-    // SB03MD solves op(A)' X + X op(A) = scale C; with op(A) = A' (TRANA = 'T') that is
-    // A X + X A' = scale C, so C = -Q gives A X + X A' + Q = 0 after dividing by scale.
+    // C = -Q gives A X + X A' + Q = 0 after dividing by SCALE.
+    Mat schur = A;
     Mat X = -0.5 * (Q + Q.transpose());
-    const double scale = work.call('N', 'T', X, function);
+    const double scale = solve_with_sb03md(schur, X, function);
     finish_lyapunov_solution(X, scale, function, "Lyapunov solution");
     return X;
 }
@@ -556,16 +527,15 @@ void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Inde
     }
 }
 
-// Work arrays of h2_squared, kept per thread so repeated evaluations do not allocate.
-struct GramianWork {
+// A = U S U' (LAPACK DGEES, no reordering) with what the quasi-triangular solver needs.
+struct SchurFactor {
     Mat schur, vectors, reversed_schur;
     Vec wr, wi;
     std::vector<double> dwork;
     std::vector<Eigen::Index> blocks, reversed_blocks;
-    Mat B_schur, C_schur, Xc, Xo, row, product, C_Lc, Lo_Lc, Lo_B;
     Eigen::Index queried_size = -1;
 
-    // A = U S U' (LAPACK DGEES, no reordering). Throws when the QR algorithm fails.
+    // Throws when the QR algorithm fails. Buffers keep their capacity for the next A.
     void factor(const Mat& A, const char* function) {
         const Eigen::Index n = A.rows();
         schur = A;
@@ -600,10 +570,16 @@ struct GramianWork {
             for (Eigen::Index i = j + 2; i < n; ++i) schur(i, j) = 0.0;
         quasi_triangular_blocks(schur, blocks);
         // S' X + X S = C is S~ Z + Z S~' = P C P with S~ = P S' P (P the reversal), again upper
-        // quasi-triangular: one solver serves both Gramians.
+        // quasi-triangular: one solver serves both kinds of equation.
         reversed_schur = schur.transpose().reverse();
         quasi_triangular_blocks(reversed_schur, reversed_blocks);
     }
+};
+
+// Work arrays of h2_squared, kept per thread so repeated evaluations do not allocate.
+struct GramianWork {
+    SchurFactor factor;
+    Mat B_schur, C_schur, Xc, Xo, row, product, C_Lc, Lo_Lc, Lo_B;
 };
 
 }  // namespace
@@ -642,27 +618,28 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     // One real Schur form A = U S U' serves both Gramians (thread_local: no allocation per call
     // once the sizes are known). Its eigenvalues decide stability before anything else.
     thread_local GramianWork work;
-    work.factor(A, function);
-    const double abscissa = max_real_part(work.wr.data(), n), margin = stability_margin(A);
+    work.factor.factor(A, function);
+    const double abscissa = max_real_part(work.factor.wr.data(), n), margin = stability_margin(A);
     if (!(abscissa < -margin))
         throw NumericalError("closed_loop_unstable",
                              fmt::format("flexloc::control::h2_squared: A is not stable, max Re(lambda) = {:.6g} >= "
                                          "-{:.3g}",
                                          abscissa, margin));
+    result.spectral_abscissa = abscissa;
 
     // A L_c + L_c A' + B B' = 0 (3.21) becomes S Xc + Xc S' = -(U'B)(U'B)' with L_c = U Xc U'.
     work.B_schur.resize(n, m);
-    work.B_schur.noalias() = work.vectors.transpose() * B;
+    work.B_schur.noalias() = work.factor.vectors.transpose() * B;
     work.Xc.resize(n, n);
     work.Xc.noalias() = -work.B_schur * work.B_schur.transpose();
-    solve_quasi_triangular_lyapunov(work.schur, work.blocks, work.Xc, work.row);
+    solve_quasi_triangular_lyapunov(work.factor.schur, work.factor.blocks, work.Xc, work.row);
 
     // A' L_o + L_o A + C'C = 0 becomes S' Xo + Xo S = -(CU)'(CU); solved reversed (see factor()).
     work.C_schur.resize(p, n);
-    work.C_schur.noalias() = C * work.vectors;
+    work.C_schur.noalias() = C * work.factor.vectors;
     work.Xo.resize(n, n);
     work.Xo.noalias() = -work.C_schur.rowwise().reverse().transpose() * work.C_schur.rowwise().reverse();
-    solve_quasi_triangular_lyapunov(work.reversed_schur, work.reversed_blocks, work.Xo, work.row);
+    solve_quasi_triangular_lyapunov(work.factor.reversed_schur, work.factor.reversed_blocks, work.Xo, work.row);
     work.Xo = work.Xo.reverse().eval();
     if (!work.Xc.allFinite() || !work.Xo.allFinite())
         throw NumericalError("lyapunov_singular",
@@ -677,12 +654,12 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     // The Gramians in the original coordinates (returned, and used by the gradient).
     work.product.resize(n, n);
     result.Lc.resize(n, n);
-    work.product.noalias() = work.vectors * work.Xc;
-    result.Lc.noalias() = work.product * work.vectors.transpose();
+    work.product.noalias() = work.factor.vectors * work.Xc;
+    result.Lc.noalias() = work.product * work.factor.vectors.transpose();
     symmetrize(result.Lc);
     result.Lo.resize(n, n);
-    work.product.noalias() = work.vectors * work.Xo;
-    result.Lo.noalias() = work.product * work.vectors.transpose();
+    work.product.noalias() = work.factor.vectors * work.Xo;
+    result.Lo.noalias() = work.product * work.factor.vectors.transpose();
     symmetrize(result.Lo);
     if (design_size == 0) return result;
 
@@ -712,6 +689,69 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     }
     return result;
 }
+
+struct LyapunovSolver::Factor {
+    SchurFactor schur;
+    // min |lambda_i + lambda_j| against roundoff: the equations are singular when it is ~ 0.
+    double closest_pair_sum = 0.0;
+    double singular_below = 0.0;
+};
+
+LyapunovSolver::LyapunovSolver(const Mat& A) : factor_(std::make_unique<Factor>()) {
+    constexpr const char* function = "LyapunovSolver";
+    require_square(function, "A", A);
+    require_finite(function, "A", A);
+    if (A.rows() == 0) return;
+    factor_->schur.factor(A, function);
+    factor_->closest_pair_sum = min_eigenvalue_pair_sum(factor_->schur.wr, factor_->schur.wi);
+    factor_->singular_below = stability_margin(A);
+}
+
+LyapunovSolver::~LyapunovSolver() = default;
+LyapunovSolver::LyapunovSolver(LyapunovSolver&&) noexcept = default;
+LyapunovSolver& LyapunovSolver::operator=(LyapunovSolver&&) noexcept = default;
+
+Eigen::Index LyapunovSolver::size() const { return factor_->schur.schur.rows(); }
+
+double LyapunovSolver::spectral_abscissa() const {
+    if (size() == 0) return -std::numeric_limits<double>::infinity();
+    return max_real_part(factor_->schur.wr.data(), size());
+}
+
+Mat LyapunovSolver::solve_impl(const Mat& Q, bool transposed) const {
+    const char* function = transposed ? "LyapunovSolver::solve_transposed" : "LyapunovSolver::solve";
+    const Eigen::Index n = size();
+    require_shape(function, "Q", Q, n, n);
+    require_finite(function, "Q", Q);
+    require_symmetric(function, "Q", Q);
+    if (n == 0) return Mat(0, 0);
+    if (!(factor_->closest_pair_sum > factor_->singular_below))
+        throw NumericalError("lyapunov_singular",
+                             fmt::format("flexloc::control::{}: A and -A' have (almost) common eigenvalues, "
+                                         "min |lambda_i + lambda_j| = {:.3g}; the Lyapunov equation is singular",
+                                         function, factor_->closest_pair_sum));
+    const SchurFactor& f = factor_->schur;
+    // A X + X A' + Q = 0 is S Y + Y S' = -U'QU with X = U Y U'; the transposed equation is
+    // S' Y + Y S = -U'QU, solved on the reversed Schur form.
+    Mat Y = -(f.vectors.transpose() * (0.5 * (Q + Q.transpose())) * f.vectors);
+    Mat row;
+    if (transposed) {
+        Y = Y.reverse().eval();
+        solve_quasi_triangular_lyapunov(f.reversed_schur, f.reversed_blocks, Y, row);
+        Y = Y.reverse().eval();
+    } else {
+        solve_quasi_triangular_lyapunov(f.schur, f.blocks, Y, row);
+    }
+    Mat X = f.vectors * Y * f.vectors.transpose();
+    symmetrize(X);
+    if (!X.allFinite())
+        throw NumericalError("lyapunov_singular",
+                             fmt::format("flexloc::control::{}: the solution is not finite", function));
+    return X;
+}
+
+Mat LyapunovSolver::solve(const Mat& Q) const { return solve_impl(Q, false); }
+Mat LyapunovSolver::solve_transposed(const Mat& Q) const { return solve_impl(Q, true); }
 
 H2Result h2_squared(const ClosedLoop& loop, const std::vector<Mat>& dA, const std::vector<Mat>& dB,
                     const std::vector<Mat>& dC) {

@@ -89,8 +89,10 @@ void dgees_(const char* jobvs, const char* sort, dgees_select select, const flex
             flexloc::slicot::fortran_int* info, flexloc::slicot::fortran_charlen jobvs_len,
             flexloc::slicot::fortran_charlen sort_len);
 
-// LAPACK/SLICOT error handler; flexloc overrides it (slicot.cpp) so that an illegal
+// LAPACK/SLICOT error handler; flexloc overrides it so that an illegal
 // argument is recorded and turned into an exception instead of printing or stopping.
+// Defined in framework/src/slicot_errors/xerbla.cpp (library flexloc_xerbla), with the functions
+// of namespace flexloc::slicot above.
 void xerbla_(const char* srname, const flexloc::slicot::fortran_int* info, flexloc::slicot::fortran_charlen srname_len);
 
 }  // extern "C"

@@ -1,4 +1,10 @@
-// Turning SLICOT/LAPACK argument errors into flexloc exceptions.
+// Turning SLICOT/LAPACK argument errors into flexloc exceptions (library flexloc_xerbla).
+//
+// This file is its own small shared library, linked by every SLICOT consumer (through the
+// flexloc_slicot interface target) *before* SLICOT and LAPACK: the dynamic linker binds
+// libslicot's and LAPACK's calls of xerbla_ to the first definition in load order, and
+// OpenBLAS exports its own. Inside flexloc_core it lost to OpenBLAS whenever an executable
+// listed LAPACK before flexloc_core (test_control.cpp checks which one is active).
 //
 // LAPACK's reference xerbla_ prints and STOPs the process; OpenBLAS's prints and returns. Ours
 // records the report per thread and returns, so the routine exits with INFO < 0 (LAPACK and
