@@ -113,6 +113,34 @@ void BM_TwoLyapunov42(benchmark::State& state) {
 }
 BENCHMARK(BM_TwoLyapunov42)->Unit(benchmark::kMicrosecond);
 
+// A factorization reused across right-hand sides (e.g. one per design variable, (5.28)-(5.29)).
+void BM_LyapunovSolverFactor42(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(control::LyapunovSolver(p.A));
+}
+BENCHMARK(BM_LyapunovSolverFactor42)->Unit(benchmark::kMicrosecond);
+
+void BM_LyapunovSolverSolve42(benchmark::State& state) {
+    const auto& p = problem();
+    const control::LyapunovSolver solver(p.A);
+    const Mat Q = p.B * p.B.transpose();
+    for (auto _ : state) benchmark::DoNotOptimize(solver.solve(Q));
+}
+BENCHMARK(BM_LyapunovSolverSolve42)->Unit(benchmark::kMicrosecond);
+
+// Reference point for the Schur step: Eigen's real Schur form with vectors (not used by flexloc).
+void BM_EigenRealSchurReference42(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(Eigen::RealSchur<Mat>(p.A, true).matrixT()(0, 0));
+}
+BENCHMARK(BM_EigenRealSchurReference42)->Unit(benchmark::kMicrosecond);
+
+void BM_SpectralAbscissa42(benchmark::State& state) {
+    const auto& p = problem();
+    for (auto _ : state) benchmark::DoNotOptimize(control::spectral_abscissa(p.A));
+}
+BENCHMARK(BM_SpectralAbscissa42)->Unit(benchmark::kMicrosecond);
+
 void BM_H2Squared42_NoGradient(benchmark::State& state) {
     const auto& p = problem();
     for (auto _ : state) benchmark::DoNotOptimize(control::h2_squared(p.A, p.B, p.C, {}, {}, {}));

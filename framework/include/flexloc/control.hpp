@@ -25,7 +25,7 @@ namespace flexloc::control {
 /// "lyapunov_schur_failed" when the QR algorithm does not converge.
 Mat lyapunov(const Mat& A, const Mat& Q);
 
-/// One real Schur factorization A = U S U' (LAPACK DGEES) reused by many Lyapunov equations
+/// One real Schur factorization A = U S U' (Eigen RealSchur) reused by many Lyapunov equations
 /// with the same A, e.g. one per design variable in the ARE derivatives (5.28)-(5.29). Each
 /// solve costs two n^3 transforms and a Bartels-Stewart sweep on S; no new factorization.
 /// Conditions as for lyapunov().

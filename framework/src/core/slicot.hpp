@@ -1,4 +1,4 @@
-// Internal: the SLICOT 5.0 (and LAPACK) routines flexloc calls, and how their errors become exceptions.
+// Internal: the SLICOT 5.0 routines flexloc calls, and how their errors become exceptions.
 //
 // Fortran calling convention (gfortran): lowercase name + '_', every argument by pointer,
 // column-major arrays (Eigen's default), LOGICAL = 4-byte int, and one hidden `size_t` length
@@ -79,15 +79,6 @@ void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* 
              const flexloc::slicot::fortran_int* lcwork, flexloc::slicot::fortran_int* info,
              flexloc::slicot::fortran_charlen dico_len, flexloc::slicot::fortran_charlen jobe_len,
              flexloc::slicot::fortran_charlen equil_len, flexloc::slicot::fortran_charlen jobd_len);
-
-// LAPACK: real Schur form A = Z T Z' (JOBVS = 'V', SORT = 'N': SELECT and BWORK unused).
-using dgees_select = flexloc::slicot::fortran_logical (*)(const double*, const double*);
-void dgees_(const char* jobvs, const char* sort, dgees_select select, const flexloc::slicot::fortran_int* n,
-            double* a, const flexloc::slicot::fortran_int* lda, flexloc::slicot::fortran_int* sdim, double* wr,
-            double* wi, double* vs, const flexloc::slicot::fortran_int* ldvs, double* work,
-            const flexloc::slicot::fortran_int* lwork, flexloc::slicot::fortran_logical* bwork,
-            flexloc::slicot::fortran_int* info, flexloc::slicot::fortran_charlen jobvs_len,
-            flexloc::slicot::fortran_charlen sort_len);
 
 // LAPACK/SLICOT error handler; flexloc overrides it so that an illegal
 // argument is recorded and turned into an exception instead of printing or stopping.
