@@ -18,6 +18,32 @@ public:
     virtual Vec values(const Vec& x) const = 0;
     /// dg/dx, size() x n.
     virtual Mat jacobian(const Vec& x) const = 0;
+    // --- conditional constraints (Defs. 3.4.2-3.4.4) -------------------------------------------
+    // They switch with the patches' relative order. values(x)/jacobian(x) choose the branches at x
+    // itself (the thesis' rule: mfd re-evaluates them every iteration; feasibility checks use it).
+    // The *_on_branch forms choose them at `branch_point` instead, so a smooth optimizer passing its
+    // start point sees one smooth (here: affine) function per constraint. Sets without branches
+    // need not override these.
+    virtual Vec values_on_branch(const Vec& x, const Vec& branch_point) const {
+        (void)branch_point;
+        return values(x);
+    }
+    virtual Mat jacobian_on_branch(const Vec& x, const Vec& branch_point) const {
+        (void)branch_point;
+        return jacobian(x);
+    }
+    /// Which branch each conditional constraint takes at `branch_point`, one line each ("" if none).
+    virtual std::string describe_branches(const Vec& branch_point) const {
+        (void)branch_point;
+        return {};
+    }
+    /// Finite-element counts of the PZT patches at x, per patch and direction (Sec. 3.5 step 6:
+    /// they must not change during an optimization). Empty when the set does not track them.
+    virtual std::vector<int> element_counts(const Vec& x) const {
+        (void)x;
+        return {};
+    }
+
     /// Indices j with g_j(x) > -eps (the active set of Sec. 3.5 step 4).
     std::vector<int> active(const Vec& x, double eps) const {
         const Vec g = values(x);

@@ -1,0 +1,236 @@
+#include "layout.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+
+namespace flexloc::constraints {
+
+namespace {
+
+// A number or a list of numbers under the first of `keys` the section holds. The structure
+// plugins declare their own keys, so several spellings are accepted.
+std::optional<std::vector<double>> numbers(const ParameterSet& p, std::initializer_list<const char*> keys) {
+    for (const char* key : keys) {
+        auto found = p.values().find(key);
+        if (found == p.values().end()) continue;
+        const ParameterValue& v = found->second;
+        if (const double* d = std::get_if<double>(&v)) return std::vector<double>{*d};
+        if (const long long* i = std::get_if<long long>(&v)) return std::vector<double>{static_cast<double>(*i)};
+        if (const auto* list = std::get_if<std::vector<double>>(&v)) return *list;
+    }
+    return std::nullopt;
+}
+
+ParameterSpec spec(std::string name, ParamType type, ParameterValue def, std::string unit, std::string text) {
+    ParameterSpec s;
+    s.name = std::move(name);
+    s.type = type;
+    s.default_value = std::move(def);
+    s.unit = std::move(unit);
+    s.description = std::move(text);
+    return s;
+}
+
+}  // namespace
+
+std::vector<ParameterSpec> layout_parameters() {
+    std::vector<ParameterSpec> p;
+    p.push_back(spec("structure_size", ParamType::real_list, std::vector<double>{}, "m",
+                     "[L] or [Lx, Ly]; empty: taken from the [structure] section"));
+    p.push_back(spec("patch_size", ParamType::real_list, std::vector<double>{}, "m",
+                     "[2a] or [2a, 2b] of every patch; empty: each [[actuator]]'s size"));
+    p.push_back(spec("patch_elements", ParamType::real_list, std::vector<double>{}, "",
+                     "finite elements across a patch per direction; empty: [[actuator]] 'elements' or 2"));
+    p.push_back(spec("disturbance_positions", ParamType::real_list, std::vector<double>{}, "m",
+                     "disturbance coordinates, dims per point; empty: each [[disturbance]]'s position"));
+    ParameterSpec ref = spec("position_reference", ParamType::string, std::string("corner"), "",
+                             "a pair's design coordinates locate its lower-left corner or its centre");
+    ref.choices = {"corner", "center"};
+    p.push_back(ref);
+    return p;
+}
+
+Layout read_layout(const ConstraintSetup& setup, bool need_patch_size) {
+    const ParameterSet& own = setup.parameters;
+    Layout layout;
+    layout.n = static_cast<int>(setup.variables.size());
+
+    // Patches from the design-variable names "<label>.x" / "<label>.y", in order of appearance.
+    std::vector<std::string> labels;
+    std::map<std::string, int> index;
+    for (int k = 0; k < layout.n; ++k) {
+        const std::string& name = setup.variables[k];
+        const auto dot = name.rfind('.');
+        std::string label = name, coord = "x";
+        if (dot != std::string::npos) {
+            label = name.substr(0, dot);
+            coord = name.substr(dot + 1);
+        }
+        if (coord != "x" && coord != "y") coord = "x";
+        if (!index.count(label)) {
+            index[label] = static_cast<int>(labels.size());
+            labels.push_back(label);
+            layout.patches.push_back(Patch{});
+            layout.patches.back().label = label;
+        }
+        Patch& patch = layout.patches[index[label]];
+        const int dir = coord == "y" ? 1 : 0;
+        if (patch.variable[dir] >= 0)
+            throw own.error("plugin", fmt::format("design variables '{}' and another both move {}.{}", name, label, coord),
+                            "check the structure's design variables");
+        patch.variable[dir] = k;
+        if (dir == 1) layout.dims = 2;
+    }
+    for (const Patch& patch : layout.patches)
+        if (layout.dims == 2 && (patch.variable[0] < 0 || patch.variable[1] < 0))
+            throw own.error("plugin", fmt::format("pair '{}' has no x or no y design variable", patch.label),
+                            "plate constraints need both coordinates of every pair as design variables");
+
+    // Structure size.
+    std::optional<std::vector<double>> size = own.has("structure_size") && !own.real_list("structure_size").empty()
+                                                  ? std::optional(own.real_list("structure_size"))
+                                                  : std::nullopt;
+    if (!size) size = numbers(setup.structure.structure, {"size", "dimensions"});
+    if (!size) {
+        auto lx = numbers(setup.structure.structure, {"length_x", "lx"});
+        auto ly = numbers(setup.structure.structure, {"length_y", "ly"});
+        if (lx && ly) size = std::vector<double>{lx->front(), ly->front()};
+    }
+    if (!size) size = numbers(setup.structure.structure, {"length"});
+    if (size && static_cast<int>(size->size()) == 1 && layout.dims == 2) size->push_back(size->front());
+    if (!size || static_cast<int>(size->size()) < layout.dims)
+        throw own.error("structure_size", "the structure's size is unknown",
+                        layout.dims == 2 ? "give structure_size = [Lx, Ly] in this [[constraints]] entry"
+                                         : "give structure_size = [L] in this [[constraints]] entry");
+    for (int d = 0; d < layout.dims; ++d) {
+        layout.length[d] = (*size)[d];
+        if (!(layout.length[d] > 0))
+            throw own.error("structure_size", fmt::format("length {} must be > 0", layout.length[d]), "");
+    }
+
+    // Patch size, element counts, reference point.
+    const bool centred = own.has("position_reference") && own.string("position_reference") == "center";
+    const std::vector<double> common_size = own.has("patch_size") ? own.real_list("patch_size") : std::vector<double>{};
+    const std::vector<double> common_elements =
+        own.has("patch_elements") ? own.real_list("patch_elements") : std::vector<double>{};
+    for (std::size_t p = 0; p < layout.patches.size(); ++p) {
+        Patch& patch = layout.patches[p];
+        std::optional<std::vector<double>> sz;
+        std::optional<std::vector<double>> el;
+        if (!common_size.empty()) sz = common_size;
+        if (!common_elements.empty()) el = common_elements;
+        if (p < setup.structure.pairs.size()) {
+            const ParameterSet& pair = setup.structure.pairs[p];
+            if (!sz) sz = numbers(pair, {"size", "dimensions"});
+            if (!sz) {
+                auto len = numbers(pair, {"length"});
+                auto wid = numbers(pair, {"width"});
+                if (len) sz = std::vector<double>{len->front(), wid ? wid->front() : len->front()};
+            }
+            if (!el) el = numbers(pair, {"elements"});
+        }
+        if (sz && static_cast<int>(sz->size()) == 1 && layout.dims == 2) sz->push_back(sz->front());
+        if (need_patch_size && (!sz || static_cast<int>(sz->size()) < layout.dims))
+            throw own.error("patch_size", fmt::format("the size of patch '{}' is unknown", patch.label),
+                            "give patch_size = [2a, 2b] (plate) or [2a] (beam) in this [[constraints]] entry");
+        for (int d = 0; d < layout.dims; ++d) {
+            patch.size[d] = sz && static_cast<int>(sz->size()) > d ? (*sz)[d] : 0.0;
+            if (need_patch_size && !(patch.size[d] > 0))
+                throw own.error("patch_size", fmt::format("patch '{}' has size {} <= 0", patch.label, patch.size[d]),
+                                "PZT patches need a positive size");
+            patch.offset[d] = centred ? patch.size[d] / 2 : 0.0;
+            if (el && !el->empty()) patch.elements[d] = std::max(1, static_cast<int>(std::lround((*el)[std::min<std::size_t>(d, el->size() - 1)])));
+        }
+    }
+
+    // Disturbances.
+    const std::vector<double> given =
+        own.has("disturbance_positions") ? own.real_list("disturbance_positions") : std::vector<double>{};
+    if (!given.empty()) {
+        if (given.size() % layout.dims != 0)
+            throw own.error("disturbance_positions",
+                            fmt::format("{} numbers do not make points of {} coordinates", given.size(), layout.dims),
+                            "list x (beam) or x, y (plate) of each disturbance");
+        for (std::size_t i = 0; i < given.size() / layout.dims; ++i) {
+            Point pt;
+            pt.label = fmt::format("d{}", i + 1);
+            for (int d = 0; d < layout.dims; ++d) pt.position[d] = given[i * layout.dims + d];
+            layout.disturbances.push_back(pt);
+        }
+    } else {
+        for (std::size_t i = 0; i < setup.structure.disturbances.size(); ++i) {
+            const ParameterSet& dist = setup.structure.disturbances[i];
+            Point pt;
+            pt.label = fmt::format("d{}", i + 1);
+            auto pos = numbers(dist, {"position", "location"});
+            if (!pos) {
+                auto x = numbers(dist, {"x"});
+                auto y = numbers(dist, {"y"});
+                if (x) pos = std::vector<double>{x->front(), y ? y->front() : 0.0};
+            }
+            if (!pos || static_cast<int>(pos->size()) < layout.dims)
+                throw own.error("disturbance_positions",
+                                fmt::format("the position of disturbance {} is unknown", i + 1),
+                                "give disturbance_positions in this [[constraints]] entry");
+            for (int d = 0; d < layout.dims; ++d) pt.position[d] = (*pos)[d];
+            layout.disturbances.push_back(pt);
+        }
+    }
+    return layout;
+}
+
+std::vector<int> element_counts(const Layout& layout, const Vec& x) {
+    std::vector<int> counts;
+    for (int d = 0; d < layout.dims; ++d) {
+        // Every coordinate the remesher pins in this direction, tagged with its owner.
+        std::vector<std::pair<double, int>> lines;  // (coordinate, owner patch or -1)
+        for (std::size_t p = 0; p < layout.patches.size(); ++p) {
+            const Patch& patch = layout.patches[p];
+            const double c = layout.corner(x, static_cast<int>(p), d);
+            for (int e = 0; e <= patch.elements[d]; ++e)
+                lines.push_back({c + patch.size[d] * e / patch.elements[d], static_cast<int>(p)});
+        }
+        for (const Point& pt : layout.disturbances) lines.push_back({pt.position[d], -1});
+        const double tol = 1e-9 * layout.length[d];
+        for (std::size_t p = 0; p < layout.patches.size(); ++p) {
+            const Patch& patch = layout.patches[p];
+            const double c = layout.corner(x, static_cast<int>(p), d);
+            std::vector<double> cuts;
+            for (const auto& [coordinate, owner] : lines) {
+                if (owner == static_cast<int>(p)) continue;
+                if (coordinate <= c + tol || coordinate >= c + patch.size[d] - tol) continue;
+                bool on_own_node = false;
+                for (int e = 1; e < patch.elements[d]; ++e)
+                    on_own_node |= std::abs(coordinate - (c + patch.size[d] * e / patch.elements[d])) <= tol;
+                bool repeated = false;
+                for (double cut : cuts) repeated |= std::abs(cut - coordinate) <= tol;
+                if (!on_own_node && !repeated) cuts.push_back(coordinate);
+            }
+            counts.push_back(patch.elements[d] + static_cast<int>(cuts.size()));
+        }
+    }
+    return counts;
+}
+
+}  // namespace flexloc::constraints
+
+namespace flexloc::constraints {
+ParameterSpec real_parameter(std::string name, double def, std::string unit, std::string text, double min,
+                             bool min_exclusive) {
+    ParameterSpec s;
+    s.name = std::move(name);
+    s.type = ParamType::real;
+    s.default_value = def;
+    s.unit = std::move(unit);
+    s.description = std::move(text);
+    s.min = min;
+    s.min_exclusive = min_exclusive;
+    return s;
+}
+}  // namespace flexloc::constraints

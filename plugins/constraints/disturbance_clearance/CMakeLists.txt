@@ -1,0 +1,2 @@
+flexloc_add_plugin(disturbance_clearance SOURCES factory.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_constraints_common)
+flexloc_add_test(disturbance_clearance_tests SOURCES tests/test_disturbance_clearance.cpp LIBS disturbance_clearance_impl)

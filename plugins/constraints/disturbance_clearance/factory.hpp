@@ -1,0 +1,13 @@
+// The disturbance_clearance constraint plugin: declared parameters and factory (the set itself lives in
+// plugins/constraints/common/pzt_constraints.hpp).
+#pragma once
+
+#include "flexloc/plugin.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace flexloc::constraints {
+std::vector<ParameterSpec> disturbance_clearance_parameters();
+std::unique_ptr<ConstraintSet> make_disturbance_clearance(const ConstraintSetup& setup);
+}  // namespace flexloc::constraints

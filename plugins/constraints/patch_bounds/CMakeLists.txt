@@ -1,0 +1,2 @@
+flexloc_add_plugin(patch_bounds SOURCES factory.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_constraints_common)
+flexloc_add_test(patch_bounds_tests SOURCES tests/test_patch_bounds.cpp LIBS patch_bounds_impl)

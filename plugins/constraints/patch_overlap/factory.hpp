@@ -1,0 +1,13 @@
+// The patch_overlap constraint plugin: declared parameters and factory (the set itself lives in
+// plugins/constraints/common/pzt_constraints.hpp).
+#pragma once
+
+#include "flexloc/plugin.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace flexloc::constraints {
+std::vector<ParameterSpec> patch_overlap_parameters();
+std::unique_ptr<ConstraintSet> make_patch_overlap(const ConstraintSetup& setup);
+}  // namespace flexloc::constraints

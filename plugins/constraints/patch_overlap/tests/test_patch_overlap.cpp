@@ -1,0 +1,61 @@
+// Def. 3.4.4 on hand-computed layouts: patches 0.24 x 0.24, n = 3 (gap l/n = 0.08).
+#include "factory.hpp"
+#include "test_setups.hpp"
+
+#include <gtest/gtest.h>
+
+using flexloc::Vec;
+
+namespace {
+std::unique_ptr<flexloc::ConstraintSet> make(flexloc::ConstraintSetup s) {
+    flexloc::testing::apply_defaults(s, flexloc::constraints::patch_overlap_parameters());
+    return flexloc::constraints::make_patch_overlap(s);
+}
+Vec v4(double a, double b, double c, double d) {
+    Vec v(4);
+    v << a, b, c, d;
+    return v;
+}
+}  // namespace
+
+TEST(PatchOverlap, SeparatedInXSecondRight) {
+    auto set = make(flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {}));
+    ASSERT_EQ(set->size(), 1);
+    const Vec x = v4(0.3, 0.3, 0.7, 0.4);
+    // Candidates: 0.3+0.32-0.7 = -0.08 (3.41), 0.7+0.32-0.3 (3.42), 0.3+0.32-0.4 (3.43), 0.4+0.32-0.3 (3.44)
+    EXPECT_NEAR(set->values(x)[0], -0.08, 1e-14);
+    EXPECT_EQ(set->jacobian(x).row(0), v4(1, 0, -1, 0).transpose());
+}
+
+TEST(PatchOverlap, SeparatedInYFirstAbove) {
+    auto set = make(flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {}));
+    const Vec x = v4(0.3, 0.7, 0.35, 0.3);
+    EXPECT_NEAR(set->values(x)[0], 0.3 + 0.32 - 0.7, 1e-14);  // (3.44): c2y + 2b + 2b/n - c1y
+    EXPECT_EQ(set->jacobian(x).row(0), v4(0, -1, 0, 1).transpose());
+}
+
+TEST(PatchOverlap, OverlapIsViolated) {
+    auto set = make(flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {}));
+    EXPECT_NEAR(set->values(v4(0.3, 0.3, 0.4, 0.45))[0], 0.3 + 0.32 - 0.45, 1e-14);  // best candidate still > 0
+    EXPECT_GT(set->values(v4(0.3, 0.3, 0.4, 0.45))[0], 0.0);
+}
+
+TEST(PatchOverlap, FixedBranchKeepsTheStartSeparation) {
+    auto set = make(flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {}));
+    const Vec start = v4(0.3, 0.3, 0.7, 0.4);
+    const Vec moved = v4(0.3, 0.3, 0.3, 0.9);  // now separated in y instead
+    EXPECT_NEAR(set->values_on_branch(moved, start)[0], 0.32, 1e-14);  // (3.41) kept: violated
+    EXPECT_NEAR(set->values(moved)[0], 0.3 + 0.32 - 0.9, 1e-14);      // re-chosen: (3.43) holds
+}
+
+TEST(PatchOverlap, BeamBothOrders) {
+    auto set = make(flexloc::testing::beam_setup(1.0, 2, 0.1, {}));
+    Vec a(2), b(2);
+    a << 0.2, 0.5;
+    b << 0.5, 0.2;
+    const double h = 0.1 / 3;
+    EXPECT_NEAR(set->values(a)[0], 0.2 + 0.1 + h - 0.5, 1e-14);
+    EXPECT_EQ(set->jacobian(a).row(0), Eigen::RowVector2d(1, -1));
+    EXPECT_NEAR(set->values(b)[0], 0.2 + 0.1 + h - 0.5, 1e-14);
+    EXPECT_EQ(set->jacobian(b).row(0), Eigen::RowVector2d(-1, 1));
+}

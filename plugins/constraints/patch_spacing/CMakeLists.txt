@@ -1,0 +1,2 @@
+flexloc_add_plugin(patch_spacing SOURCES factory.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_constraints_common)
+flexloc_add_test(patch_spacing_tests SOURCES tests/test_patch_spacing.cpp LIBS patch_spacing_impl)
