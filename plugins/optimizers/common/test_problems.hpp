@@ -96,9 +96,11 @@ inline Vec rosenbrock_gradient(const Vec& x) {
 }
 
 /// HS71: min x1 x4 (x1 + x2 + x3) + x3, s.t. x1 x2 x3 x4 >= 25, sum x_i^2 = 40, 1 <= x_i <= 5.
-/// The equality is written as two inequalities. Optimum f* = 17.0140173, x* = (1, 4.7429994,
-/// 3.8211503, 1.3794082).
-inline std::unique_ptr<AnalyticProblem> make_hs71() {
+/// Optimum f* = 17.0140173, x* = (1, 4.7429994, 3.8211503, 1.3794082). The multipliers at x*
+/// (0.552 for the product, 0.161 for sum x^2 <= 40, 1.088 for x1 >= 1; checked by hand from the
+/// KKT equations) are all >= 0, so "sum x^2 <= 40" alone has the same optimum ("HS71-type", what
+/// a feasible-directions method can handle); `equality` adds "sum x^2 >= 40" for the true HS71.
+inline std::unique_ptr<AnalyticProblem> make_hs71(bool equality = false) {
     auto p = std::make_unique<AnalyticProblem>(
         4, [](const Vec& x) { return x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2]; },
         [](const Vec& x) {
@@ -117,8 +119,9 @@ inline std::unique_ptr<AnalyticProblem> make_hs71() {
                  }});
     c.push_back({"sum x^2 <= 40", [](const Vec& x) { return x.squaredNorm() - 40.0; },
                  [](const Vec& x) { return Vec(2.0 * x); }});
-    c.push_back({"sum x^2 >= 40", [](const Vec& x) { return 40.0 - x.squaredNorm(); },
-                 [](const Vec& x) { return Vec(-2.0 * x); }});
+    if (equality)
+        c.push_back({"sum x^2 >= 40", [](const Vec& x) { return 40.0 - x.squaredNorm(); },
+                     [](const Vec& x) { return Vec(-2.0 * x); }});
     p->extra = std::make_unique<LambdaConstraints>(std::move(c));
     return p;
 }
@@ -129,9 +132,9 @@ inline Vec hs71_x_opt() {
     return x;
 }
 
-/// Rosenbrock in the disk x1^2 + x2^2 <= 2 ... with radius^2 = 1.5 the unconstrained minimum (1,1)
-/// is cut off and the optimum lies on the circle. Known optimum from the KKT conditions, computed
-/// in the tests by a 1-D solve on the circle.
+/// Rosenbrock in the disk x1^2 + x2^2 <= r^2 (box [-1.5, 1.5]^2). For r^2 < 2 the unconstrained
+/// minimum (1, 1) is cut off and the optimum lies on the circle: rosenbrock_disk_optimum() finds
+/// it by a 1-D search on the circle, independently of any optimizer.
 inline std::unique_ptr<AnalyticProblem> make_rosenbrock_disk(double radius_squared) {
     auto p = std::make_unique<AnalyticProblem>(2, rosenbrock, rosenbrock_gradient);
     p->box.lower = Vec::Constant(2, -1.5);
@@ -141,6 +144,30 @@ inline std::unique_ptr<AnalyticProblem> make_rosenbrock_disk(double radius_squar
                  [](const Vec& x) { return Vec(2.0 * x); }});
     p->extra = std::make_unique<LambdaConstraints>(std::move(c));
     return p;
+}
+
+/// Minimum of Rosenbrock on the circle of radius r (angles in [0, pi/2], where it lies for r <= 1.4):
+/// dense sampling, then golden-section refinement to ~1e-12 in the angle.
+inline Vec rosenbrock_disk_optimum(double radius) {
+    auto on_circle = [radius](double phi) {
+        Vec x(2);
+        x << radius * std::cos(phi), radius * std::sin(phi);
+        return x;
+    };
+    const double pi = 3.14159265358979323846;
+    double best = 0, best_f = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= 20000; ++i) {
+        const double phi = 0.5 * pi * i / 20000;
+        const double f = rosenbrock(on_circle(phi));
+        if (f < best_f) best_f = f, best = phi;
+    }
+    double a = best - 0.5 * pi / 20000, b = best + 0.5 * pi / 20000;
+    const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+    while (b - a > 1e-13) {
+        const double c = b - golden * (b - a), d = a + golden * (b - a);
+        if (rosenbrock(on_circle(c)) < rosenbrock(on_circle(d))) b = d; else a = c;
+    }
+    return on_circle(0.5 * (a + b));
 }
 
 }  // namespace flexloc::testing

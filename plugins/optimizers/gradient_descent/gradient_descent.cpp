@@ -149,7 +149,9 @@ OptimizationResult GradientDescent::minimize(Problem& problem, const Vec& x0) {
             }
             last_rejection_was_armijo = false;
             if (constraints) {
-                const Vec g = constraints->values(x_trial);
+                // Branches of conditional constraints fixed at the start point (the patches keep
+                // their order, see plugins/constraints/common/README.md).
+                const Vec g = constraints->values_on_branch(x_trial, x0);
                 int worst = 0;
                 g.maxCoeff(&worst);
                 if (g[worst] > 0.0) {
