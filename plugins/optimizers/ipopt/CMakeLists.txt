@@ -1,0 +1,6 @@
+if(NOT TARGET PkgConfig::IPOPT)
+  message(WARNING "Ipopt not found (coinor-libipopt-dev): the ipopt optimizer plugin is not built")
+  return()
+endif()
+flexloc_add_plugin(ipopt SOURCES ipopt_optimizer.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_optim_common PkgConfig::IPOPT)
+flexloc_add_test(ipopt_tests SOURCES tests/test_ipopt.cpp LIBS ipopt_impl)
