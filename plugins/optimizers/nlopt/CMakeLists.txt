@@ -1,0 +1,6 @@
+if(NOT TARGET NLopt::nlopt)
+  message(WARNING "NLopt not found (libnlopt-cxx-dev): the nlopt optimizer plugin is not built")
+  return()
+endif()
+flexloc_add_plugin(nlopt SOURCES nlopt_optimizer.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_optim_common NLopt::nlopt)
+flexloc_add_test(nlopt_tests SOURCES tests/test_nlopt.cpp LIBS nlopt_impl)
