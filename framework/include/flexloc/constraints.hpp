@@ -44,6 +44,15 @@ public:
         return {};
     }
 
+    /// Step sizes t in (0, t_max) at which x + t s puts a foreign mesh line exactly on a node of a
+    /// patch (Figs. 3.6-3.7: the t0, t1, t2 that give back a patch its element count), ascending.
+    virtual std::vector<double> aligned_steps(const Vec& x, const Vec& s, double t_max) const {
+        (void)x;
+        (void)s;
+        (void)t_max;
+        return {};
+    }
+
     /// Indices j with g_j(x) > -eps (the active set of Sec. 3.5 step 4).
     std::vector<int> active(const Vec& x, double eps) const {
         const Vec g = values(x);

@@ -218,6 +218,35 @@ std::vector<int> element_counts(const Layout& layout, const Vec& x) {
     return counts;
 }
 
+std::vector<double> aligned_steps(const Layout& layout, const Vec& x, const Vec& s, double t_max) {
+    std::vector<double> steps;
+    for (int d = 0; d < layout.dims; ++d) {
+        struct Line {
+            double at, speed;
+            int owner;
+        };
+        std::vector<Line> lines;  // every mesh line of this direction with its speed along s
+        for (std::size_t p = 0; p < layout.patches.size(); ++p) {
+            const Patch& patch = layout.patches[p];
+            const double c = layout.corner(x, static_cast<int>(p), d);
+            for (int e = 0; e <= patch.elements[d]; ++e)
+                lines.push_back({c + patch.size[d] * e / patch.elements[d], s[patch.variable[d]], static_cast<int>(p)});
+        }
+        for (const Point& pt : layout.disturbances) lines.push_back({pt.position[d], 0.0, -1});
+        for (const Line& node : lines) {
+            if (node.owner < 0) continue;
+            for (const Line& other : lines) {
+                if (other.owner == node.owner || other.speed == node.speed) continue;
+                const double t = (other.at - node.at) / (node.speed - other.speed);
+                if (t > 0 && t < t_max) steps.push_back(t);
+            }
+        }
+    }
+    std::sort(steps.begin(), steps.end());
+    steps.erase(std::unique(steps.begin(), steps.end()), steps.end());
+    return steps;
+}
+
 }  // namespace flexloc::constraints
 
 namespace flexloc::constraints {

@@ -50,6 +50,10 @@ Layout read_layout(const ConstraintSetup& setup, bool need_patch_size);
 /// it strictly inside and not on one of its own nodes (the remesher pins every such coordinate).
 std::vector<int> element_counts(const Layout& layout, const Vec& x);
 
+/// Steps t in (0, t_max) at which, along x + t s, a foreign mesh line meets a node (edge or inner
+/// node) of a patch: the configurations of Fig. 3.7 (t0, t1, t2 of Sec. 3.5 step 6). Ascending.
+std::vector<double> aligned_steps(const Layout& layout, const Vec& x, const Vec& s, double t_max);
+
 }  // namespace flexloc::constraints
 
 namespace flexloc::constraints {

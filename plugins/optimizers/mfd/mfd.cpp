@@ -172,6 +172,7 @@ OptimizationResult Mfd::minimize(Problem& problem, const Vec& x0) {
                              fmt::format("mfd: J or its gradient is not finite at the start point {}", format_vector(x)));
     book.record(result, 0, x, current.J, current.gradient.norm(), 0.0);
 
+    const std::string element_count_change = "a patch's finite-element count would change";
     auto feasible = [&](const Vec& y, std::string& why) {
         for (int i = 0; i < n; ++i)
             if (y[i] < lower[i] || y[i] > upper[i]) {
@@ -187,7 +188,7 @@ OptimizationResult Mfd::minimize(Problem& problem, const Vec& x0) {
             return false;
         }
         if (!counts0.empty() && constraints->element_counts(y) != counts0) {
-            why = "a patch's finite-element count would change";
+            why = element_count_change;
             return false;
         }
         return true;
@@ -259,36 +260,52 @@ OptimizationResult Mfd::minimize(Problem& problem, const Vec& x0) {
         std::string last_rejection;
         Vec x_trial;
         ObjectiveValue trial;
+        // Steps at which a foreign mesh line lands on a patch node (Figs. 3.6-3.7); tried when a
+        // shorter step is needed because an element count would change.
+        std::vector<double> aligned;
+        auto shrink = [&](bool count_changed) {
+            if (count_changed && constraints) {
+                for (double a : constraints->aligned_steps(x, s, t)) aligned.push_back(a);
+                std::sort(aligned.begin(), aligned.end());
+            }
+            double next = t * options_.beta_hat;
+            while (!aligned.empty() && aligned.back() >= t) aligned.pop_back();
+            if (!aligned.empty() && aligned.back() > next) {
+                next = aligned.back();
+                aligned.pop_back();
+            }
+            t = next;
+        };
         while (t > t_min) {
             x_trial = (x + t * s).cwiseMax(lower).cwiseMin(upper);
             std::string why;
             if (!feasible(x_trial, why)) {
                 last_rejection = fmt::format("t = {:.3g}: {}", t, why);
-                t *= options_.beta_hat;
+                shrink(why == element_count_change);
                 continue;
             }
             try {
                 trial = problem.evaluate(x_trial, false);
             } catch (const NumericalError& e) {
                 last_rejection = fmt::format("t = {:.3g}: cannot evaluate: {}", t, e.what());
-                t *= options_.beta_hat;
+                shrink(false);
                 continue;
             }
             if (!std::isfinite(trial.J) || trial.J > current.J + options_.alpha_hat * t * slope) {
                 last_rejection = fmt::format("t = {:.3g}: insufficient decrease (J = {:.10g})", t, trial.J);
-                t *= options_.beta_hat;
+                shrink(false);
                 continue;
             }
             try {
                 trial = problem.evaluate(x_trial, true);
             } catch (const NumericalError& e) {
                 last_rejection = fmt::format("t = {:.3g}: gradient cannot be evaluated: {}", t, e.what());
-                t *= options_.beta_hat;
+                shrink(false);
                 continue;
             }
             if (trial.gradient.size() != n || !trial.gradient.allFinite()) {
                 last_rejection = fmt::format("t = {:.3g}: gradient not finite", t);
-                t *= options_.beta_hat;
+                shrink(false);
                 continue;
             }
             accepted = true;

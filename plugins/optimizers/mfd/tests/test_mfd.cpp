@@ -141,7 +141,13 @@ TEST(Mfd, TwoBeamPatchesPulledTogetherStopAtTheSpacingConstraint) {
         [](const Vec& x) { return vec2(2 * (x[0] - 0.5), 2 * (x[1] - 0.5)); });
     p.box.lower = Vec::Zero(2);
     p.box.upper = Vec::Constant(2, 0.9);
-    p.extra = std::make_unique<flexloc::constraints::WithElementCounts<flexloc::constraints::PatchSpacing>>(layout, 3.0, 3.0);
+    // Spacing and overlap together, as a config would give them: with spacing alone a long step
+    // can jump over the forbidden band straight onto the other patch (an aligned, element-count
+    // preserving overlap) where the spacing row is off; the overlap row forbids that.
+    using namespace flexloc::constraints;
+    p.extra = std::make_unique<ConstraintUnion>(std::vector<std::shared_ptr<const flexloc::ConstraintSet>>{
+        std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),
+        std::make_shared<WithElementCounts<PatchOverlap>>(layout, 3.0, 3.0)});
     MfdOptions o;
     o.eps_z = 1e-6;
     o.eps2 = 1e-12;
@@ -154,4 +160,40 @@ TEST(Mfd, TwoBeamPatchesPulledTogetherStopAtTheSpacingConstraint) {
     EXPECT_NEAR(r.x[1], 0.5 + gap / 2, 1e-5) << r.stop_reason;
     for (const auto& rec : r.history) EXPECT_LE(rec.x[0] + gap, rec.x[1] + 1e-15);
     EXPECT_EQ(p.extra->element_counts(r.x), p.extra->element_counts(vec2(0.2, 0.7)));
+}
+
+TEST(Mfd, AlignedStepKeepsTheElementCountAndReachesTheOptimum) {
+    // Beam L = 1, one patch of 0.1 with 2 elements (mid node at x1 + 0.05), a disturbance line
+    // at 0.35, J = (x1 - 0.3)^2. The patch may contain 0.35 only on its mid node, x1 = 0.3: the
+    // optimum. From 0.12 the steps go 0.22, then t = 0.1 (to 0.32) would cut the patch off its
+    // node; the aligned step t = 0.08 (Fig. 3.7 (b)) lands exactly on x1 = 0.3.
+    auto setup = flexloc::testing::beam_setup(1.0, 1, 0.1, {0.35});
+    const auto layout = flexloc::constraints::read_layout(setup, true);
+    flexloc::testing::AnalyticProblem p(
+        1, [](const Vec& x) { return std::pow(x[0] - 0.3, 2); }, [](const Vec& x) { return Vec(2 * (x.array() - 0.3)); });
+    p.box.lower = Vec::Zero(1);
+    p.box.upper = Vec::Constant(1, 0.9);
+    p.extra = std::make_unique<flexloc::constraints::WithElementCounts<flexloc::constraints::PatchBounds>>(layout, 0.01);
+    Vec x0(1);
+    x0 << 0.12;
+    MfdOptions o;
+    o.initial_step = 0.1 / 0.9;  // t0 = 0.1 with the bound scale 0.9
+    const auto r = Mfd(o).minimize(p, x0);
+    EXPECT_NEAR(r.x[0], 0.3, 1e-12) << r.stop_reason;
+    EXPECT_EQ(p.extra->element_counts(r.x), p.extra->element_counts(x0));
+    for (const auto& rec : r.history) EXPECT_EQ(p.extra->element_counts(rec.x), p.extra->element_counts(x0));
+}
+
+TEST(AlignedSteps, BeamPatchMeetingADisturbanceLine) {
+    auto setup = flexloc::testing::beam_setup(1.0, 1, 0.1, {0.35});
+    const auto layout = flexloc::constraints::read_layout(setup, true);
+    Vec x(1), s(1);
+    x << 0.22;
+    s << 1.0;
+    // Right edge, mid node, left edge of [0.22, 0.32] reach 0.35 at t = 0.03, 0.08, 0.13.
+    const auto t = flexloc::constraints::aligned_steps(layout, x, s, 1.0);
+    ASSERT_EQ(t.size(), 3u);
+    EXPECT_NEAR(t[0], 0.03, 1e-14);
+    EXPECT_NEAR(t[1], 0.08, 1e-14);
+    EXPECT_NEAR(t[2], 0.13, 1e-14);
 }
