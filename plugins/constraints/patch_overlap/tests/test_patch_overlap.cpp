@@ -1,5 +1,6 @@
 // Def. 3.4.4 on hand-computed layouts: patches 0.24 x 0.24, n = 3 (gap l/n = 0.08).
 #include "factory.hpp"
+#include "pzt_constraints.hpp"
 #include "test_setups.hpp"
 
 #include <gtest/gtest.h>
