@@ -37,6 +37,7 @@ std::vector<ParameterSpec> gradient_descent_parameters() {
     add("min_step", ParamType::real, 1e-12, "bound scale",
         "line search gives up when t < min_step * smallest bound width", 0.0, {}, true);
     add("max_iterations", ParamType::integer, 200LL, "", "maximum number of accepted steps", 1.0, {}, false);
+    add("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0, {}, false);
     return p;
 }
 

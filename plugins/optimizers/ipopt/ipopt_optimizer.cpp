@@ -220,6 +220,7 @@ std::vector<ParameterSpec> ipopt_parameters() {
     p.push_back(make_spec("scale_objective", ParamType::boolean, true, "",
                           "scale J by 1/|J(x0)| inside Ipopt so its tolerances are relative"));
     p.push_back(make_spec("print_level", ParamType::integer, 0LL, "", "Ipopt print_level (0: silent, 5: verbose)", 0.0));
+    p.push_back(make_spec("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0));
     return p;
 }
 

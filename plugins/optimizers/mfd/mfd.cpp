@@ -59,6 +59,12 @@ std::vector<ParameterSpec> mfd_parameters() {
     keep.default_value = true;
     keep.description = "reject steps that change the finite-element count of a patch (Sec. 3.5 step 6)";
     p.push_back(keep);
+    ParameterSpec seed = it;
+    seed.name = "seed";
+    seed.default_value = 1LL;
+    seed.min = 0;
+    seed.description = "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic";
+    p.push_back(seed);
     return p;
 }
 

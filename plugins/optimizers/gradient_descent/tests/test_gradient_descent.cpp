@@ -233,7 +233,7 @@ TEST(GradientDescent, ParametersDeclaredWithDefaults) {
         set.set(s.name, s.default_value);
     }
     EXPECT_EQ(names, (std::vector<std::string>{"alpha_hat", "beta_hat", "initial_step", "step_tolerance", "min_step",
-                                               "max_iterations"}));
+                                               "max_iterations", "seed"}));
     const auto o = flexloc::optim::gradient_descent_options(set);
     EXPECT_EQ(o.alpha_hat, 0.3);
     EXPECT_EQ(o.beta_hat, 0.5);
