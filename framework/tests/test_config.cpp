@@ -209,6 +209,12 @@ TEST_F(ConfigTest, MissingFileIsConfigError) {
     EXPECT_NE(e.problem().find("No such file"), std::string::npos) << e.problem();
 }
 
+TEST_F(ConfigTest, DirectoryIsConfigError) {
+    const ConfigError e = expect_config_error([&] { Config::load(directory_.string()); });
+    EXPECT_EQ(e.where().file, directory_.string());
+    EXPECT_NE(e.problem().find("is a directory"), std::string::npos) << e.problem();
+}
+
 TEST_F(ConfigTest, SyntaxErrorHasLineAndColumn) {
     const std::string path = write("[controller]\nalpha = 3\nbeta = = 2\n");
     const ConfigError e = expect_config_error([&] { Config::load(path); });
@@ -233,7 +239,7 @@ TEST_F(ConfigTest, UnknownKeyWithSuggestion) {
     EXPECT_EQ(e.key(), "controller.alhpa");
     EXPECT_EQ(e.where().line, 3);
     EXPECT_EQ(e.problem(), "unknown key");
-    EXPECT_NE(e.fix().find("did you mean 'alpha'?"), std::string::npos) << e.fix();
+    EXPECT_EQ(e.fix(), "did you mean 'alpha' (a real number in (0, 1000] in 1)?");
     EXPECT_EQ(std::string(e.what()).rfind(config.path() + ":3: controller.alhpa: unknown key (fix: did you mean", 0),
               0u)
         << e.what();
@@ -541,7 +547,7 @@ TEST_F(ConfigTest, OverrideCreatesSectionsAndNewKeysAreValidatedLater) {
     const ConfigError e = expect_config_error([&] { config.parameters("controller", controller_specs()); });
     EXPECT_EQ(e.key(), "controller.alhpa");
     EXPECT_EQ(e.where().file, "--set controller.alhpa=3");
-    EXPECT_NE(e.fix().find("did you mean 'alpha'?"), std::string::npos);
+    EXPECT_NE(e.fix().find("did you mean 'alpha'"), std::string::npos) << e.fix();
 }
 
 TEST_F(ConfigTest, WholeTableOverrideSupersedesInnerOverrides) {
@@ -603,6 +609,37 @@ TEST_F(ConfigTest, ResolvedTomlRoundTrip) {
     EXPECT_DOUBLE_EQ(again.array_entry("actuator", 2, pair_specs()).real("position"), 0.5);
     EXPECT_EQ(again.plugin_name("structure"), "beam_modal");
     EXPECT_EQ(again.root(), config.root());
+}
+
+TEST_F(ConfigTest, ResolvedTomlIsReadable) {
+    Config config = load("title = \"run \\\"one\\\"\"\n\n[structure]\nplugin = \"beam\"\nlength = 1.0\n"
+                         "[structure.material]\nE = 7e10\n\n[controller]\nbeta = 1.5\nalpha = 30\n"
+                         "weight = {num = [10], den = [0.03, 1]}\n\n[[actuator]]\nposition = 0.2\n"
+                         "[actuator.patch]\nwidth = 0.01\n");
+    config.apply_override("controller.gamma=2");
+    config.apply_override("controller.beta=2.5");  // replaced in place
+    const std::string resolved = config.resolved_toml();
+    const std::string expected = "title = \"run \\\"one\\\"\"\n"
+                                 "\n[structure]\nplugin = \"beam\"\nlength = 1.0\n"
+                                 "\n[structure.material]\nE = 70000000000.0\n"
+                                 "\n[controller]\nbeta = 2.5\nalpha = 30\nweight = { den = [0.03, 1], num = [10] }\n"
+                                 "gamma = 2\n"
+                                 "\n[[actuator]]\nposition = 0.2\n"
+                                 "\n[actuator.patch]\nwidth = 0.01\n";
+    EXPECT_EQ(resolved, expected);
+    const Config again = Config::parse(resolved, "resolved.toml");
+    EXPECT_EQ(again.root(), config.root());
+}
+
+TEST_F(ConfigTest, ResolvedTomlKeepsSpecialValues) {
+    Config config = load("[a]\nx = nan\ny = -inf\nz = 1e-300\n\"odd key\" = \"tab\\there\"\nd = 1979-05-27\n");
+    const Config again = Config::parse(config.resolved_toml(), "resolved.toml");
+    const toml::table& a = *again.table("a");
+    EXPECT_TRUE(std::isnan(a["x"].value<double>().value()));
+    EXPECT_EQ(a["y"].value<double>().value(), -std::numeric_limits<double>::infinity());
+    EXPECT_EQ(a["z"].value<double>().value(), 1e-300);
+    EXPECT_EQ(a["odd key"].value<std::string>().value(), "tab\there");
+    EXPECT_EQ(a["d"].as_date()->get().year, 1979);
 }
 
 // ---- edit distance --------------------------------------------------------------------------------------
