@@ -25,15 +25,19 @@ public:
 
     int size() const override { return static_cast<int>(names_.size()); }
     std::vector<std::string> names() const override { return names_; }
-    Vec values(const Vec& x) const override { return values_on_branch(x, x); }
-    Mat jacobian(const Vec& x) const override { return jacobian_on_branch(x, x); }
+    Vec values(const Vec& x) const override { return evaluate(x, x, false); }
+    Mat jacobian(const Vec& x) const override { return slopes(x, x, false); }
     Vec values_on_branch(const Vec& x, const Vec& branch_point) const override;
     Mat jacobian_on_branch(const Vec& x, const Vec& branch_point) const override;
     std::string describe_branches(const Vec& branch_point) const override;
 
 protected:
-    /// The rows in force at the branch point; always size() of them, in names() order.
-    virtual std::vector<AffineRow> rows(const Vec& branch_point) const = 0;
+    /// The rows in force at the branch point; always size() of them, in names() order. `fixed`:
+    /// the branch is kept for a whole run (the *_on_branch calls of smooth optimizers), so rows
+    /// that only a fixed branch can express (keeping an offset) may be switched on.
+    virtual std::vector<AffineRow> rows(const Vec& branch_point, bool fixed) const = 0;
+    Vec evaluate(const Vec& x, const Vec& branch_point, bool fixed) const;
+    Mat slopes(const Vec& x, const Vec& branch_point, bool fixed) const;
     int n_;
     std::vector<std::string> names_;
 };

@@ -65,9 +65,13 @@ std::vector<std::string> spacing_names(const Layout& l) {
     std::vector<std::string> names;
     for (std::size_t i = 0; i < l.patches.size(); ++i)
         for (std::size_t j = i + 1; j < l.patches.size(); ++j)
-            for (int d = 0; d < l.dims; ++d)
+            for (int d = 0; d < l.dims; ++d) {
                 names.push_back(fmt::format("spacing({}, {}, {})", l.patches[i].label, l.patches[j].label,
                                             Layout::axis(d)));
+                for (const char* sign : {"+", "-"})
+                    names.push_back(fmt::format("offset kept({}, {}, {}) {}", l.patches[i].label, l.patches[j].label,
+                                                Layout::axis(d), sign));
+            }
     return names;
 }
 
@@ -91,7 +95,7 @@ void require_positive(const Layout& l, const char* who) {
 PatchBounds::PatchBounds(Layout layout, double margin_fraction)
     : AffineConstraintSet(layout.n, bound_names(layout)), layout_(std::move(layout)), margin_fraction_(margin_fraction) {}
 
-std::vector<AffineRow> PatchBounds::rows(const Vec&) const {
+std::vector<AffineRow> PatchBounds::rows(const Vec&, bool) const {
     std::vector<AffineRow> out;
     for (int p = 0; p < static_cast<int>(layout_.patches.size()); ++p)
         for (int d = 0; d < layout_.dims; ++d) {
@@ -109,7 +113,7 @@ DisturbanceClearance::DisturbanceClearance(Layout layout, double p_x, double p_y
     require_positive(layout_, "disturbance_clearance");
 }
 
-std::vector<AffineRow> DisturbanceClearance::rows(const Vec& bp) const {
+std::vector<AffineRow> DisturbanceClearance::rows(const Vec& bp, bool) const {
     std::vector<AffineRow> out;
     for (int p = 0; p < static_cast<int>(layout_.patches.size()); ++p)
         for (const Point& q : layout_.disturbances)
@@ -143,7 +147,7 @@ PatchSpacing::PatchSpacing(Layout layout, double p_x, double p_y)
     require_positive(layout_, "patch_spacing");
 }
 
-std::vector<AffineRow> PatchSpacing::rows(const Vec& bp) const {
+std::vector<AffineRow> PatchSpacing::rows(const Vec& bp, bool fixed) const {
     std::vector<AffineRow> out;
     const int m = static_cast<int>(layout_.patches.size());
     for (int i = 0; i < m; ++i)
@@ -163,6 +167,18 @@ std::vector<AffineRow> PatchSpacing::rows(const Vec& bp) const {
                     out.push_back(inactive(layout_.n, layout_.length[d],
                                            fmt::format("projections overlap in {}: off", Layout::axis(d))));
                 }
+                const bool overlapping = !(ci + li < cj) && !(cj + lj < ci);
+                if (fixed && overlapping) {
+                    // +-(c_j - c_i - offset0) <= 0: the offset of the start is kept.
+                    const double offset0 = cj - ci;
+                    out.push_back(RowBuilder(layout_, -offset0).corner(j, d, 1.0).corner(i, d, -1.0).done(
+                        fmt::format("offset c_j - c_i = {:.6g} kept in {} (element counts)", offset0, Layout::axis(d))));
+                    out.push_back(RowBuilder(layout_, offset0).corner(i, d, 1.0).corner(j, d, -1.0).done(
+                        fmt::format("offset c_j - c_i = {:.6g} kept in {} (element counts)", offset0, Layout::axis(d))));
+                } else {
+                    out.push_back(inactive(layout_.n, layout_.length[d], ""));
+                    out.push_back(inactive(layout_.n, layout_.length[d], ""));
+                }
             }
     return out;
 }
@@ -173,7 +189,7 @@ PatchOverlap::PatchOverlap(Layout layout, double n_x, double n_y)
     require_positive(layout_, "patch_overlap");
 }
 
-std::vector<AffineRow> PatchOverlap::rows(const Vec& bp) const {
+std::vector<AffineRow> PatchOverlap::rows(const Vec& bp, bool) const {
     std::vector<AffineRow> out;
     const int m = static_cast<int>(layout_.patches.size());
     for (int i = 0; i < m; ++i)
@@ -203,7 +219,7 @@ std::vector<AffineRow> PatchOverlap::rows(const Vec& bp) const {
 LinearInequalities::LinearInequalities(Mat A, Vec b, std::vector<std::string> names)
     : AffineConstraintSet(static_cast<int>(A.cols()), std::move(names)), A_(std::move(A)), b_(std::move(b)) {}
 
-std::vector<AffineRow> LinearInequalities::rows(const Vec&) const {
+std::vector<AffineRow> LinearInequalities::rows(const Vec&, bool) const {
     std::vector<AffineRow> out;
     for (int r = 0; r < A_.rows(); ++r) {
         AffineRow row;

@@ -15,7 +15,7 @@ class PatchBounds : public AffineConstraintSet {
 public:
     PatchBounds(Layout layout, double margin_fraction);
 protected:
-    std::vector<AffineRow> rows(const Vec& branch_point) const override;
+    std::vector<AffineRow> rows(const Vec& branch_point, bool fixed) const override;
 private:
     Layout layout_;
     double margin_fraction_;
@@ -32,7 +32,7 @@ class DisturbanceClearance : public AffineConstraintSet {
 public:
     DisturbanceClearance(Layout layout, double p_x, double p_y);
 protected:
-    std::vector<AffineRow> rows(const Vec& branch_point) const override;
+    std::vector<AffineRow> rows(const Vec& branch_point, bool fixed) const override;
 private:
     Layout layout_;
     double p_[2];
@@ -43,11 +43,15 @@ private:
 ///   i before j (c_i + l_i < c_j):  c_i + l_i + l_i/p - c_j <= 0      (3.37)/(3.39)
 ///   j before i:                    c_j + l_j + l_j/p - c_i <= 0      (3.38)/(3.40)
 ///   projections overlap:           no constraint in this direction (inactive row)
+/// Two more rows per pair and direction keep the offset c_j - c_i of overlapping projections at its
+/// branch-point value when the branch is fixed (smooth optimizers): a moving offset would let a
+/// patch edge cut the other patch and change its element count (Figs. 3.6-3.7). With branches
+/// re-chosen at every point (mfd) they are off: mfd keeps element counts in its step rule.
 class PatchSpacing : public AffineConstraintSet {
 public:
     PatchSpacing(Layout layout, double p_x, double p_y);
 protected:
-    std::vector<AffineRow> rows(const Vec& branch_point) const override;
+    std::vector<AffineRow> rows(const Vec& branch_point, bool fixed) const override;
 private:
     Layout layout_;
     double p_[2];
@@ -62,7 +66,7 @@ class PatchOverlap : public AffineConstraintSet {
 public:
     PatchOverlap(Layout layout, double n_x, double n_y);
 protected:
-    std::vector<AffineRow> rows(const Vec& branch_point) const override;
+    std::vector<AffineRow> rows(const Vec& branch_point, bool fixed) const override;
 private:
     Layout layout_;
     double n_[2];
@@ -73,7 +77,7 @@ class LinearInequalities : public AffineConstraintSet {
 public:
     LinearInequalities(Mat A, Vec b, std::vector<std::string> names);
 protected:
-    std::vector<AffineRow> rows(const Vec& branch_point) const override;
+    std::vector<AffineRow> rows(const Vec& branch_point, bool fixed) const override;
 private:
     Mat A_;
     Vec b_;

@@ -68,14 +68,14 @@ TEST(ConstraintUnion, StacksRowsAndForwardsBranches) {
     const Layout layout = read_layout(s, true);
     ConstraintUnion both({std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),
                           std::make_shared<WithElementCounts<PatchOverlap>>(layout, 3.0, 3.0)});
-    ASSERT_EQ(both.size(), 3);
-    EXPECT_EQ(both.names()[2], "no overlap(pair1, pair2)");
+    ASSERT_EQ(both.size(), 7);
+    EXPECT_EQ(both.names()[6], "no overlap(pair1, pair2)");
     const Vec start = v4(0.3, 0.3, 0.7, 0.4);
     const Vec moved = v4(0.3, 0.3, 0.3, 0.9);
     const Vec g = both.values_on_branch(moved, start);
     EXPECT_NEAR(g[0], 0.32, 1e-14);  // spacing (3.37) kept from the start
-    EXPECT_NEAR(g[2], 0.32, 1e-14);  // overlap (3.41) kept from the start
-    EXPECT_EQ(both.jacobian(start).row(2), v4(1, 0, -1, 0).transpose());
+    EXPECT_NEAR(g[6], 0.32, 1e-14);  // overlap (3.41) kept from the start
+    EXPECT_EQ(both.jacobian(start).row(6), v4(1, 0, -1, 0).transpose());
     EXPECT_EQ(both.element_counts(start).size(), 8u);
     EXPECT_NE(both.describe_branches(start).find("(3.37)"), std::string::npos);
 }

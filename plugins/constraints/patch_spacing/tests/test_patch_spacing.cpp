@@ -21,14 +21,27 @@ Vec v4(double a, double b, double c, double d) {
 
 TEST(PatchSpacing, FirstPatchFirstInXOverlappingInY) {
     auto set = make(flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {}));
-    ASSERT_EQ(set->size(), 2);
+    ASSERT_EQ(set->size(), 6);  // per direction: spacing, offset kept +, offset kept -
     const Vec x = v4(0.3, 0.3, 0.7, 0.4);
     const Vec g = set->values(x);
     const Mat J = set->jacobian(x);
     EXPECT_NEAR(g[0], 0.3 + 0.24 + 0.08 - 0.7, 1e-14);  // (3.37)
     EXPECT_EQ(J.row(0), v4(1, 0, -1, 0).transpose());
-    EXPECT_EQ(g[1], -2.4);  // y projections overlap: off
-    EXPECT_EQ(J.row(1), v4(0, 0, 0, 0).transpose());
+    EXPECT_EQ(g[3], -2.4);  // y projections overlap: off
+    EXPECT_EQ(J.row(3), v4(0, 0, 0, 0).transpose());
+    EXPECT_EQ(g[4], -2.4);  // offset rows off when the branch is chosen at x itself (mfd)
+}
+
+TEST(PatchSpacing, FixedBranchKeepsTheOffsetOfOverlappingProjections) {
+    auto set = make(flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {}));
+    const Vec start = v4(0.3, 0.3, 0.7, 0.4);  // y offset 0.1
+    const Vec moved = v4(0.3, 0.3, 0.7, 0.45);  // y offset 0.15
+    const Vec g = set->values_on_branch(moved, start);
+    EXPECT_NEAR(g[4], 0.05, 1e-14);   // (c2y - c1y) - 0.1
+    EXPECT_NEAR(g[5], -0.05, 1e-14);
+    EXPECT_EQ(set->jacobian_on_branch(moved, start).row(4), v4(0, -1, 0, 1).transpose());
+    EXPECT_NEAR(set->values_on_branch(start, start)[4], 0.0, 1e-15);
+    EXPECT_EQ(set->values_on_branch(moved, start)[1], -2.4);  // x separated: no offset rows
 }
 
 TEST(PatchSpacing, SecondPatchFirstInBothDirections) {
@@ -38,8 +51,8 @@ TEST(PatchSpacing, SecondPatchFirstInBothDirections) {
     const Mat J = set->jacobian(x);
     EXPECT_NEAR(g[0], 0.3 + 0.24 + 0.08 - 0.7, 1e-14);  // (3.38)
     EXPECT_EQ(J.row(0), v4(-1, 0, 1, 0).transpose());
-    EXPECT_NEAR(g[1], 0.3 + 0.24 + 0.08 - 0.8, 1e-14);  // (3.40)
-    EXPECT_EQ(J.row(1), v4(0, -1, 0, 1).transpose());
+    EXPECT_NEAR(g[3], 0.3 + 0.24 + 0.08 - 0.8, 1e-14);  // (3.40)
+    EXPECT_EQ(J.row(3), v4(0, -1, 0, 1).transpose());
 }
 
 TEST(PatchSpacing, ThinGapIsViolatedAndBranchCanBeFixed) {
@@ -55,7 +68,7 @@ TEST(PatchSpacing, ThinGapIsViolatedAndBranchCanBeFixed) {
 
 TEST(PatchSpacing, BeamBothOrdersAndThreePatches) {
     auto set = make(flexloc::testing::beam_setup(1.0, 3, 0.1, {0.35}));
-    ASSERT_EQ(set->size(), 3);  // pairs (1,2), (1,3), (2,3)
+    ASSERT_EQ(set->size(), 9);  // pairs (1,2), (1,3), (2,3), 3 rows each
     Vec x(3);
     x << 0.2, 0.6, 0.05;
     const Vec g = set->values(x);
@@ -63,9 +76,9 @@ TEST(PatchSpacing, BeamBothOrdersAndThreePatches) {
     const double h = 0.1 / 3;
     EXPECT_NEAR(g[0], 0.2 + 0.1 + h - 0.6, 1e-14);
     EXPECT_EQ(J.row(0), Eigen::RowVector3d(1, -1, 0));
-    EXPECT_NEAR(g[1], 0.05 + 0.1 + h - 0.2, 1e-14);  // pair3 before pair1
-    EXPECT_EQ(J.row(1), Eigen::RowVector3d(-1, 0, 1));
-    EXPECT_NEAR(g[2], 0.05 + 0.1 + h - 0.6, 1e-14);
+    EXPECT_NEAR(g[3], 0.05 + 0.1 + h - 0.2, 1e-14);  // pair3 before pair1
+    EXPECT_EQ(J.row(3), Eigen::RowVector3d(-1, 0, 1));
+    EXPECT_NEAR(g[6], 0.05 + 0.1 + h - 0.6, 1e-14);
 }
 
 TEST(PatchSpacing, ElementCountsSeeMeshLinesCuttingAPatch) {
