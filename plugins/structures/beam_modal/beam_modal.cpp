@@ -103,7 +103,7 @@ PluginInfo plugin_info() {
         {"rhoA", ParamType::real, 1.0, "kg/m", "mass per unit length rho S", 0.0, {}, true},
         {"modes", ParamType::integer, 10LL, "", "number of assumed modes N", 1.0, 200.0},
         {"damping", ParamType::real, 0.001, "", "modal damping ratio zeta of every mode", 0.0, 1.0, true},
-        {"edge_margin", ParamType::real, 0.0, "m", "pairs are kept in [edge_margin, L - edge_margin]", 0.0, {}},
+        {"edge_margin", ParamType::real, 0.01, "L", "pairs are kept in [margin L, (1 - margin) L]: at a support a pair has no authority and J jumps", 0.0, 0.5, false},
     };
     info.pair_parameters = {{"position", ParamType::real, {}, "m", "start position of the pair along the beam", {}, {}}};
     info.disturbance_parameters = {{"position", ParamType::real, {}, "m", "position of the point disturbance", {}, {}}};
@@ -118,10 +118,10 @@ BeamSpec spec_from_setup(const StructureSetup& setup) {
     spec.rhoA = s.real("rhoA");
     spec.modes = static_cast<int>(s.integer("modes"));
     spec.damping = s.real("damping");
-    spec.edge_margin = s.real("edge_margin");
+    spec.edge_margin = s.real("edge_margin") * spec.length;
     if (2.0 * spec.edge_margin >= spec.length)
-        throw s.error("edge_margin", fmt::format("{} m leaves no room on a {} m beam", spec.edge_margin, spec.length),
-                      "use an edge margin below half the beam length");
+        throw s.error("edge_margin", fmt::format("{} leaves no room on the beam", s.real("edge_margin")),
+                      "use an edge margin below 0.5 (a fraction of the length)");
     if (setup.pairs.empty())
         throw ConfigError(s.where("plugin"), "actuator", "no actuator/sensor pair is given",
                           "add at least one [[actuator]] entry with position = <metres>");

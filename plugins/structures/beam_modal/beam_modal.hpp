@@ -15,7 +15,7 @@ struct BeamSpec {
     double rhoA = 1.0;         ///< mass per length [kg/m]
     int modes = 10;            ///< N assumed modes
     double damping = 0.001;    ///< modal damping ratio, every mode
-    double edge_margin = 0.0;  ///< pairs stay in [margin, L - margin]
+    double edge_margin = 0.0;  ///< [m] pairs stay in [margin, L - margin]
     std::vector<double> pairs;         ///< start positions of the collocated pairs [m]
     std::vector<double> disturbances;  ///< point disturbance positions [m]
 };

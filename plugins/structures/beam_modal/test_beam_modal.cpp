@@ -84,7 +84,7 @@ TEST(BeamModal, RefusesPairOutsideTheBeam) {
     setup.structure.set("rhoA", 1.0);
     setup.structure.set("modes", 10LL);
     setup.structure.set("damping", 0.001);
-    setup.structure.set("edge_margin", 0.0);
+    setup.structure.set("edge_margin", 0.0);  // fraction of L
     ParameterSet pair("actuator[2]", {"beam.toml", 12});
     pair.set("position", 1.4, SourceLocation{"beam.toml", 13});
     ParameterSet ok("actuator[1]", {"beam.toml", 9});
