@@ -1,0 +1,43 @@
+// One-dimensional remeshing (thesis Sec. 5.2, 5.4): a line [0, L] is cut at every "pin" (a pair,
+// a patch node or a disturbance coordinate) and every span between neighbouring pins is divided
+// uniformly into the fewest elements no longer than the maximum element length. A pin's node thus
+// always sits exactly at its coordinate, and every node coordinate is an affine function of the
+// pinned coordinates, which gives the element-length derivatives (5.1)-(5.2) exactly.
+#pragma once
+
+#include "flexloc/types.hpp"
+
+#include <string>
+#include <vector>
+
+namespace flexloc::fe {
+
+/// A coordinate the mesh must have a node at.
+struct Pin {
+    double coordinate = 0.0;
+    int design_variable = -1;  ///< index of the design variable that moves it (d coordinate/d x_k = 1), -1: fixed
+    std::string label;         ///< for messages, e.g. "pair1"
+};
+
+struct Mesh1D {
+    Vec nodes;                   ///< node coordinates, ascending, nodes[0] = 0, nodes[end] = L
+    Mat node_derivative;         ///< n_nodes x n_design: d nodes(i) / d x_k
+    std::vector<int> pin_node;   ///< node index of each pin
+    /// Pins closer than the merge tolerance that move differently (or one moves, one is fixed) share
+    /// a node: the model is right, but its derivative is not defined there.
+    std::vector<std::string> conflicts;
+
+    int elements() const { return static_cast<int>(nodes.size()) - 1; }
+    double element_length(int e) const { return nodes(e + 1) - nodes(e); }
+    /// d (length of element e) / d x_k
+    double element_length_derivative(int e, int k) const {
+        return node_derivative(e + 1, k) - node_derivative(e, k);
+    }
+};
+
+/// Builds the mesh. Pins within `merge_tolerance` of each other (or of an end) share one node.
+/// Pins must lie in [0, length]; the caller checks that and reports it as a ConfigError.
+Mesh1D build_mesh_1d(double length, double max_element_length, const std::vector<Pin>& pins, int design_size,
+                     double merge_tolerance);
+
+}  // namespace flexloc::fe

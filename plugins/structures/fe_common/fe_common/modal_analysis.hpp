@@ -1,0 +1,56 @@
+// Modal analysis of a finite-element model with exact design sensitivities (thesis Sec. 2.1.2,
+// 5.5; DESIGN.md §2 for the corrected (5.5)).
+//
+// Given K(x), M(x) on the free DOFs and their derivatives with respect to each design variable,
+// it returns the first N natural frequencies and the modal participations P = Phi' C of a set of
+// "observation" vectors C (unit vectors at pair / disturbance nodes, PZT coupling vectors, ...),
+// with Phi the mass-normalized modes (Phi' M Phi = I). C itself does not depend on x (point
+// loads stay on their node and PZT patches keep their element sizes as they move, Sec. 5.2, 5.4).
+//
+// Derivatives: d(w_r^2) = phi_r' (dK - w_r^2 dM) phi_r (5.3), and d(phi_r) either by the full
+// modal expansion of the dense problem (all n modes, never truncated) or by Nelson's method
+// on the sparse path. Nearly repeated eigenvalues make d(phi_r) undefined: that is reported as
+// a NumericalError("repeated_eigenvalues") naming the modes.
+#pragma once
+
+#include "flexloc/types.hpp"
+
+#include <Eigen/SparseCore>
+
+#include <vector>
+
+namespace flexloc::fe {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
+/// The discretized structure on its free DOFs.
+struct FeSystem {
+    SparseMatrix stiffness;                 ///< K (symmetric positive semi-definite)
+    SparseMatrix mass;                      ///< M (symmetric positive definite)
+    std::vector<SparseMatrix> d_stiffness;  ///< dK/dx_k, one per design variable (or empty)
+    std::vector<SparseMatrix> d_mass;       ///< dM/dx_k
+    Mat observation;                        ///< n_dof x m: the vectors c whose participations Phi' c are wanted
+};
+
+enum class EigenPath { automatic, dense, sparse };
+
+struct ModalOptions {
+    EigenPath path = EigenPath::automatic;
+    int dense_limit = 1200;              ///< automatic: dense solver up to this many DOFs
+    double repeated_tolerance = 1e-7;    ///< relative gap |w_i^2 - w_j^2| / w_j^2 below which modes count as repeated
+};
+
+struct ModalResult {
+    Vec omega;                          ///< N natural frequencies [rad/s], ascending
+    std::vector<Vec> d_omega;           ///< d omega / d x_k
+    Mat participation;                  ///< N x m: Phi' C
+    std::vector<Mat> d_participation;   ///< d(Phi' C)/d x_k
+    Mat modes;                          ///< n_dof x N mass-normalized mode shapes (sign fixed, see .cpp)
+    bool used_sparse = false;
+};
+
+/// The first `modes` modes. Throws ConfigError-free NumericalErrors: "too_few_dofs" when the model
+/// has fewer DOFs than modes, "eigen_solver_failed", "repeated_eigenvalues" (derivatives only).
+ModalResult modal_analysis(const FeSystem& system, int modes, bool derivatives, const ModalOptions& options = {});
+
+}  // namespace flexloc::fe
