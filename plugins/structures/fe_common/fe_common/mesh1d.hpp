@@ -1,6 +1,6 @@
 // One-dimensional remeshing (thesis Sec. 5.2, 5.4): a line [0, L] is cut at every "pin" (a pair,
 // a patch node or a disturbance coordinate) and every span between neighbouring pins is divided
-// uniformly into the fewest elements no longer than the maximum element length. A pin's node thus
+// uniformly into the fewest elements no longer than the maximum element length (+1 %, see .cpp). A pin's node thus
 // always sits exactly at its coordinate, and every node coordinate is an affine function of the
 // pinned coordinates, which gives the element-length derivatives (5.1)-(5.2) exactly.
 #pragma once

@@ -30,6 +30,10 @@ struct FeSystem {
     std::vector<SparseMatrix> d_stiffness;  ///< dK/dx_k, one per design variable (or empty)
     std::vector<SparseMatrix> d_mass;       ///< dM/dx_k
     Mat observation;                        ///< n_dof x m: the vectors c whose participations Phi' c are wanted
+    /// A smooth field u_ref sampled at the DOFs (values and slopes): each mode's sign is chosen so
+    /// that phi' M u_ref > 0. A physical field keeps the rule stable as the mesh moves, so finite
+    /// differences of participations compare like with like. Empty: a generic fixed vector.
+    Vec sign_reference;
 };
 
 enum class EigenPath { automatic, dense, sparse };

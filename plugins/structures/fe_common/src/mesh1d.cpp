@@ -71,7 +71,10 @@ Mesh1D build_mesh_1d(double length, double max_element_length, const std::vector
         if (s + 1 == keys.size()) break;
         const KeyNode& b = keys[s + 1];
         const double span = b.coordinate - a.coordinate;
-        const int count = std::max(1, static_cast<int>(std::ceil(span / max_element_length - 1e-9)));
+        // Up to 1 % over the maximum length is tolerated, so that round positions (a span of exactly
+        // 3 h_max, as 0.35..0.65 with 10 elements) do not sit on a change of the element count,
+        // where the model jumps by the mesh error and finite differences would straddle two meshes.
+        const int count = std::max(1, static_cast<int>(std::ceil(span / max_element_length - 0.01)));
         const Vec da = unit(a.design_variable), db = unit(b.design_variable);
         for (int j = 1; j < count; ++j) {
             const double t = static_cast<double>(j) / count;

@@ -17,12 +17,8 @@ namespace flexloc::fe {
 
 namespace {
 
-// Fixes the arbitrary sign of each mode: r' phi > 0 for a fixed, generic reference vector r.
-// The rule is locally constant in x, so finite differences of participations are meaningful.
-void fix_signs(Mat& phi) {
-    const Eigen::Index n = phi.rows();
-    Vec reference(n);
-    for (Eigen::Index i = 0; i < n; ++i) reference(i) = std::sin(1.2345 * static_cast<double>(i) + 0.5) + 0.1;
+// Fixes the arbitrary sign of each mode: reference' phi > 0 (see FeSystem::sign_reference).
+void fix_signs(Mat& phi, const Vec& reference) {
     for (Eigen::Index r = 0; r < phi.cols(); ++r)
         if (reference.dot(phi.col(r)) < 0.0) phi.col(r) *= -1.0;
 }
@@ -52,7 +48,7 @@ ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const Modal
         throw NumericalError("eigen_solver_failed", "the dense generalized eigensolver failed (is M positive definite?)");
     const Vec lambda = solver.eigenvalues();
     Mat phi_all = solver.eigenvectors();  // M-orthonormal, all n modes
-    fix_signs(phi_all);
+    fix_signs(phi_all, sys.sign_reference);
 
     ModalResult out;
     out.omega = lambda.head(N).cwiseMax(0.0).cwiseSqrt();
@@ -120,7 +116,7 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
         lambda(static_cast<Eigen::Index>(i)) = values(order[i]);
         phi.col(static_cast<Eigen::Index>(i)) = vectors.col(order[i]);
     }
-    fix_signs(phi);
+    fix_signs(phi, sys.sign_reference);
 
     ModalResult out;
     out.used_sparse = true;
@@ -173,15 +169,41 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
 
 }  // namespace
 
-ModalResult modal_analysis(const FeSystem& system, int modes, bool derivatives, const ModalOptions& options) {
-    const Eigen::Index n = system.stiffness.rows();
+ModalResult modal_analysis(const FeSystem& unscaled, int modes, bool derivatives, const ModalOptions& options) {
+    const Eigen::Index n = unscaled.stiffness.rows();
     if (modes < 1 || modes > n)
         throw NumericalError("too_few_dofs", fmt::format("{} modes requested but the model has only {} free DOFs", modes, n));
-    if (derivatives && (system.d_stiffness.size() != system.d_mass.size()))
+    if (derivatives && (unscaled.d_stiffness.size() != unscaled.d_mass.size()))
         throw std::logic_error("modal_analysis: d_stiffness and d_mass differ in size");
+    // Symmetric diagonal scaling D = diag(M)^(-1/2): beam and plate DOFs mix displacements and
+    // rotations (entries of K from EI/l^3 down to EI l), which costs the low modes digits. The
+    // congruent pencil (DKD, DMD) has the same eigenvalues; phi = D phi_s and c' phi = (D c)' phi_s.
+    // D is held fixed at this x, so the sensitivities of the scaled pencil are those of (K, M).
+    const Vec d = unscaled.mass.diagonal().cwiseAbs().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    FeSystem system;
+    system.stiffness = d.asDiagonal() * unscaled.stiffness * d.asDiagonal();
+    system.mass = d.asDiagonal() * unscaled.mass * d.asDiagonal();
+    if (derivatives) {
+        for (std::size_t k = 0; k < unscaled.d_stiffness.size(); ++k) {
+            system.d_stiffness.push_back(d.asDiagonal() * unscaled.d_stiffness[k] * d.asDiagonal());
+            system.d_mass.push_back(d.asDiagonal() * unscaled.d_mass[k] * d.asDiagonal());
+        }
+    }
+    system.observation = d.asDiagonal() * unscaled.observation;
+    if (unscaled.sign_reference.size() == n) {
+        system.sign_reference = d.asDiagonal() * (unscaled.mass * unscaled.sign_reference);
+    } else {
+        system.sign_reference.resize(n);
+        for (Eigen::Index i = 0; i < n; ++i)
+            system.sign_reference(i) = std::sin(1.2345 * static_cast<double>(i) + 0.5) + 0.1;
+    }
+
     bool sparse = options.path == EigenPath::sparse || (options.path == EigenPath::automatic && n > options.dense_limit);
     if (sparse && modes + 2 >= n) sparse = false;  // Lanczos needs room; such a model is small anyway
-    return sparse ? sparse_path(system, modes, derivatives, options) : dense_path(system, modes, derivatives, options);
+    ModalResult result =
+        sparse ? sparse_path(system, modes, derivatives, options) : dense_path(system, modes, derivatives, options);
+    result.modes = d.asDiagonal() * result.modes;
+    return result;
 }
 
 }  // namespace flexloc::fe
