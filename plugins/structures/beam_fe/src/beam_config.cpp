@@ -64,7 +64,7 @@ std::vector<ParameterSpec> beam_parameters() {
         choice("right", "simply_supported", "support at x = L", kSupports),
         choice("eigen_solver", "auto", "auto: dense up to dense_limit DOFs, else sparse shift-invert (Spectra)",
                {"auto", "dense", "sparse"}),
-        integer("dense_limit", 1200, "largest model (free DOFs) the auto eigen solver treats densely", 1),
+        integer("dense_limit", 100, "largest model (free DOFs) the auto eigen solver treats densely", 1),
     };
 }
 

@@ -102,62 +102,9 @@ TEST(BeamFeModes, MassNormalizedShapesMatchTheAnalyticSimplySupportedModes) {
     }
 }
 
-namespace {
-double relative_difference(const Mat& a, const Mat& b) { return (a - b).norm() / std::max(a.norm(), 1e-300); }
-
-// Central differences of every ModalPlant member against the analytic derivatives.
-void expect_plant_derivatives(const StructureModel& model, const Vec& x, double step, double tolerance) {
-    const ModalPlant p = model.modal_plant(x, true);
-    ASSERT_EQ(p.design_size(), x.size());
-    for (Eigen::Index k = 0; k < x.size(); ++k) {
-        // Fourth-order central differences (-f(2h) + 8 f(h) - 8 f(-h) + f(-2h)) / 12h: truncation
-        // O(h^4) and rounding ~eps |f| / h both stay far below the tolerance with h = 5e-4 L (the dense
-        // eigenvalues carry ~1e-10 relative rounding on these meshes, so a smaller h would add noise).
-        ModalPlant at[4];
-        const double offsets[4] = {2, 1, -1, -2};
-        for (int j = 0; j < 4; ++j) {
-            Vec xj = x;
-            xj(k) += offsets[j] * step;
-            at[j] = model.modal_plant(xj, false);
-            // A mode's sign is arbitrary (J does not depend on it); the model fixes it with a smooth
-            // reference field, which a poorly resolved high mode may cross. Align each shifted mode's
-            // sign with the base design's before differencing.
-            for (int r = 0; r < p.modes(); ++r) {
-                const double overlap = at[j].control_input.value.row(r).dot(p.control_input.value.row(r)) +
-                                       at[j].disturbance_input.value.row(r).dot(p.disturbance_input.value.row(r));
-                if (overlap < 0) {
-                    at[j].control_input.value.row(r) *= -1;
-                    at[j].disturbance_input.value.row(r) *= -1;
-                    at[j].error_output.value.col(r) *= -1;
-                    at[j].sensor_output.value.col(r) *= -1;
-                }
-            }
-        }
-        auto fd = [&](auto member) -> Mat {
-            return (-member(at[0]) + 8 * member(at[1]) - 8 * member(at[2]) + member(at[3])) / (12 * step);
-        };
-        EXPECT_LT(relative_difference(p.omega.d[k], fd([](const ModalPlant& q) -> Mat { return q.omega.value; })),
-                  tolerance)
-            << "omega, x" << k;
-        EXPECT_LT(relative_difference(p.control_input.d[k],
-                                      fd([](const ModalPlant& q) -> Mat { return q.control_input.value; })),
-                  tolerance)
-            << "control_input, x" << k;
-        EXPECT_LT(relative_difference(p.disturbance_input.d[k],
-                                      fd([](const ModalPlant& q) -> Mat { return q.disturbance_input.value; })),
-                  tolerance)
-            << "disturbance_input, x" << k;
-        EXPECT_LT(relative_difference(p.error_output.d[k],
-                                      fd([](const ModalPlant& q) -> Mat { return q.error_output.value; })),
-                  tolerance)
-            << "error_output, x" << k;
-        EXPECT_LT(relative_difference(p.sensor_output.d[k],
-                                      fd([](const ModalPlant& q) -> Mat { return q.sensor_output.value; })),
-                  tolerance)
-            << "sensor_output, x" << k;
-    }
-}
-}  // namespace
+#include "../../fe_common/tests/plant_fd.hpp"
+using flexloc::fe::testing_support::expect_plant_derivatives;
+using flexloc::fe::testing_support::relative_difference;
 
 TEST(BeamFeDerivatives, PointPairsMatchCentralDifferencesAtSeveralPoints) {
     BeamConfig c = unit_beam(10, EndSupport::simply_supported, EndSupport::simply_supported, 10);

@@ -4,8 +4,9 @@
 // Given K(x), M(x) on the free DOFs and their derivatives with respect to each design variable,
 // it returns the first N natural frequencies and the modal participations P = Phi' C of a set of
 // "observation" vectors C (unit vectors at pair / disturbance nodes, PZT coupling vectors, ...),
-// with Phi the mass-normalized modes (Phi' M Phi = I). C itself does not depend on x (point
-// loads stay on their node and PZT patches keep their element sizes as they move, Sec. 5.2, 5.4).
+// with Phi the mass-normalized modes (Phi' M Phi = I). C mostly does not depend on x (point
+// loads stay on their node, Sec. 5.2); where it does (a PZT coupling vector over elements that a
+// disturbance line splits), d_observation carries dC/dx.
 //
 // Derivatives: d(w_r^2) = phi_r' (dK - w_r^2 dM) phi_r (5.3), and d(phi_r) either by the full
 // modal expansion of the dense problem (all n modes, never truncated) or by Nelson's method
@@ -30,6 +31,7 @@ struct FeSystem {
     std::vector<SparseMatrix> d_stiffness;  ///< dK/dx_k, one per design variable (or empty)
     std::vector<SparseMatrix> d_mass;       ///< dM/dx_k
     Mat observation;                        ///< n_dof x m: the vectors c whose participations Phi' c are wanted
+    std::vector<Mat> d_observation;         ///< dC/dx_k (empty: C does not depend on x)
     /// A smooth field u_ref sampled at the DOFs (values and slopes): each mode's sign is chosen so
     /// that phi' M u_ref > 0. A physical field keeps the rule stable as the mesh moves, so finite
     /// differences of participations compare like with like. Empty: a generic fixed vector.
@@ -40,7 +42,7 @@ enum class EigenPath { automatic, dense, sparse };
 
 struct ModalOptions {
     EigenPath path = EigenPath::automatic;
-    int dense_limit = 1200;              ///< automatic: dense solver up to this many DOFs
+    int dense_limit = 100;               ///< automatic: dense solver up to this many DOFs (the shift-invert path is more accurate for the low modes of larger models, see README)
     double repeated_tolerance = 1e-7;    ///< relative gap |w_i^2 - w_j^2| / w_j^2 below which modes count as repeated
 };
 

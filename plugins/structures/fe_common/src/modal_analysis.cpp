@@ -74,7 +74,9 @@ ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const Modal
             }
         }
         out.d_omega.push_back(d_omega);
-        out.d_participation.push_back(coefficients.transpose() * Q);
+        Mat dp = coefficients.transpose() * Q;
+        if (!sys.d_observation.empty()) dp += out.modes.transpose() * sys.d_observation[k];
+        out.d_participation.push_back(dp);
     }
     return out;
 }
@@ -160,6 +162,7 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
             const Vec d_phi = vk + c * phi_r;
             d_omega[k](r) = d_lambda[k] / (2.0 * out.omega(r));
             d_participation[k].row(r) = d_phi.transpose() * sys.observation;
+            if (!sys.d_observation.empty()) d_participation[k].row(r) += phi_r.transpose() * sys.d_observation[k];
         }
     }
     out.d_omega = std::move(d_omega);
@@ -190,6 +193,8 @@ ModalResult modal_analysis(const FeSystem& unscaled, int modes, bool derivatives
         }
     }
     system.observation = d.asDiagonal() * unscaled.observation;
+    if (derivatives)
+        for (const Mat& dc : unscaled.d_observation) system.d_observation.push_back(d.asDiagonal() * dc);
     if (unscaled.sign_reference.size() == n) {
         system.sign_reference = d.asDiagonal() * (unscaled.mass * unscaled.sign_reference);
     } else {
