@@ -23,7 +23,7 @@ struct BeamPatch {
     double rho = 7500.0;       ///< [kg/m^3]
     double e31 = -12.0;        ///< [C/m^2]
     double eps33 = 0.7;        ///< [F/m]
-    double lever_arm = 0.0;    ///< patch mid-plane to beam neutral axis [m]; 0: (h + h_p) / 2
+    double lever_arm = 0.0;    ///< multiplies K_uphi only [m]; 0: the physical (h + h_p) / 2
 };
 
 struct BeamPair {

@@ -82,7 +82,7 @@ std::vector<ParameterSpec> beam_pair_parameters() {
         real("e31", -12.0, "C/m^2", "piezoelectric coupling e31"),
         real("eps33", 0.7, "F/m", "permittivity eps33", 0.0, true),
         real("lever_arm", 0.0, "m",
-             "patch mid-plane to neutral axis, multiplies K_uphi (the thesis omits it: set 1 to reproduce); "
+             "lever arm of the PZT moment, multiplies K_uphi only (the thesis omits it: 1 reproduces it); "
              "0: (thickness + patch_thickness) / 2",
              0.0),
     };

@@ -105,8 +105,10 @@ FeSystem BeamModel::system(const Vec& x, bool derivatives) const {
         for (int i = 0; i < n_pairs; ++i) {
             const BeamPair& p = c.pairs[i];
             if (!p.is_patch || mid <= x(i) || mid >= x(i) + p.patch.length) continue;
-            const double b = patch_width(c, p.patch), h = p.patch.thickness, z = lever_arm(c, p.patch);
-            EI[e] += 2.0 * p.patch.E * (b * h * h * h / 12.0 + b * h * z * z);
+            // bending stiffness of a layer about the beam's mid-plane: its own plus the parallel-axis
+            // term with the physical offset (h + h_p)/2 (lever_arm only scales the coupling K_uphi)
+            const double b = patch_width(c, p.patch), h = p.patch.thickness, d = 0.5 * (c.thickness + h);
+            EI[e] += 2.0 * p.patch.E * (b * h * h * h / 12.0 + b * h * d * d);
             rhoA[e] += 2.0 * p.patch.rho * b * h;
         }
     }

@@ -22,7 +22,7 @@ struct PlatePatch {
     double c11 = 1.4e11, c12 = 7.8e10, c22 = 1.4e11, c66 = 3.9e9;  ///< [Pa]
     double e31 = -5.2, e32 = 5.2;             ///< [C/m^2]
     double eps33 = 0.75;                      ///< [F/m]
-    double lever_arm = 0.0;                   ///< mid-plane distance [m]; 0: (h + h_p) / 2
+    double lever_arm = 0.0;                   ///< multiplies K_uphi only [m]; 0: the physical (h + h_p) / 2
 };
 
 struct PlatePair {

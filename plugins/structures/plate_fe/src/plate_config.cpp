@@ -89,7 +89,7 @@ std::vector<ParameterSpec> plate_pair_parameters() {
         real("e32", 5.2, "C/m^2", "piezoelectric coupling e32"),
         real("eps33", 0.75, "F/m", "permittivity eps33", 0.0, true),
         real("lever_arm", 0.0, "m",
-             "patch mid-plane to plate mid-plane, multiplies K_uphi (the thesis omits it: 1 reproduces it); "
+             "lever arm of the PZT moment, multiplies K_uphi only (the thesis omits it: 1 reproduces it); "
              "0: (thickness + patch_thickness) / 2",
              0.0),
     };

@@ -174,7 +174,9 @@ FeSystem PlateModel::system(const Vec& x, bool derivatives) const {
                 double rho_h = c.rho * h;
                 for (int i : patches) {
                     const PlatePatch& p = c.pairs[i].patch;
-                    const double z = lever_arm(c, p);
+                    // layer about the plate's mid-plane with the physical offset (h + h_p)/2;
+                    // lever_arm only scales the coupling K_uphi
+                    const double z = 0.5 * (c.thickness + p.thickness);
                     Eigen::Matrix3d Cp;
                     Cp << p.c11, p.c12, 0.0, p.c12, p.c22, 0.0, 0.0, 0.0, p.c66;
                     D += 2.0 * Cp * (p.thickness * p.thickness * p.thickness / 12.0 + p.thickness * z * z);
