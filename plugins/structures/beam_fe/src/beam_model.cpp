@@ -77,7 +77,7 @@ FeSystem BeamModel::system(const Vec& x, bool derivatives) const {
                                              p.is_patch ? fmt::format("(patch to {}) ", end) : "", c.length));
         pair_pin[i] = static_cast<int>(pins.size());
         if (!p.is_patch) {
-            pins.push_back({x(i), i, p.label});
+            pins.push_back({x(i), i, p.label, true});
         } else {
             for (int j = 0; j <= p.patch.elements; ++j)
                 pins.push_back({x(i) + p.patch.length * j / p.patch.elements, i, p.label});
@@ -87,7 +87,10 @@ FeSystem BeamModel::system(const Vec& x, bool derivatives) const {
         disturbance_pin[d] = static_cast<int>(pins.size());
         pins.push_back({c.disturbances[d].position, -1, c.disturbances[d].label});
     }
-    const Mesh1D mesh = build_mesh_1d(c.length, c.length / c.elements, pins, n_pairs, 1e-9 * c.length);
+    // A point pair closer than a tenth of the base element length to another node rides inside an
+    // element instead (consistent load vector), see mesh1d.hpp.
+    const double h_max = c.length / c.elements;
+    const Mesh1D mesh = build_mesh_1d(c.length, h_max, pins, n_pairs, 1e-9 * c.length, 0.1 * h_max);
     if (derivatives && !mesh.conflicts.empty())
         throw NumericalError("coinciding_nodes",
                              fmt::format("beam_fe: {} share one node but move differently: the mesh derivative is not "
@@ -142,9 +145,35 @@ FeSystem BeamModel::system(const Vec& x, bool derivatives) const {
     FeSystem s;
     s.observation = Mat::Zero(n, 2 * n_pairs + 2 * n_d);
     auto v_dof = [&](int node) { return dof[2 * node]; };
+    bool any_embedded = false;
+    for (int i = 0; i < n_pairs; ++i) any_embedded = any_embedded || mesh.pin_node[pair_pin[i]] < 0;
+    if (derivatives && any_embedded) s.d_observation.assign(n_pairs, Mat::Zero(n, 2 * n_pairs + 2 * n_d));
     for (int i = 0; i < n_pairs; ++i) {
         const BeamPair& p = c.pairs[i];
         const int first = mesh.pin_node[pair_pin[i]];
+        if (!p.is_patch && first < 0) {
+            // Point load inside element e at xi: consistent load vector N(xi) (Hermite, 2.18 on
+            // [0, 1]); the deflection output there is N(xi)' q as well.
+            const int e = mesh.pin_element[pair_pin[i]];
+            const double t = mesh.pin_xi[pair_pin[i]], l = mesh.element_length(e);
+            const double N[4] = {1 - 3 * t * t + 2 * t * t * t, l * (t - 2 * t * t + t * t * t), 3 * t * t - 2 * t * t * t,
+                                 l * (t * t * t - t * t)};
+            const double N_t[4] = {-6 * t + 6 * t * t, l * (1 - 4 * t + 3 * t * t), 6 * t - 6 * t * t, l * (3 * t * t - 2 * t)};
+            const double N_l[4] = {0.0, t - 2 * t * t + t * t * t, 0.0, t * t * t - t * t};
+            for (int a = 0; a < 4; ++a) {
+                const int g = dof[2 * e + a];
+                if (g < 0) continue;
+                s.observation(g, i) = N[a];
+                s.observation(g, n_pairs + n_d + i) = N[a];
+                for (int k = 0; k < static_cast<int>(s.d_observation.size()); ++k) {
+                    const double d = N_t[a] * mesh.pin_xi_derivative(pair_pin[i], k) +
+                                     N_l[a] * mesh.element_length_derivative(e, k);
+                    s.d_observation[k](g, i) = d;
+                    s.d_observation[k](g, n_pairs + n_d + i) = d;
+                }
+            }
+            continue;
+        }
         if (!p.is_patch) {
             if (v_dof(first) >= 0) s.observation(v_dof(first), i) = 1.0;
         } else {

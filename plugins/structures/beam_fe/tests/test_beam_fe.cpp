@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace flexloc;
 using namespace flexloc::fe;
@@ -191,11 +192,29 @@ TEST(BeamFeErrors, DesignOffTheBeamIsANumericalError) {
     EXPECT_THROW(model.modal_plant(Vec::Constant(1, -0.1), false), NumericalError);
 }
 
-TEST(BeamFeErrors, PairOnADisturbanceHasNoDerivative) {
-    BeamConfig c = unit_beam(10, EndSupport::simply_supported, EndSupport::simply_supported, 5);
-    c.pairs = {{"pair1", 0.35, false, {}}};
+TEST(BeamFeEmbeddedPairs, PairsNextToADisturbanceAndEachOtherKeepExactDerivatives) {
+    // Sec. 6.1's optimum has both pairs next to the disturbance at 0.35: closer than 0.1 h_max
+    // to another node, a pair rides inside an element (consistent load vector), no tiny element.
+    BeamConfig c = unit_beam(10, EndSupport::simply_supported, EndSupport::simply_supported, 10);
+    c.pairs = {{"pair1", 0.3531, false, {}}, {"pair2", 0.3462, false, {}}};
     c.disturbances = {{"d1", 0.35}};
     const BeamModel model(c);
-    EXPECT_NO_THROW(model.modal_plant(Vec::Constant(1, 0.35), false));
-    EXPECT_THROW(model.modal_plant(Vec::Constant(1, 0.35), true), NumericalError);
+    expect_plant_derivatives(model, Vec(Eigen::Vector2d(0.3531, 0.3462)), 2e-4, 1e-6);
+    // exactly on the disturbance: values and derivatives are defined
+    EXPECT_NO_THROW(model.modal_plant(Vec(Eigen::Vector2d(0.35, 0.35)), true));
+}
+
+TEST(BeamFeEmbeddedPairs, SwitchingFromANodeToAnEmbeddedLoadChangesThePlantByTheMeshErrorOnly) {
+    // At 0.1 h_max from the disturbance node the pair loses its own node: the plant jumps there
+    // by a discretization-size amount: measured 3.3e-4 relative in the first five participations
+    // on 10 elements (the optimizer sees a small step in J there).
+    BeamConfig c = unit_beam(10, EndSupport::simply_supported, EndSupport::simply_supported, 10);
+    c.pairs = {{"pair1", 0.36, false, {}}};
+    c.disturbances = {{"d1", 0.35}};
+    const BeamModel model(c);
+    const ModalPlant node = model.modal_plant(Vec::Constant(1, 0.36 + 1e-9), false);
+    const ModalPlant inside = model.modal_plant(Vec::Constant(1, 0.36 - 1e-9), false);
+    const double jump = relative_difference(node.control_input.value.topRows(5), inside.control_input.value.topRows(5));
+    std::printf("    relative jump of the first 5 participations at the node/embedded switch: %.2e\n", jump);
+    EXPECT_LT(jump, 1e-3);
 }

@@ -17,12 +17,20 @@ struct Pin {
     double coordinate = 0.0;
     int design_variable = -1;  ///< index of the design variable that moves it (d coordinate/d x_k = 1), -1: fixed
     std::string label;         ///< for messages, e.g. "pair1"
+    /// A point pair may go without a node of its own: when it comes closer than the minimum gap
+    /// to another node, it is placed inside an element instead (its load by the element's shape
+    /// functions), so that the optimizer can bring it next to a disturbance or another pair
+    /// without creating an arbitrarily short, ill-conditioned element.
+    bool embeddable = false;
 };
 
 struct Mesh1D {
     Vec nodes;                   ///< node coordinates, ascending, nodes[0] = 0, nodes[end] = L
     Mat node_derivative;         ///< n_nodes x n_design: d nodes(i) / d x_k
-    std::vector<int> pin_node;   ///< node index of each pin
+    std::vector<int> pin_node;   ///< node index of each pin (-1: embedded in an element)
+    std::vector<int> pin_element;        ///< embedded pins: the element holding it (else -1)
+    std::vector<double> pin_xi;          ///< embedded pins: (x - x_left) / l in [0, 1]
+    Mat pin_xi_derivative;               ///< n_pins x n_design: d xi / d x_k of embedded pins
     /// Pins closer than the merge tolerance that move differently (or one moves, one is fixed) share
     /// a node: the model is right, but its derivative is not defined there.
     std::vector<std::string> conflicts;
@@ -37,7 +45,8 @@ struct Mesh1D {
 
 /// Builds the mesh. Pins within `merge_tolerance` of each other (or of an end) share one node.
 /// Pins must lie in [0, length]; the caller checks that and reports it as a ConfigError.
+/// Embeddable pins closer than `min_gap` to a node they do not move with are embedded.
 Mesh1D build_mesh_1d(double length, double max_element_length, const std::vector<Pin>& pins, int design_size,
-                     double merge_tolerance);
+                     double merge_tolerance, double min_gap = 0.0);
 
 }  // namespace flexloc::fe

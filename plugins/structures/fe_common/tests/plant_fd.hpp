@@ -50,7 +50,9 @@ inline double expect_plant_derivatives(const StructureModel& model, const Vec& x
         }
         auto check = [&](const char* name, const Mat& analytic, auto member) {
             const Mat fd = (-member(at[0]) + 8 * member(at[1]) - 8 * member(at[2]) + member(at[3])) / (12 * step);
-            const double e = relative_difference(analytic, fd);
+            // relative to the derivative, or to 1e-6 of the value per unit length where the
+            // derivative vanishes (omega when no element changes size: FD rounding ~1e-13 / h)
+            const double e = (analytic - fd).norm() / std::max(analytic.norm(), 1e-6 * member(p).norm());
             worst = std::max(worst, e);
             EXPECT_LT(e, tolerance) << name << ", design variable " << k;
         };
