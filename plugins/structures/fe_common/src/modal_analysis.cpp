@@ -3,6 +3,7 @@
 #include "flexloc/errors.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 #include <Spectra/MatOp/SparseSymMatProd.h>
 #include <Spectra/MatOp/SymShiftInvert.h>
@@ -133,17 +134,27 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
     std::vector<Mat> d_participation(design_size, Mat(N, sys.observation.cols()));
     // Nelson's method: (K - l_r M) v = -(dK - l_r dM) phi_r + dl_r M phi_r with the entry of phi_r
     // of largest magnitude held at zero, then dphi_r = v + c phi_r, c = -phi_r' M v - phi_r' dM phi_r / 2.
+    // K - l_r M has the same sparsity for every mode (pinning zeroes values, keeps the pattern), so
+    // the symbolic analysis of the sparse LU is done once.
+    SparseMatrix pattern = sys.stiffness + sys.mass;
+    pattern.makeCompressed();
+    // Symmetric indefinite LDL' (no pivoting) with one AMD ordering: with the largest entry of
+    // phi_r pinned the matrix is nonsingular; a failed or inaccurate factorization is caught by
+    // the residual check below and retried with a pivoting sparse LU.
+    Eigen::SimplicialLDLT<SparseMatrix> ldlt;
+    ldlt.analyzePattern(pattern);
+    Eigen::SparseLU<SparseMatrix> lu;
+    bool lu_analyzed = false;
     for (int r = 0; r < N; ++r) {
         const Vec phi_r = out.modes.col(r);
         Eigen::Index pinned = 0;
         phi_r.cwiseAbs().maxCoeff(&pinned);
-        SparseMatrix A = sys.stiffness - lambda(r) * sys.mass;
-        A.prune([&](Eigen::Index i, Eigen::Index j, double) { return i != pinned && j != pinned; });
-        A.coeffRef(pinned, pinned) = 1.0;
+        SparseMatrix A = sys.stiffness - lambda(r) * sys.mass;  // pattern of K + M
         A.makeCompressed();
-        Eigen::SparseLU<SparseMatrix> lu(A);
-        if (lu.info() != Eigen::Success)
-            throw NumericalError("eigen_solver_failed", fmt::format("Nelson's method: factorization failed for mode {}", r + 1));
+        for (Eigen::Index j = 0; j < A.outerSize(); ++j)
+            for (SparseMatrix::InnerIterator it(A, j); it; ++it)
+                if (it.row() == pinned || it.col() == pinned) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
+        ldlt.factorize(A);
         Mat rhs(n, static_cast<Eigen::Index>(design_size));
         std::vector<double> d_lambda(design_size), phi_dm_phi(design_size);
         for (std::size_t k = 0; k < design_size; ++k) {
@@ -154,7 +165,20 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
             f(pinned) = 0.0;
             rhs.col(static_cast<Eigen::Index>(k)) = f;
         }
-        const Mat v = lu.solve(rhs);
+        Mat v;
+        if (ldlt.info() == Eigen::Success) v = ldlt.solve(rhs);
+        if (ldlt.info() != Eigen::Success || !v.allFinite() ||
+            (A * v - rhs).norm() > 1e-10 * (rhs.norm() + A.norm() * v.norm())) {
+            if (!lu_analyzed) {
+                lu.analyzePattern(pattern);
+                lu_analyzed = true;
+            }
+            lu.factorize(A);
+            if (lu.info() != Eigen::Success)
+                throw NumericalError("eigen_solver_failed",
+                                     fmt::format("Nelson's method: factorization failed for mode {}", r + 1));
+            v = lu.solve(rhs);
+        }
         const Vec m_phi = sys.mass * phi_r;
         for (std::size_t k = 0; k < design_size; ++k) {
             const Vec vk = v.col(static_cast<Eigen::Index>(k));
