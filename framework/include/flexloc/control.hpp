@@ -36,7 +36,11 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q);
 /// Checks X like the overload above, with closed loop A - B R^-1 (B'X + L').
 /// Throws NumericalError("care_no_stabilizing_solution"), "care_singular_r", "care_schur_failed",
 /// "care_failed" (singular extended pencil).
-Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L);
+/// `margin_factor`: the closed loop counts as stable when max Re(lambda) < -margin_factor eps ||A_cl||_F
+/// (default 100, as everywhere). A filter ARE with tiny sensor noise has huge, low-rank observer
+/// gains (||A_cl||_F ~ 1e9 for noise 1e-5) next to a genuine pole close to the rate sensors' zero
+/// at s = 0; its eigenvalues are accurate to about eps ||A_cl||, so such callers may pass ~1.
+Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor = 100.0);
 
 /// max Re(lambda(A)) (Eigen's real Schur QR); -infinity for an empty A.
 double spectral_abscissa(const Mat& A);

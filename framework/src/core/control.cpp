@@ -183,7 +183,7 @@ void finish_lyapunov_solution(Mat& X, double scale, const char* function, const 
 }
 
 // The three checks a returned CARE solution must pass (see control.hpp).
-void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function) {
+void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function, double margin_factor = 100.0) {
     if (!X.allFinite())
         throw NumericalError("care_no_stabilizing_solution",
                              fmt::format("flexloc::control::{}: solution check 'finite' failed: X contains NaN or Inf",
@@ -200,7 +200,8 @@ void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function)
                              fmt::format("flexloc::control::{}: solution check 'stabilizing' failed: the closed-loop "
                                          "matrix is not finite",
                                          function));
-    const double abscissa = spectral_abscissa(closed_loop_A), margin = stability_margin(closed_loop_A);
+    const double abscissa = spectral_abscissa(closed_loop_A),
+                 margin = margin_factor / 100.0 * stability_margin(closed_loop_A);
     if (!(abscissa < -margin))
         throw NumericalError("care_no_stabilizing_solution",
                              fmt::format("flexloc::control::{}: solution check 'stabilizing' failed: "
@@ -290,7 +291,7 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q) {
     return x;
 }
 
-Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L) {
+Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor) {
     constexpr const char* function = "care";
     require_square(function, "A", A);
     const Eigen::Index n = A.rows();
@@ -385,7 +386,7 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L) {
     Mat gain_rhs = scaled_B.transpose() * x;
     if (has_cross_term) gain_rhs += scaled_L.transpose();
     const Mat closed_loop_A = A - scaled_B * r_factor.solve(gain_rhs);
-    check_care_solution(x, closed_loop_A, function);
+    check_care_solution(x, closed_loop_A, function, margin_factor);
     return x;
 }
 

@@ -1,0 +1,547 @@
+#include "hinf.hpp"
+
+#include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+
+namespace flexloc::hinf {
+
+std::vector<ParameterSpec> parameter_specs(double default_factor) {
+    ParameterSpec factor{"gamma_factor", ParamType::real, default_factor, "",
+                         "suboptimality: the controller is designed at gamma = gamma_factor * gamma_min", 1.0, {}, true};
+    ParameterSpec tol{"gamma_tolerance", ParamType::real, 1e-4, "",
+                      "relative width of the gamma bisection bracket before the active condition is refined", 0.0, 0.1, true};
+    ParameterSpec gmax{"gamma_max", ParamType::real, 1e8, "",
+                       "largest gamma tried; no feasible gamma below it is NumericalError(gamma_infeasible)", 0.0, {}, true};
+    return {factor, tol, gmax};
+}
+
+Parameters read_parameters(const ParameterSet& set) {
+    return {set.real("gamma_factor"), set.real("gamma_tolerance"), set.real("gamma_max")};
+}
+
+namespace {
+
+Mat symmetric(const Mat& M) { return 0.5 * (M + M.transpose()); }
+
+Mat block_diag(const Mat& a, const Mat& b) {
+    Mat m = Mat::Zero(a.rows() + b.rows(), a.cols() + b.cols());
+    m.topLeftCorner(a.rows(), a.cols()) = a;
+    m.bottomRightCorner(b.rows(), b.cols()) = b;
+    return m;
+}
+
+// Sec. 4.1.2 assumption 2: full column rank of D12 (every control input is penalized) and full
+// row rank of D21 (every sensor is noisy); otherwise the AREs have R singular.
+void check_rank(const Mat& D, bool columns, const char* condition, const std::string& fix) {
+    const Eigen::JacobiSVD<Mat> svd(D);
+    const Vec sv = svd.singularValues();
+    const int needed = static_cast<int>(columns ? D.cols() : D.rows());
+    const double smax = sv.size() ? sv[0] : 0.0;
+    const double smin = sv.size() == needed ? sv[needed - 1] : 0.0;
+    if (sv.size() < needed || !(smin > 1e-12 * std::max(1.0, smax)))
+        throw NumericalError(condition, fmt::format("{}: {} x {} matrix has smallest singular value {:.3g} (largest {:.3g}), "
+                                                    "it must have full {} rank for the H-infinity AREs; {}",
+                                                    condition, D.rows(), D.cols(), smin, smax, columns ? "column" : "row", fix));
+}
+
+DMat scaled(const DMat& m, const Mat* left, const Mat* right) {
+    DMat r;
+    auto apply = [&](const Mat& x) { Mat y = x; if (left) y = *left * y; if (right) y = y * *right; return y; };
+    r.value = apply(m.value);
+    for (const Mat& d : m.d) r.d.push_back(apply(d));
+    return r;
+}
+
+// rho(X Y) with its right eigenvector v and left eigenvector u = Y v (X, Y symmetric >= 0 make
+// the eigenvalues of X Y real and non-negative, and Y X (Y v) = lambda Y v).
+struct SpectralRadius {
+    double value = 0.0;
+    Vec v, u;
+};
+SpectralRadius spectral_radius(const Mat& X, const Mat& Y) {
+    SpectralRadius r;
+    const int n = static_cast<int>(X.rows());
+    if (X.isDiagonal(0.0) && Y.isDiagonal(0.0)) {
+        Eigen::Index k = 0;
+        r.value = X.diagonal().cwiseProduct(Y.diagonal()).maxCoeff(&k);
+        r.v = Vec::Unit(n, k);
+    } else {
+        const Eigen::EigenSolver<Mat> es(X * Y);
+        Eigen::Index k = 0;
+        r.value = es.eigenvalues().real().maxCoeff(&k);
+        r.v = es.eigenvectors().col(k).real();
+    }
+    r.u = Y * r.v;
+    return r;
+}
+double d_spectral_radius(const SpectralRadius& r, const Mat& X, const Mat& Y, const Mat& dX, const Mat& dY) {
+    const double uv = r.u.dot(r.v);
+    return uv != 0.0 ? r.u.dot((dX * Y + X * dY) * r.v) / uv : 0.0;
+}
+
+// Stabilizing root of kappa v^2 + v - a = 0, kappa = c - b / g^2 ((4.40)-(4.43)), written as
+// v = 2a / (1 + q), q = sqrt(1 + 4 a kappa) ((4.83)-(4.84) without the cancellation at small
+// kappa). The closed-loop mode of the diagonal ARE has real part -zeta w q (or a q for a real
+// pole), so the root is stabilizing exactly when q > 0. For X: (a, b, c) = (l_o1, l_c1, l_c2);
+// for Y: (l_c1, l_o1, l_o2).
+struct Root {
+    bool ok = false;
+    double disc = 0.0, v = 0.0, da = 0.0, db = 0.0, dc = 0.0, dg = 0.0;
+};
+Root diagonal_root(double a, double b, double c, double g) {
+    Root r;
+    const double kappa = c - b / (g * g);
+    r.disc = 1.0 + 4.0 * a * kappa;
+    if (!(r.disc > 0.0)) return r;
+    r.ok = true;
+    const double q = std::sqrt(r.disc);
+    r.v = 2.0 * a / (1.0 + q);
+    const double w = -2.0 * a / ((1.0 + q) * (1.0 + q));  // dv/dq
+    r.da = 2.0 / (1.0 + q) + w * 2.0 * kappa / q;
+    r.db = w * (-2.0 * a / (g * g * q));
+    r.dc = w * 2.0 * a / q;
+    r.dg = w * 4.0 * a * b / (g * g * g * q);
+    return r;
+}
+
+// gamma^2 at which 1 + 4 a (c - b / g^2) = 0, with its partials in (a, b, c).
+struct Threshold {
+    double g2 = 0.0, da = 0.0, db = 0.0, dc = 0.0;
+};
+Threshold diagonal_threshold(double a, double b, double c) {
+    const double den = 1.0 + 4.0 * a * c;
+    Threshold t;
+    t.g2 = 4.0 * a * b / den;
+    t.da = 4.0 * b / den - 16.0 * a * b * c / (den * den);
+    t.db = 4.0 * a / den;
+    t.dc = -16.0 * a * a * b / (den * den);
+    return t;
+}
+
+// One Newton (Kleinman) step on A'X + XA - X G X + Q = 0 from X0: with A0 = A - G X0,
+// A0'X + X A0 + X0 G X0 + Q = 0. SB02OD's solution of the badly scaled filter ARE (G ~ 1/noise^2)
+// has residuals ~1e-9 relative; one step brings them to roundoff, which the finite-difference
+// checks of the derivatives need. The step is kept only when it lowers the residual.
+Mat newton_refine(const Mat& A, const Mat& G, const Mat& Q, const Mat& X0) {
+    auto residual = [&](const Mat& X) { return (A.transpose() * X + X * A - X * G * X + Q).norm(); };
+    const Mat A0 = A - G * X0;
+    Mat X1;
+    try {
+        X1 = control::lyapunov(A0.transpose(), symmetric(X0 * G * X0 + Q));
+    } catch (const NumericalError&) {
+        return X0;
+    }
+    return residual(X1) < residual(X0) ? X1 : X0;
+}
+
+}  // namespace
+
+ScaledPlant scale(const GeneralizedPlant& g) {
+    auto nonzero = [](const Mat& m) { return m.size() > 0 && m.cwiseAbs().maxCoeff() > 0.0; };
+    if (nonzero(g.D11.value) || nonzero(g.D22.value))
+        throw NumericalError("hinf_feedthrough", "H-infinity design (Sec. 4.1.2, assumption 5) needs D11 = 0 and D22 = 0");
+    check_rank(g.D12.value, true, "D12_rank_deficient",
+               "every control input needs a nonzero control weight W_in ([weights] control)");
+    check_rank(g.D21.value, false, "D21_rank_deficient",
+               "every sensor needs a nonzero sensor-noise weight W_sn ([weights] sensor_noise)");
+    const Mat& D12 = g.D12.value;
+    const Mat& D21 = g.D21.value;
+    // Assumption 3' (D12'C1 = 0, B1 D21' = 0) holds for static control and noise weights; the
+    // central controller (4.25) is the one for that case.
+    const double cross12 = (D12.transpose() * g.C1.value).norm(), cross21 = (g.B1.value * D21.transpose()).norm();
+    if (cross12 > 1e-12 * D12.norm() * std::max(1.0, g.C1.value.norm()) ||
+        cross21 > 1e-12 * D21.norm() * std::max(1.0, g.B1.value.norm()))
+        throw NumericalError("hinf_cross_terms",
+                             fmt::format("the central controller (4.25) needs D12'C1 = 0 and B1 D21' = 0 (|D12'C1| = {:.3g}, "
+                                         "|B1 D21'| = {:.3g}): use static control and sensor-noise weights",
+                                         cross12, cross21));
+    ScaledPlant s;
+    s.R1 = D12.transpose() * D12;
+    s.R2 = D21 * D21.transpose();
+    // (4.78)-(4.79): S_u = R1^(1/2), S_y = R2^(-1/2) (symmetric square roots).
+    s.Su_inv = Eigen::SelfAdjointEigenSolver<Mat>(s.R1).operatorInverseSqrt();
+    s.Sy = Eigen::SelfAdjointEigenSolver<Mat>(s.R2).operatorInverseSqrt();
+    s.A = g.A;
+    s.B1 = g.B1;
+    s.C1 = g.C1;
+    s.B2 = scaled(g.B2, nullptr, &s.Su_inv);  // (4.82), derivatives (5.36)
+    s.C2 = scaled(g.C2, &s.Sy, nullptr);
+    s.B2_unscaled = g.B2.value;
+    s.C2_unscaled = g.C2.value;
+    if (g.block_diagonal) {
+        s.lc1 = diagonal_gramian(g, s.B1, true);
+        s.lc2 = diagonal_gramian(g, s.B2, true);
+        s.lo1 = diagonal_gramian(g, s.C1, false);
+        s.lo2 = diagonal_gramian(g, s.C2, false);
+    }
+    return s;
+}
+
+namespace {
+Mat B1B1_over_g2(const ScaledPlant& s, double g2) { return s.B1.value * s.B1.value.transpose() / g2; }
+}  // namespace
+
+Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out) {
+    out = Riccati{};
+    out.gamma = gamma;
+    const int n = plant.states();
+    const double g2 = gamma * gamma;
+    Check c;
+    if (method == Method::diagonal) {
+        Vec x(n), y(n);
+        for (int i = 0; i < n; ++i) {
+            const Root rx = diagonal_root(s.lo1.value[i], s.lc1.value[i], s.lc2.value[i], gamma);
+            if (!rx.ok) {
+                c.kind = "x_are";
+                c.state = i;
+                c.message = fmt::format("diagonal X-ARE (4.40) has no stabilizing root for state {} at gamma = {:.8g} "
+                                        "(1 + 4 l_o1 kappa_c = {:.3g} <= 0)", i, gamma, rx.disc);
+                return c;
+            }
+            const Root ry = diagonal_root(s.lc1.value[i], s.lo1.value[i], s.lo2.value[i], gamma);
+            if (!ry.ok) {
+                c.kind = "y_are";
+                c.state = i;
+                c.message = fmt::format("diagonal Y-ARE (4.41) has no stabilizing root for state {} at gamma = {:.8g} "
+                                        "(1 + 4 l_c1 kappa_e = {:.3g} <= 0)", i, gamma, ry.disc);
+                return c;
+            }
+            x[i] = rx.v;
+            y[i] = ry.v;
+        }
+        // x_i, y_i >= 0 holds by construction (2a / (1 + q) with a >= 0).
+        out.X = x.asDiagonal();
+        out.Y = y.asDiagonal();
+    } else {
+        const int nw = static_cast<int>(s.B1.value.cols()), nz = static_cast<int>(s.C1.value.rows());
+        const Mat& A = s.A.value;
+        // (4.23) as A'X + XA - X B R^-1 B' X + C1'C1 = 0 with B = [B2 B1], R = diag(D12'D12, -g^2 I);
+        // (4.24) likewise on (A', [C2' C1'], B1 B1', diag(D21 D21', -g^2 I)). SB02OD never forms
+        // R^-1, so a sensor-noise weight of 1e-5 (R2 = 1e-10) costs no accuracy.
+        Mat Bx(n, s.B2_unscaled.cols() + nw);
+        Bx << s.B2_unscaled, s.B1.value;
+        const Mat Rx = block_diag(s.R1, -g2 * Mat::Identity(nw, nw));
+        try {
+            out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+        } catch (const NumericalError& e) {
+            c.kind = "x_are";
+            c.message = fmt::format("X-ARE (4.23) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
+            return c;
+        }
+        Mat By(n, s.C2_unscaled.rows() + nz);
+        By << s.C2_unscaled.transpose(), s.C1.value.transpose();
+        const Mat Ry = block_diag(s.R2, -g2 * Mat::Identity(nz, nz));
+        try {
+            // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
+            // pole near the rate sensors' zero at s = 0 (about -5e-5 on the Sec. 6.1 beam with
+            // ||A_cl||_F ~ 4e9); it is resolved at eps ||A_cl||, not at the default 100 eps ||A_cl||.
+            out.Y = control::care(A.transpose(), By, s.B1.value * s.B1.value.transpose(), Ry, Mat(), 1.0);
+        } catch (const NumericalError& e) {
+            c.kind = "y_are";
+            c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
+            return c;
+        }
+        const Mat Gx = s.B2.value * s.B2.value.transpose() - B1B1_over_g2(s, g2);
+        const Mat Hy = s.C2.value.transpose() * s.C2.value - s.C1.value.transpose() * s.C1.value / g2;
+        out.X = newton_refine(A, Gx, s.C1.value.transpose() * s.C1.value, symmetric(out.X));
+        out.Y = newton_refine(A.transpose(), Hy, s.B1.value * s.B1.value.transpose(), symmetric(out.Y));
+        for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
+            const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(*M, Eigen::EigenvaluesOnly).eigenvalues();
+            const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+            if (ev[0] < -1e-9 * scale) {
+                c.kind = name;
+                c.message = fmt::format("{} >= 0 fails at gamma = {:.8g}: smallest eigenvalue {:.3g} (largest |lambda| {:.3g})",
+                                        name[0] == 'x' ? "X_inf" : "Y_inf", gamma, ev[0], scale);
+                return c;
+            }
+        }
+    }
+    out.rho = spectral_radius(out.X, out.Y).value;
+    if (!(out.rho < g2)) {
+        c.kind = "coupling";
+        c.message = fmt::format("coupling condition rho(X Y) < gamma^2 fails at gamma = {:.8g}: rho(X Y) = {:.8g}", gamma, out.rho);
+        if (method == Method::diagonal) {
+            Eigen::Index k = 0;
+            out.X.diagonal().cwiseProduct(out.Y.diagonal()).maxCoeff(&k);
+            c.state = static_cast<int>(k);
+        }
+    }
+    return c;
+}
+
+void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, Riccati& r) {
+    const int n = plant.states(), nd = plant.design_size();
+    const double g = r.gamma, g2i = 1.0 / (g * g), g3i = 2.0 / (g * g * g);
+    r.dX.assign(nd, Mat());
+    r.dY.assign(nd, Mat());
+    if (method == Method::diagonal) {
+        // (5.30)-(5.31): per state, the differentiated quadratic (4.40)-(4.41)
+        // (2 kappa x + 1) dx = d l_o1 - x^2 d kappa; the thesis prints the denominator with
+        // +gamma^-2 l_c1 where kappa_c = l_c2 - gamma^-2 l_c1 gives a minus sign. Written here
+        // through the closed-form root, which is the same derivative.
+        Vec dxg(n), dyg(n);
+        std::vector<Vec> dx(nd, Vec(n)), dy(nd, Vec(n));
+        for (int i = 0; i < n; ++i) {
+            const Root rx = diagonal_root(s.lo1.value[i], s.lc1.value[i], s.lc2.value[i], g);
+            const Root ry = diagonal_root(s.lc1.value[i], s.lo1.value[i], s.lo2.value[i], g);
+            dxg[i] = rx.dg;
+            dyg[i] = ry.dg;
+            for (int k = 0; k < nd; ++k) {
+                dx[k][i] = rx.da * s.lo1.d[k][i] + rx.db * s.lc1.d[k][i] + rx.dc * s.lc2.d[k][i];
+                dy[k][i] = ry.da * s.lc1.d[k][i] + ry.db * s.lo1.d[k][i] + ry.dc * s.lo2.d[k][i];
+            }
+        }
+        r.dX_dgamma = dxg.asDiagonal();
+        r.dY_dgamma = dyg.asDiagonal();
+        for (int k = 0; k < nd; ++k) {
+            r.dX[k] = dx[k].asDiagonal();
+            r.dY[k] = dy[k].asDiagonal();
+        }
+        return;
+    }
+    const Mat& A = s.A.value;
+    const Mat& B1 = s.B1.value;
+    const Mat& B2 = s.B2.value;
+    const Mat& C1 = s.C1.value;
+    const Mat& C2 = s.C2.value;
+    const Mat& X = r.X;
+    const Mat& Y = r.Y;
+    const Mat G = B2 * B2.transpose() - g2i * B1 * B1.transpose();  // X-ARE quadratic term
+    const Mat H = C2.transpose() * C2 - g2i * C1.transpose() * C1;  // Y-ARE quadratic term
+    const Mat AX = A - G * X;  // stable (checked by care)
+    const Mat AY = A - Y * H;
+    // (5.32): AX' dX + dX AX + Q_X = 0, (5.33): AY dY + dY AY' + Q_Y = 0.
+    r.dX_dgamma = control::lyapunov(AX.transpose(), symmetric(-g3i * X * B1 * B1.transpose() * X));
+    r.dY_dgamma = control::lyapunov(AY, symmetric(-g3i * Y * C1.transpose() * C1 * Y));
+    for (int k = 0; k < nd; ++k) {
+        const Mat& dA = s.A.d[k];
+        const Mat dB1B1 = s.B1.d[k] * B1.transpose() + B1 * s.B1.d[k].transpose();
+        const Mat dC1C1 = s.C1.d[k].transpose() * C1 + C1.transpose() * s.C1.d[k];
+        const Mat dG = s.B2.d[k] * B2.transpose() + B2 * s.B2.d[k].transpose() - g2i * dB1B1;
+        const Mat dH = s.C2.d[k].transpose() * C2 + C2.transpose() * s.C2.d[k] - g2i * dC1C1;
+        r.dX[k] = control::lyapunov(AX.transpose(), symmetric(dA.transpose() * X + X * dA + dC1C1 - X * dG * X));
+        r.dY[k] = control::lyapunov(AY, symmetric(dA * Y + Y * dA.transpose() + dB1B1 - Y * dH * Y));
+    }
+}
+
+GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, const Parameters& p,
+                   bool derivatives) {
+    GammaMin out;
+    const int nd = plant.design_size();
+    Riccati r;
+    auto check = [&](double g) {
+        ++out.bisection_steps;
+        return solve(plant, s, method, g, r);
+    };
+    // Bracket [lo, hi]: lo infeasible, hi feasible; feasibility is monotone in gamma.
+    double hi = std::min(1.0, p.gamma_max), lo = 0.0;
+    Check fail = check(hi);
+    if (!fail.ok()) {
+        lo = hi;
+        for (;;) {
+            if (hi >= p.gamma_max)
+                throw NumericalError("gamma_infeasible",
+                                     fmt::format("no gamma <= gamma_max = {:.6g} satisfies the conditions of Sec. 4.1.2; "
+                                                 "at the largest gamma tried: {}", p.gamma_max, fail.message));
+            hi = std::min(4.0 * hi, p.gamma_max);
+            const Check c = check(hi);
+            if (c.ok()) break;
+            lo = hi;
+            fail = c;
+        }
+    } else {
+        for (;;) {
+            lo = hi / 4.0;
+            const Check c = check(lo);
+            if (!c.ok()) {
+                fail = c;
+                break;
+            }
+            hi = lo;
+            if (hi < 1e-12) {
+                out.value = hi;
+                out.d = Vec::Zero(nd);
+                out.active = "none";
+                out.warnings.push_back("gamma_min below 1e-12: every condition holds down to there");
+                return out;
+            }
+        }
+    }
+    while (hi / lo - 1.0 > p.gamma_tolerance) {
+        const double mid = std::sqrt(lo * hi);
+        const Check c = check(mid);
+        if (c.ok()) hi = mid;
+        else { lo = mid; fail = c; }
+    }
+    out.active = fail.kind;
+    out.d = Vec::Zero(nd);
+    // Refinement: gamma_min is the root of the active condition. Solving it to ~1e-13 makes
+    // gamma = gamma_factor gamma_min (and so J) a smooth function of x, as the gradient assumes.
+    if (method == Method::diagonal && (fail.kind == "x_are" || fail.kind == "y_are")) {
+        const int i = fail.state;
+        const bool x = fail.kind == "x_are";
+        const double a = x ? s.lo1.value[i] : s.lc1.value[i], b = x ? s.lc1.value[i] : s.lo1.value[i],
+                     c = x ? s.lc2.value[i] : s.lo2.value[i];
+        const Threshold t = diagonal_threshold(a, b, c);
+        out.value = std::sqrt(t.g2);
+        if (derivatives)
+            for (int k = 0; k < nd; ++k) {
+                const double da = x ? s.lo1.d[k][i] : s.lc1.d[k][i], db = x ? s.lc1.d[k][i] : s.lo1.d[k][i],
+                             dc = x ? s.lc2.d[k][i] : s.lo2.d[k][i];
+                out.d[k] = (t.da * da + t.db * db + t.dc * dc) / (2.0 * out.value);
+            }
+        return out;
+    }
+    if (fail.kind == "coupling") {
+        // phi(g) = rho(X Y) / g^2 - 1 changes sign in [lo, hi]; Illinois regula falsi keeps the
+        // bracket. An iterate where X or Y fails counts as phi > 0 (infeasible side).
+        auto phi = [&](double g, bool& valid) {
+            const Check c = check(g);
+            valid = c.ok() || c.kind == "coupling";
+            return valid ? r.rho / (g * g) - 1.0 : 1.0;
+        };
+        bool valid = true;
+        double flo = phi(lo, valid), fhi = phi(hi, valid);
+        int side = 0;
+        for (int it = 0; it < 100 && hi / lo - 1.0 > 1e-14; ++it) {
+            double g = (flo > 0 && fhi < 0 && valid) ? (lo * fhi - hi * flo) / (fhi - flo) : std::sqrt(lo * hi);
+            if (!(g > lo && g < hi)) g = std::sqrt(lo * hi);
+            const double f = phi(g, valid);
+            if (f == 0.0) { lo = hi = g; break; }
+            if (f > 0) {
+                lo = g; flo = f;
+                if (side == -1) fhi *= 0.5;
+                side = -1;
+            } else {
+                hi = g; fhi = f;
+                if (side == 1) flo *= 0.5;
+                side = 1;
+            }
+        }
+        out.value = hi;
+        if (derivatives) {
+            const Check c = solve(plant, s, method, out.value, r);
+            if (!c.ok() && c.kind != "coupling")
+                throw NumericalError("gamma_min_refinement", "gamma_min refinement lost the Riccati solutions: " + c.message);
+            differentiate(plant, s, method, r);
+            const SpectralRadius sr = spectral_radius(r.X, r.Y);
+            const double dphi_dg = d_spectral_radius(sr, r.X, r.Y, r.dX_dgamma, r.dY_dgamma) - 2.0 * out.value;
+            for (int k = 0; k < nd; ++k) out.d[k] = -d_spectral_radius(sr, r.X, r.Y, r.dX[k], r.dY[k]) / dphi_dg;
+        }
+        return out;
+    }
+    // The exact Riccati existence is active: keep bisecting to full accuracy. Its derivative
+    // (an eigenvalue pair of the Hamiltonian reaching the imaginary axis) is not implemented.
+    while (hi / lo - 1.0 > 1e-13) {
+        const double mid = std::sqrt(lo * hi);
+        if (check(mid).ok()) hi = mid; else lo = mid;
+    }
+    out.value = hi;
+    out.warnings.push_back(fmt::format("gamma_min = {:.8g} is set by {} (not the coupling condition): "
+                                       "d gamma_min / dx is taken as 0",
+                                       hi, fail.kind));
+    return out;
+}
+
+ControllerMatrices central_controller(const ScaledPlant& s, double gamma, const Mat& X, const Mat& Y,
+                                      const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma) {
+    const int n = static_cast<int>(X.rows());
+    const double g2i = 1.0 / (gamma * gamma);
+    const Mat& A = s.A.value;
+    const Mat& B1 = s.B1.value;
+    const Mat& B2 = s.B2.value;
+    const Mat& C2 = s.C2.value;
+    const Mat F = -B2.transpose() * X;  // (4.25)
+    const Mat L = -Y * C2.transpose();
+    const Eigen::PartialPivLU<Mat> Zinv(Mat::Identity(n, n) - g2i * Y * X);
+    const Mat Z = Zinv.inverse();
+    ControllerMatrices K;
+    K.AK.value = A + g2i * B1 * B1.transpose() * X + B2 * F + Z * L * C2;
+    K.BK.value = -Z * L * s.Sy;  // (4.85)
+    K.CK.value = s.Su_inv * F;
+    for (size_t k = 0; k < dX.size(); ++k) {
+        // (5.34)-(5.35), plus the gamma terms (gamma follows gamma_min(x)).
+        const double dg2i = -2.0 * g2i / gamma * dgamma[static_cast<Eigen::Index>(k)];
+        const Mat dF = -s.B2.d[k].transpose() * X - B2.transpose() * dX[k];
+        const Mat dL = -dY[k] * C2.transpose() - Y * s.C2.d[k].transpose();
+        const Mat dZ = Z * (dg2i * Y * X + g2i * (dY[k] * X + Y * dX[k])) * Z;
+        const Mat dB1B1 = s.B1.d[k] * B1.transpose() + B1 * s.B1.d[k].transpose();
+        K.AK.d.push_back(s.A.d[k] + dg2i * B1 * B1.transpose() * X + g2i * (dB1B1 * X + B1 * B1.transpose() * dX[k]) +
+                         s.B2.d[k] * F + B2 * dF + dZ * L * C2 + Z * dL * C2 + Z * L * s.C2.d[k]);
+        K.BK.d.push_back(-(dZ * L + Z * dL) * s.Sy);
+        K.CK.d.push_back(s.Su_inv * dF);
+    }
+    return K;
+}
+
+namespace {
+
+void fill_tables(const GeneralizedPlant& plant, const ScaledPlant& s, const Riccati& r, Method method, Evaluation& ev) {
+    // Table 6.5 style: the diagonal X, Y next to the exact ARE solutions at the same gamma.
+    const std::string tag = method == Method::diagonal ? "diag" : "exact";
+    ev.tables["xinf_" + tag] = r.X.diagonal();
+    ev.tables["yinf_" + tag] = r.Y.diagonal();
+    if (method == Method::diagonal) {
+        Riccati exact;
+        const Check c = solve(plant, s, Method::exact, r.gamma, exact);
+        if (c.ok() || c.kind == "coupling") {
+            ev.tables["xinf_exact"] = exact.X.diagonal();
+            ev.tables["yinf_exact"] = exact.Y.diagonal();
+            ev.scalars["rho_xy_exact"] = exact.rho;
+        } else {
+            ev.warnings.push_back("tables: the exact AREs have no admissible solution at the low-authority gamma: " + c.message);
+        }
+        ev.tables["lc1_diag"] = s.lc1.value;
+        ev.tables["lc2_diag"] = s.lc2.value;
+        ev.tables["lo1_diag"] = s.lo1.value;
+        ev.tables["lo2_diag"] = s.lo2.value;
+    }
+}
+
+}  // namespace
+
+Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Parameters& p, const EvaluationRequest& request) {
+    if (method == Method::diagonal && !plant.block_diagonal)
+        throw Error("low-authority H-infinity controller: the generalized plant must be block-diagonalized (Thm 2.6.1) first");
+    const ScaledPlant s = scale(plant);
+    const bool gradient = request.gradient && plant.design_size() > 0;
+    const GammaMin gm = gamma_min(plant, s, method, p, gradient);
+    const double gamma = p.gamma_factor * gm.value;
+    Riccati r;
+    const Check c = solve(plant, s, method, gamma, r);
+    if (!c.ok())
+        throw NumericalError("gamma_infeasible", fmt::format("gamma = {} * gamma_min = {:.8g} is not admissible: {}",
+                                                             p.gamma_factor, gamma, c.message));
+    std::vector<Mat> dX, dY;
+    Vec dgamma;
+    if (gradient) {
+        differentiate(plant, s, method, r);
+        dgamma = p.gamma_factor * gm.d;
+        for (int k = 0; k < plant.design_size(); ++k) {
+            dX.push_back(r.dX[k] + r.dX_dgamma * dgamma[k]);
+            dY.push_back(r.dY[k] + r.dY_dgamma * dgamma[k]);
+        }
+    }
+    const ControllerMatrices K = central_controller(s, gamma, r.X, r.Y, dX, dY, dgamma);
+    Evaluation ev = evaluate_closed_loop(close_loop(plant, K), request);
+    ev.scalars["gamma_min"] = gm.value;
+    ev.scalars["gamma"] = gamma;
+    ev.scalars["rho_xy"] = r.rho;
+    for (const std::string& w : gm.warnings) ev.warnings.push_back(w);
+    if (ev.scalars.count("closed_loop_hinf") && !(ev.scalars.at("closed_loop_hinf") < gamma))
+        ev.warnings.push_back(fmt::format("closed-loop H-infinity norm {:.8g} is not below gamma = {:.8g}{}",
+                                          ev.scalars.at("closed_loop_hinf"), gamma,
+                                          method == Method::diagonal ? " (the diagonal AREs are an approximation)" : ""));
+    if (request.tables) fill_tables(plant, s, r, method, ev);
+    return ev;
+}
+
+}  // namespace flexloc::hinf

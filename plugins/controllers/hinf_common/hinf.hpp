@@ -1,0 +1,90 @@
+// Shared by low_authority_hinf and hinf_exact: the central H-infinity controller (4.25) of
+// Sec. 4.1.2 on the scaled generalized plant (4.78)-(4.82), mapped back by (4.85), with the
+// Riccati solutions X, Y either diagonal (4.83)-(4.84) or exact (SLICOT SB02OD), gamma_min by
+// bisection over every condition of Sec. 4.1.2, and all derivatives with respect to x.
+// Not a plugin itself.
+#pragma once
+
+#include "flexloc/closed_loop.hpp"
+#include "flexloc/controller.hpp"
+#include "flexloc/parameters.hpp"
+
+#include <string>
+#include <vector>
+
+namespace flexloc::hinf {
+
+enum class Method { diagonal, exact };
+
+struct Parameters {
+    double gamma_factor = 1.01;     ///< gamma = gamma_factor * gamma_min
+    double gamma_tolerance = 1e-4;  ///< relative width of the bisection bracket
+    double gamma_max = 1e8;         ///< largest gamma tried before "gamma_infeasible"
+};
+std::vector<ParameterSpec> parameter_specs(double default_factor);
+Parameters read_parameters(const ParameterSet& set);
+
+/// Scaled plant (4.82) with T_w = T_z = I: u~ = S_u u, y~ = S_y y with S_u = (D12'D12)^(1/2),
+/// S_y = (D21 D21')^(-1/2), so D12~'D12~ = I and D21~ D21~' = I. A rotation T_w, T_z changes
+/// neither the AREs nor the controller once D12'C1 = 0 and B1 D21' = 0, so none is applied.
+struct ScaledPlant {
+    DMat A, B1, B2, C1, C2;  ///< B2 = B2 S_u^-1, C2 = S_y C2 (4.82); A, B1, C1 unchanged
+    Mat R1, R2;              ///< D12'D12 and D21 D21' (constant: the weights do not depend on x)
+    Mat Su_inv, Sy;
+    Mat B2_unscaled, C2_unscaled;
+    /// Diagonal Gramians (4.61)-(4.62) of (A, B1), (A, B2~), (C1, A), (C2~, A) in state order:
+    /// only filled for a block-diagonal plant (the low-authority design needs them).
+    DVec lc1, lc2, lo1, lo2;
+};
+/// Checks Sec. 4.1.2 assumptions 2, 3' and 5: NumericalError "D12_rank_deficient",
+/// "D21_rank_deficient", "hinf_cross_terms" (D12'C1 != 0 or B1 D21' != 0), "hinf_feedthrough".
+ScaledPlant scale(const GeneralizedPlant& plant);
+
+/// X, Y of (4.23)-(4.24) at one gamma for the scaled plant, with partial derivatives.
+struct Riccati {
+    double gamma = 0.0;
+    Mat X, Y;
+    std::vector<Mat> dX, dY;   ///< d/dx_k at fixed gamma
+    Mat dX_dgamma, dY_dgamma;  ///< d/dgamma at fixed x
+    double rho = 0.0;          ///< rho(X Y)
+};
+
+/// Solves X, Y at gamma and checks every condition of Sec. 4.1.2 (stabilizing solutions,
+/// X, Y >= 0, rho(XY) < gamma^2). Returns "" when all hold, else which condition failed
+/// (a sentence); `failed_kind` names it: "x_are", "y_are", "x_psd", "y_psd", "coupling",
+/// and for the diagonal method the state index in `failed_state`.
+struct Check {
+    std::string message;
+    std::string kind;
+    int state = -1;
+    bool ok() const { return message.empty(); }
+};
+Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out);
+/// Fills the derivatives of `r` (solved at r.gamma). Exact: Lyapunov equations (5.32)-(5.33);
+/// diagonal: the differentiated quadratics (4.40)-(4.41), i.e. (5.30)-(5.31) mode by mode.
+void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, Riccati& r);
+
+struct GammaMin {
+    double value = 0.0;
+    Vec d;                   ///< d gamma_min / dx
+    std::string active;      ///< the condition that sets gamma_min
+    int bisection_steps = 0;
+    std::vector<std::string> warnings;
+};
+/// Bisection on feasibility to the relative tolerance, then refinement of the active condition
+/// to ~1e-13 so that gamma_min (and J) are smooth functions of x, with d gamma_min / dx from
+/// the implicit function theorem on the active condition.
+/// Throws NumericalError("gamma_infeasible") naming the condition failed at gamma_max.
+GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, const Parameters& p,
+                   bool derivatives);
+
+/// Central controller (4.25) with Q = 0 on the scaled plant, mapped back by (4.85):
+/// A_K = A + g^-2 B1 B1' X + B2~ F + Z L C2~, B_K = -Z L S_y, C_K = S_u^-1 F,
+/// F = -B2~'X, L = -Y C2~', Z = (I - g^-2 Y X)^-1. dX, dY, dgamma are total derivatives.
+ControllerMatrices central_controller(const ScaledPlant& s, double gamma, const Mat& X, const Mat& Y,
+                                      const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma);
+
+/// The objective of both plugins: gamma_min, gamma, controller, closed loop, J = H2^2.
+Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Parameters& p, const EvaluationRequest& request);
+
+}  // namespace flexloc::hinf

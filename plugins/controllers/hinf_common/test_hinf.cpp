@@ -1,0 +1,237 @@
+// H-infinity common code: gamma_min against a closed form, Riccati equations, derivatives against
+// central finite differences for the diagonal (low-authority) and exact methods, the diagonal
+// solutions next to the exact ones, and bad input.
+#include "hinf.hpp"
+#include "finite_difference.hpp"
+#include "synthetic_plant.hpp"
+
+#include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+#include "flexloc/weights.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace flexloc;
+using test_support::fd_relative_error;
+using test_support::scalar;
+
+namespace {
+
+SignalWeights weights(double control = 0.4, double noise = 1e-3) {
+    SignalWeights w;
+    w.disturbance = {TransferFunction{{10.0}, {0.03, 1.0}}};
+    w.sensor_noise.assign(2, TransferFunction{{noise}, {1.0}});
+    w.error.assign(3, TransferFunction{{1.0}, {1.0}});
+    w.control.assign(2, TransferFunction{{control}, {1.0}});
+    return w;
+}
+
+GeneralizedPlant plant_at(const Vec& x, bool derivatives, double zeta = 0.01, const SignalWeights& w = weights()) {
+    return block_diagonalize(
+        TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(x, derivatives, 4, zeta)));
+}
+
+// One state x' = -a x + b w1 + u, z = [b x; u], y = x + w2: symmetric in (B1, C1), so X = Y and
+// the coupling condition X < gamma binds. Putting X = gamma into the X-ARE
+// -2 a X + b^2 - X^2 (1 - b^2 / gamma^2) = 0 gives gamma^2 + 2 a gamma - 2 b^2 = 0:
+// gamma_opt = sqrt(a^2 + 2 b^2) - a (valid while a^2 + b^2 > b^4 / gamma^2, the X-ARE existence).
+GeneralizedPlant scalar_plant(double a, double b) {
+    GeneralizedPlant g;
+    auto m = [](int r, int c, std::initializer_list<double> v) {
+        Mat x(r, c);
+        int i = 0;
+        for (double e : v) x(i / c, i % c) = e, ++i;
+        return DMat{x, {}};
+    };
+    g.A = m(1, 1, {-a});
+    g.B1 = m(1, 2, {b, 0.0});
+    g.B2 = m(1, 1, {1.0});
+    g.C1 = m(2, 1, {b, 0.0});
+    g.C2 = m(1, 1, {1.0});
+    g.D11 = m(2, 2, {0.0, 0.0, 0.0, 0.0});
+    g.D12 = m(2, 1, {0.0, 1.0});
+    g.D21 = m(1, 2, {0.0, 1.0});
+    g.D22 = m(1, 1, {0.0});
+    g.blocks = {ModalBlock{0, 1, BlockOrigin::physical, 0}};
+    g.block_diagonal = true;
+    g.physical_states = 1;
+    return g;
+}
+
+const Vec x0 = (Vec(2) << 0.3, 0.8).finished();
+const Vec x1 = (Vec(2) << 0.55, 0.2).finished();
+
+}  // namespace
+
+class HinfMethods : public ::testing::TestWithParam<hinf::Method> {};
+
+TEST_P(HinfMethods, GammaMinMatchesTheScalarClosedForm) {
+    // For one state the diagonal Gramian is the exact one, so both methods must find gamma_opt.
+    for (const auto& [a, b] : {std::pair{1.0, 1.0}, std::pair{0.5, 2.0}}) {
+        const GeneralizedPlant g = scalar_plant(a, b);
+        const hinf::ScaledPlant s = hinf::scale(g);
+        const hinf::GammaMin gm = hinf::gamma_min(g, s, GetParam(), hinf::Parameters{}, false);
+        const double expected = std::sqrt(a * a + 2 * b * b) - a;
+        EXPECT_NEAR(gm.value, expected, 1e-10 * expected) << "a = " << a << ", b = " << b;
+        EXPECT_EQ(gm.active, "coupling");
+    }
+}
+
+TEST_P(HinfMethods, DerivativesMatchFiniteDifferences) {
+    const hinf::Method method = GetParam();
+    const hinf::Parameters p{};
+    for (const Vec& x : {x0, x1}) {
+        const GeneralizedPlant g = plant_at(x, true);
+        const hinf::ScaledPlant s = hinf::scale(g);
+        const hinf::GammaMin gm = hinf::gamma_min(g, s, method, p, true);
+        {
+            hinf::Riccati below;
+            std::cout << "gamma_min " << gm.value << " active " << gm.active << ": just below: "
+                      << hinf::solve(g, s, method, gm.value * (1 - 1e-4), below).message << "\n";
+        }
+        auto gmin_at = [&](const Vec& y) {
+            const GeneralizedPlant gy = plant_at(y, false);
+            return hinf::gamma_min(gy, hinf::scale(gy), method, p, false).value;
+        };
+        // Riccati solutions at a fixed gamma (the partial derivatives of (5.32)-(5.33)).
+        const double gamma = p.gamma_factor * gm.value;
+        hinf::Riccati r;
+        ASSERT_TRUE(hinf::solve(g, s, method, gamma, r).ok());
+        hinf::differentiate(g, s, method, r);
+        auto riccati_at = [&](const Vec& y, double gam) {
+            const GeneralizedPlant gy = plant_at(y, false);
+            hinf::Riccati ry;
+            hinf::solve(gy, hinf::scale(gy), method, gam, ry);
+            return ry;
+        };
+        const double h = 1e-6 * gamma;
+        const Mat fdXg = (riccati_at(x, gamma + h).X - riccati_at(x, gamma - h).X) / (2 * h);
+        EXPECT_LT((fdXg - r.dX_dgamma).norm() / (fdXg.norm() + r.dX_dgamma.norm()), 1e-6);
+        const Mat fdYg = (riccati_at(x, gamma + h).Y - riccati_at(x, gamma - h).Y) / (2 * h);
+        EXPECT_LT((fdYg - r.dY_dgamma).norm() / (fdYg.norm() + r.dY_dgamma.norm()), 1e-6);
+        EvaluationRequest req;
+        const Evaluation ev = hinf::evaluate(g, method, p, req);
+        EvaluationRequest value_only;
+        value_only.gradient = false;
+        for (int k = 0; k < 2; ++k) {
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return riccati_at(y, gamma).X; }, x, k, r.dX[k]), 1e-6);
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return riccati_at(y, gamma).Y; }, x, k, r.dY[k]), 1e-6);
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return scalar(gmin_at(y)); }, x, k, scalar(gm.d[k])), 1e-6)
+                << "active condition " << gm.active;
+            EXPECT_LT(fd_relative_error([&](const Vec& y) { return scalar(hinf::evaluate(plant_at(y, false), method, p, value_only).J); },
+                                        x, k, scalar(ev.gradient[k])),
+                      1e-6);
+        }
+        EXPECT_TRUE(ev.closed_loop_stable);
+        EXPECT_NEAR(ev.scalars.at("gamma"), p.gamma_factor * ev.scalars.at("gamma_min"), 1e-12);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(DiagonalAndExact, HinfMethods, ::testing::Values(hinf::Method::diagonal, hinf::Method::exact),
+                         [](const auto& info) { return info.param == hinf::Method::diagonal ? "diagonal" : "exact"; });
+
+TEST(HinfExact, SolvesBothRiccatiEquationsAndTheNormIsBelowGamma) {
+    // Sensor noise 1e-5 as in Table 6.2: D21 D21' = 1e-10 makes the Y-ARE badly scaled.
+    for (double noise : {1e-3, 1e-5}) {
+        const GeneralizedPlant g = plant_at(x0, false, 0.01, weights(0.4, noise));
+        const hinf::ScaledPlant s = hinf::scale(g);
+        const hinf::GammaMin gm = hinf::gamma_min(g, s, hinf::Method::exact, hinf::Parameters{}, false);
+        const double gamma = 1.01 * gm.value;
+        hinf::Riccati r;
+        ASSERT_TRUE(hinf::solve(g, s, hinf::Method::exact, gamma, r).ok());
+        const Mat& A = g.A.value;
+        const Mat& B1 = s.B1.value;
+        const Mat& C1 = s.C1.value;
+        const Mat Gx = s.B2.value * s.B2.value.transpose() - B1 * B1.transpose() / (gamma * gamma);
+        const Mat Hy = s.C2.value.transpose() * s.C2.value - C1.transpose() * C1 / (gamma * gamma);
+        const Mat resX = A.transpose() * r.X + r.X * A + C1.transpose() * C1 - r.X * Gx * r.X;  // (4.23)
+        const Mat resY = A * r.Y + r.Y * A.transpose() + B1 * B1.transpose() - r.Y * Hy * r.Y;  // (4.24)
+        // Residuals relative to the largest term of each equation (Y Hy Y is ~1/noise^2 times C2'C2).
+        const double sizeX = (A.transpose() * r.X).norm() + (r.X * Gx * r.X).norm() + (C1.transpose() * C1).norm();
+        const double sizeY = (A * r.Y).norm() + (r.Y * Hy * r.Y).norm() + (B1 * B1.transpose()).norm();
+        EXPECT_LT(resX.norm(), 1e-10 * sizeX);
+        EXPECT_LT(resY.norm(), 1e-10 * sizeY);
+        EvaluationRequest req;
+        req.gradient = false;
+        req.report = true;
+        const Evaluation ev = hinf::evaluate(g, hinf::Method::exact, hinf::Parameters{}, req);
+        EXPECT_LT(ev.scalars.at("closed_loop_hinf"), ev.scalars.at("gamma")) << "noise " << noise;
+        // Just above gamma_min the closed-loop norm comes close to gamma (the central controller is
+        // nearly optimal): it cannot be below gamma_min.
+        EXPECT_GE(ev.scalars.at("closed_loop_hinf"), ev.scalars.at("gamma_min") * (1 - 1e-6));
+    }
+}
+
+TEST(LowAuthority, DiagonalSolutionsApproachTheExactOnesAsDampingVanishes) {
+    // (4.83)-(4.84) neglect off-diagonal Gramian terms of order zeta: at the same gamma the
+    // physical-mode entries of X, Y approach the exact ARE solutions as zeta -> 0.
+    auto error = [](double zeta) {
+        const GeneralizedPlant g = plant_at(x0, false, zeta);
+        const hinf::ScaledPlant s = hinf::scale(g);
+        const double gamma = 1.5 * hinf::gamma_min(g, s, hinf::Method::exact, hinf::Parameters{}, false).value;
+        hinf::Riccati d, e;
+        EXPECT_TRUE(hinf::solve(g, s, hinf::Method::diagonal, gamma, d).ok());
+        EXPECT_TRUE(hinf::solve(g, s, hinf::Method::exact, gamma, e).ok());
+        const int np = g.physical_states;
+        const Vec dx = d.X.diagonal().head(np), ex = e.X.diagonal().head(np);
+        const Vec dy = d.Y.diagonal().head(np), ey = e.Y.diagonal().head(np);
+        return std::max((dx - ex).norm() / ex.norm(), (dy - ey).norm() / ey.norm());
+    };
+    const double e1 = error(0.01), e2 = error(0.001);
+    EXPECT_LT(e2, e1);
+    EXPECT_LT(e2, 0.05);
+}
+
+TEST(HinfBadInput, RankDeficientWeightsAreNamed) {
+    try {
+        hinf::scale(plant_at(x0, false, 0.01, weights(0.0, 1e-3)));
+        FAIL() << "expected D12_rank_deficient";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "D12_rank_deficient");
+        EXPECT_NE(std::string(e.what()).find("control weight"), std::string::npos) << e.what();
+    }
+    try {
+        hinf::scale(plant_at(x0, false, 0.01, weights(0.4, 0.0)));
+        FAIL() << "expected D21_rank_deficient";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "D21_rank_deficient");
+        EXPECT_NE(std::string(e.what()).find("sensor-noise weight"), std::string::npos) << e.what();
+    }
+}
+
+TEST(HinfBadInput, NoFeasibleGammaNamesTheFailedCondition) {
+    // gamma_max below gamma_min: the bisection has nothing feasible to find.
+    for (hinf::Method method : {hinf::Method::diagonal, hinf::Method::exact}) {
+        const GeneralizedPlant g = plant_at(x0, false);
+        hinf::Parameters p;
+        p.gamma_max = 1e-3;
+        try {
+            hinf::gamma_min(g, hinf::scale(g), method, p, false);
+            FAIL() << "expected gamma_infeasible";
+        } catch (const NumericalError& e) {
+            EXPECT_EQ(e.condition(), "gamma_infeasible");
+            const std::string m = e.what();
+            EXPECT_TRUE(m.find("ARE") != std::string::npos || m.find("coupling") != std::string::npos) << m;
+        }
+    }
+}
+
+TEST(HinfBadInput, AreWithoutStabilizingSolution) {
+    // x' = x + w + 0 u: the unstable mode cannot be reached by u, so (A, B2) is not stabilizable
+    // and the X-ARE (4.23) has no stabilizing solution at any gamma.
+    GeneralizedPlant g = scalar_plant(-1.0, 1.0);
+    g.B2.value(0, 0) = 0.0;
+    g.block_diagonal = false;  // the exact method needs no diagonal Gramians (undefined for x' = x)
+    try {
+        hinf::gamma_min(g, hinf::scale(g), hinf::Method::exact, hinf::Parameters{}, false);
+        FAIL() << "expected gamma_infeasible";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "gamma_infeasible");
+        const std::string m = e.what();
+        EXPECT_NE(m.find("X-ARE (4.23)"), std::string::npos) << m;
+        EXPECT_NE(m.find("care_no_stabilizing_solution"), std::string::npos) << m;
+    }
+}

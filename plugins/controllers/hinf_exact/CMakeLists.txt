@@ -1,0 +1,1 @@
+flexloc_add_plugin(hinf_exact PLUGIN_SOURCES plugin.cpp LIBS flexloc_hinf_common)

@@ -1,0 +1,1 @@
+flexloc_add_plugin(low_authority_hinf PLUGIN_SOURCES plugin.cpp LIBS flexloc_hinf_common)

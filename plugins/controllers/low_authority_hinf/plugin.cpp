@@ -1,0 +1,31 @@
+#include "hinf.hpp"
+
+#include "flexloc/plugin.hpp"
+
+namespace {
+
+class LowAuthorityHinf final : public flexloc::ControllerObjective {
+public:
+    explicit LowAuthorityHinf(const flexloc::ParameterSet& set) : p_(flexloc::hinf::read_parameters(set)) {}
+    flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
+        return flexloc::hinf::evaluate(c.plant, flexloc::hinf::Method::diagonal, p_, r);
+    }
+
+private:
+    flexloc::hinf::Parameters p_;
+};
+
+flexloc::PluginDescriptor describe() {
+    flexloc::PluginDescriptor d;
+    d.info.name = "low_authority_hinf";
+    d.info.kind = flexloc::PluginKind::controller;
+    d.info.version = "1.0";
+    d.info.description = "Low-authority H-infinity controller (Sec. 4.3): scaling (4.78)-(4.82), diagonal AREs (4.83)-(4.84), central controller (4.25)/(4.85); J = closed-loop H2^2";
+    d.info.parameters = flexloc::hinf::parameter_specs(1.01);
+    d.create_controller = [](const flexloc::ParameterSet& s) { return std::make_unique<LowAuthorityHinf>(s); };
+    return d;
+}
+
+}  // namespace
+
+FLEXLOC_PLUGIN(describe)

@@ -1,0 +1,67 @@
+// MNRD (Sec. 4.1.4-4.1.5, 5.11): the optimistic closed-loop values of the generalized plant,
+// T_zw(jw) = P11 - P12 P12^+ P11 P21^+ P21 (the part of w -> z no controller can remove),
+// its peak (4.58) and its H2^2 (4.59)-(4.60), with derivatives. Not block-diagonalized.
+#pragma once
+
+#include "flexloc/controller.hpp"
+#include "flexloc/parameters.hpp"
+
+#include <complex>
+#include <string>
+#include <vector>
+
+namespace flexloc::mnrd {
+
+enum class Objective { h2, hinf };
+
+struct Parameters {
+    Objective objective = Objective::h2;
+    double w_min = 0.1;          ///< [rad/s] grid start for the peak search
+    double w_max = 1e4;          ///< [rad/s] grid end
+    int grid_points = 500;       ///< log-spaced points between w_min and w_max (plus resonances)
+    double h2_tolerance = 1e-10; ///< relative error target of the adaptive Gauss-Kronrod integral
+};
+std::vector<ParameterSpec> parameter_specs();
+Parameters read_parameters(const ParameterSet& set);
+
+using CMat = Eigen::MatrixXcd;
+
+/// T_zw(jw) of the generalized plant and, when `derivatives`, dT/dx_k.
+class OptimisticResponse {
+public:
+    OptimisticResponse(const GeneralizedPlant& plant, bool derivatives);
+    /// T(jw); dT filled with one matrix per design variable when derivatives were requested.
+    CMat at(double w, std::vector<CMat>* dT) const;
+    /// Frequencies (|Im lambda|) and half-widths (|Re lambda|) of the lightly damped poles of A.
+    const std::vector<std::pair<double, double>>& resonances() const { return resonances_; }
+    /// |lambda| of the real poles (corner frequencies of the weights).
+    const std::vector<double>& corners() const { return corners_; }
+    int design_size() const { return nd_; }
+
+private:
+    int nd_ = 0;
+    Eigen::VectorXcd lambda_;  // eigenvalues of A = V diag(lambda) V^-1
+    CMat C1V_, C2V_, G1_, G2_; // C V and V^-1 B: T needs O(n m) work per frequency
+    CMat D11_, D12_, D21_;
+    std::vector<CMat> dC1V_, dC2V_, E_, dG1_, dG2_, dD11_, dD12_, dD21_;  // E_k = V^-1 dA V
+    std::vector<std::pair<double, double>> resonances_;
+    std::vector<double> corners_;
+};
+
+struct Value {
+    double value = 0.0;
+    Vec gradient;
+    double frequency = 0.0;  ///< peak frequency (hinf) [rad/s]
+    int evaluations = 0;
+};
+/// (4.58): sup_w sigma_max(T(jw)) over the log grid plus every resonance +- multiples of its
+/// half-width, refined by golden section around the best point; gradient Re(u* dT v) there.
+Value optimistic_hinf(const OptimisticResponse& T, const Parameters& p, bool gradient);
+/// (4.59)-(4.60): (1/pi) int_0^inf ||T(jw)||_F^2 dw by globally adaptive Gauss-Kronrod (7-15,
+/// Boost.Math nodes) on intervals split at every resonance and its +- half-widths, with the tail
+/// [w_last, inf) mapped to (0, 1]; the gradient integrates 2 Re tr(T* dT) on the same intervals.
+Value optimistic_h2sq(const OptimisticResponse& T, const Parameters& p, bool gradient);
+
+Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, const EvaluationRequest& request);
+
+}  // namespace flexloc::mnrd
