@@ -438,16 +438,41 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         }
         return out;
     }
-    // The exact Riccati existence is active: keep bisecting to full accuracy. Its derivative
-    // (an eigenvalue pair of the Hamiltonian reaching the imaginary axis) is not implemented.
-    while (hi / lo - 1.0 > 1e-13) {
-        const double mid = std::sqrt(lo * hi);
-        if (check(mid).ok()) hi = mid; else lo = mid;
+    // The exact Riccati existence is active: keep bisecting to full accuracy.
+    auto refine = [&](const GeneralizedPlant& q, const ScaledPlant& sq, double a, double b) {
+        Riccati rq;
+        // Widen [a, b] until a is infeasible and b feasible, then bisect to ~1e-13.
+        for (int i = 0; i < 60 && solve(q, sq, method, b, rq).ok() == false; ++i) b *= 1.01;
+        for (int i = 0; i < 60 && solve(q, sq, method, a, rq).ok(); ++i) a /= 1.01;
+        while (b / a - 1.0 > 1e-13) {
+            const double mid = std::sqrt(a * b);
+            ++out.bisection_steps;
+            if (solve(q, sq, method, mid, rq).ok()) b = mid; else a = mid;
+        }
+        return b;
+    };
+    out.value = refine(plant, s, lo, hi);
+    if (derivatives) {
+        // No analytic sensitivity of the Hamiltonian's imaginary-axis eigenvalue pair is
+        // implemented: d gamma_min / dx_k is the central difference of gamma_min along the plant's
+        // own derivative direction, P +- h dP/dx_k, h = 1e-4. The threshold itself is only
+        // reproducible to ~1e-8 relative (SB02OD near a coalescing imaginary eigenvalue pair of the
+        // Hamiltonian), so this derivative is good to ~1e-3 and J's gradient to ~1-2 % (open issue).
+        const double h = 1e-4;
+        auto shifted = [&](int k, double t) {
+            GeneralizedPlant q = plant;
+            for (DMat* m : {&q.A, &q.B1, &q.B2, &q.C1, &q.C2, &q.D11, &q.D12, &q.D21, &q.D22}) {
+                if (static_cast<int>(m->d.size()) > k && m->d[k].size() == m->value.size()) m->value += t * m->d[k];
+                m->d.clear();
+            }
+            const ScaledPlant sq = scale(q);
+            return refine(q, sq, out.value * (1.0 - 1e-3), out.value * (1.0 + 1e-3));
+        };
+        for (int k = 0; k < nd; ++k) out.d[k] = (shifted(k, h) - shifted(k, -h)) / (2.0 * h);
+        out.warnings.push_back(fmt::format("gamma_min = {:.8g} is set by {} (not the coupling condition): "
+                                           "d gamma_min / dx by central differences along dP/dx",
+                                           out.value, fail.kind));
     }
-    out.value = hi;
-    out.warnings.push_back(fmt::format("gamma_min = {:.8g} is set by {} (not the coupling condition): "
-                                       "d gamma_min / dx is taken as 0",
-                                       hi, fail.kind));
     return out;
 }
 
@@ -535,6 +560,7 @@ Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Paramete
     ev.scalars["gamma_min"] = gm.value;
     ev.scalars["gamma"] = gamma;
     ev.scalars["rho_xy"] = r.rho;
+    for (int k = 0; k < gm.d.size(); ++k) ev.scalars[fmt::format("d_gamma_min_dx{}", k + 1)] = gm.d[k];
     for (const std::string& w : gm.warnings) ev.warnings.push_back(w);
     if (ev.scalars.count("closed_loop_hinf") && !(ev.scalars.at("closed_loop_hinf") < gamma))
         ev.warnings.push_back(fmt::format("closed-loop H-infinity norm {:.8g} is not below gamma = {:.8g}{}",
