@@ -17,10 +17,21 @@ target_include_directories(flexloc_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
 target_link_libraries(flexloc_engine PUBLIC flexloc_core tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json Boost::filesystem ${CMAKE_DL_LIBS})
 flexloc_warnings(flexloc_engine)
+# MPI is optional: without it sweeps, studies and multi-starts run on the threads of one process.
+find_package(MPI COMPONENTS C)
+if(MPI_C_FOUND)
+  target_link_libraries(flexloc_engine PUBLIC MPI::MPI_C)
+  target_compile_definitions(flexloc_engine PRIVATE FLEXLOC_HAVE_MPI)
+  message(STATUS "flexloc: MPI found, distributed sweeps enabled")
+else()
+  message(STATUS "flexloc: MPI not found, sweeps run on threads only")
+endif()
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(flexloc ${cli_sources})
 target_link_libraries(flexloc PRIVATE flexloc_engine CLI11::CLI11)
+# Where the plot scripts live (scripts/plots/ of this source tree), see cli/cmd_plot.cpp.
+target_compile_definitions(flexloc PRIVATE FLEXLOC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(flexloc PROPERTIES BUILD_RPATH "$ORIGIN/../lib")
 add_dependencies(flexloc flexloc_plugins)
 flexloc_warnings(flexloc)

@@ -7,7 +7,7 @@ packages=(
   coinor-libipopt-dev libnlopt-cxx-dev libglpk-dev
   libboost-dev libboost-filesystem-dev libfmt-dev libtomlplusplus-dev nlohmann-json3-dev
   libspectra-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  python3-matplotlib
+  python3-matplotlib libopenmpi-dev openmpi-bin
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,5 +1,6 @@
 // flexloc command line: plugins, validate, eval, run, check-gradient, modes.
 #include "cli/commands.hpp"
+#include "cli/studies.hpp"
 
 #include "flexloc/errors.hpp"
 
@@ -44,12 +45,16 @@ int main(int argc, char** argv) {
     CLI::App* modes = app.add_subcommand("modes", "natural frequencies at a design point");
     add_case_options(modes, true);
 
+    StudyOptions study_opt;
+    register_study_commands(app, opt, study_opt);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : kExitUsage;
     }
     try {
+        if (const auto rc = dispatch_study_commands(app, opt, study_opt)) return *rc;
         if (*plugins) return cmd_plugins(opt);
         if (*validate) return cmd_validate(opt);
         if (*eval) return cmd_eval(opt);

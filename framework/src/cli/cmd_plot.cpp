@@ -1,0 +1,83 @@
+// flexloc plot DIR, and the plotting every run/sweep/study/simulate does after writing its data.
+//
+// The plots are drawn by scripts/plots/flexloc_plot.py (matplotlib). The script is found, in
+// order, at $FLEXLOC_PLOT_SCRIPT, in the source tree this binary was built from
+// (FLEXLOC_SOURCE_DIR, compiled in), and at <binary>/../../scripts/plots/ (build/bin/flexloc in
+// a source checkout). An installed layout is not supported yet. The interpreter is
+// $FLEXLOC_PYTHON, else /usr/bin/python3 (where Debian's python3-matplotlib is), else python3.
+#include "cli/studies.hpp"
+#include "cli/child_run.hpp"
+
+#include "engine/cluster.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <sys/wait.h>
+
+namespace flexloc::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path plot_script(const std::string& executable) {
+    if (const char* env = std::getenv("FLEXLOC_PLOT_SCRIPT"); env && *env) return env;
+    const fs::path relative = fs::path("scripts") / "plots" / "flexloc_plot.py";
+#ifdef FLEXLOC_SOURCE_DIR
+    if (fs::exists(fs::path(FLEXLOC_SOURCE_DIR) / relative)) return fs::path(FLEXLOC_SOURCE_DIR) / relative;
+#endif
+    std::error_code ec;
+    const fs::path exe = fs::canonical(executable, ec);
+    if (!ec && fs::exists(exe.parent_path().parent_path().parent_path() / relative))
+        return exe.parent_path().parent_path().parent_path() / relative;
+    return {};
+}
+
+// Debian's python3-matplotlib belongs to /usr/bin/python3; a python3 earlier on PATH (pyenv,
+// venv) often lacks it. $FLEXLOC_PYTHON overrides.
+std::string python_interpreter() {
+    if (const char* env = std::getenv("FLEXLOC_PYTHON"); env && *env) return env;
+    if (fs::exists("/usr/bin/python3")) return "/usr/bin/python3";
+    return "python3";
+}
+
+}  // namespace
+
+bool draw_plots(const std::string& executable, const std::string& dir, const std::vector<std::string>& extra_args) {
+    const fs::path script = plot_script(executable);
+    if (script.empty()) {
+        fmt::print(stderr, "warning: plots skipped: scripts/plots/flexloc_plot.py not found (set FLEXLOC_PLOT_SCRIPT)\n");
+        return false;
+    }
+    std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script.string()) + " " + shell_quote(dir);
+    for (const std::string& a : extra_args) cmd += " " + shell_quote(a);
+    const int status = std::system(cmd.c_str());
+    if (status != 0) {
+        fmt::print(stderr, "warning: plotting {} failed (exit {}); the data are written. Needs python3-matplotlib.\n", dir,
+                   WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+        return false;
+    }
+    return true;
+}
+
+int cmd_plot(const Options& opt, const StudyOptions& sopt) {
+    const fs::path dir = sopt.directory;
+    if (!fs::is_directory(dir)) throw Error(fmt::format("plot: {} is not a directory", dir.string()));
+    const bool known = fs::exists(dir / "sweep.csv") || fs::exists(dir / "history.csv") || fs::exists(dir / "study.csv") ||
+                       fs::exists(dir / "impulse.csv") || fs::exists(dir / "summary.csv");
+    if (!known)
+        throw Error(fmt::format("plot: {} holds no flexloc results (expected sweep.csv, history.csv, study.csv, summary.csv "
+                                "or impulse.csv)",
+                                dir.string()));
+    std::vector<std::string> extra;
+    if (!sopt.run_dir.empty()) extra = {"--run", sopt.run_dir};
+    if (!draw_plots(opt.executable, dir.string(), extra)) return kExitError;
+    fmt::print("plots redrawn in {}\n", dir.string());
+    return 0;
+}
+
+}  // namespace flexloc::cli

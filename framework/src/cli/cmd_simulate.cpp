@@ -1,0 +1,201 @@
+// flexloc simulate: closed-loop impulse responses (Figs. 6.13-6.16) and frequency responses at the
+// start placement and, from a run directory, at the optimal one.
+//
+// Impulse responses are those of the generalized plant's closed loop (4.75): a unit impulse in
+// each disturbance input d_j of w (which already passes through W_dist), observed at z: the
+// weighted control efforts u(...) (W_in u) and the weighted performance outputs. They are sampled
+// exactly: x_{k+1} = expm(A_c dt) x_k, x_0 = B_c e_j, z_k = C_c x_k (no integration error).
+#include "cli/studies.hpp"
+
+#include "engine/config.hpp"
+#include "engine/pipeline.hpp"
+#include "engine/plugin_host.hpp"
+#include "engine/sweep.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <unsupported/Eigen/MatrixFunctions>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <complex>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+namespace flexloc::cli {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Complex = std::complex<double>;
+using CMat = Eigen::MatrixXcd;
+
+namespace {
+
+std::string column_label(std::string s) {
+    for (char& ch : s)
+        if (ch == ',' || ch == '"' || ch == ' ') ch = '_';
+    return s;
+}
+
+Complex evaluate_tf(const TransferFunction& tf, Complex s) {
+    auto poly = [&](const std::vector<double>& p) {
+        Complex v = 0.0;
+        for (double c : p) v = v * s + c;  // coefficients from the highest power down
+        return v;
+    };
+    return poly(tf.num) / poly(tf.den);
+}
+
+double max_singular_value(const Mat& A, const Mat& B, const Mat& C, const Mat& D, double omega) {
+    const int n = static_cast<int>(A.rows());
+    const CMat shifted = Complex(0.0, omega) * CMat::Identity(n, n) - A.cast<Complex>();
+    const CMat G = C.cast<Complex>() * shifted.partialPivLu().solve(B.cast<Complex>()) + D.cast<Complex>();
+    return Eigen::JacobiSVD<CMat>(G).singularValues()(0);
+}
+
+struct Placement {
+    std::string name;
+    Vec x;
+};
+
+}  // namespace
+
+int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
+    // CONFIG or RUN_DIR: a run directory carries its resolved config and both placements.
+    std::string config_path = opt.config;
+    std::vector<Placement> placements;
+    json run_result;
+    const bool from_run = fs::is_directory(opt.config);
+    if (from_run) {
+        const fs::path run = opt.config;
+        if (!fs::exists(run / "config.toml") || !fs::exists(run / "result.json"))
+            throw Error(fmt::format("simulate: {} is not a run directory (needs config.toml and result.json from flexloc run)",
+                                    run.string()));
+        std::ifstream in(run / "result.json");
+        try {
+            run_result = json::parse(in);
+        } catch (const std::exception& e) {
+            throw Error(fmt::format("simulate: {}/result.json is unreadable: {}", run.string(), e.what()));
+        }
+        config_path = (run / "config.toml").string();
+    }
+    const engine::PluginHost host(engine::PluginHost::default_directories(opt.executable));
+    engine::Config config = engine::Config::load(config_path);
+    for (const std::string& o : opt.overrides) config.apply_override(o);
+    const engine::Case c = engine::load_case(config, host);
+    auto vec = [&](const json& j, const char* key) {
+        if (!j.contains(key) || !j[key].is_array() || j[key].size() != c.variables.size())
+            throw Error(fmt::format("simulate: result.json has no usable '{}' ({} values expected)", key, c.variables.size()));
+        std::vector<double> v = j[key].get<std::vector<double>>();
+        return Vec(Eigen::Map<Vec>(v.data(), static_cast<Eigen::Index>(v.size())));
+    };
+    if (!opt.x.empty()) {
+        placements.push_back({"given", c.parse_design(opt.x)});
+    } else if (from_run) {
+        placements.push_back({"start", vec(run_result, "x0")});
+        placements.push_back({"optimal", vec(run_result, "x")});
+    } else {
+        placements.push_back({"start", c.x0});
+    }
+    const fs::path dir = opt.output.empty() ? (from_run ? fs::path(opt.config) / "simulate"
+                                                        : fs::path("out") / (fs::path(opt.config).stem().string() + "-simulate"))
+                                            : fs::path(opt.output);
+    fs::create_directories(dir);
+
+    std::string impulse_csv, frequency_csv;
+    json summary{{"config", config_path}, {"variables", c.variables}, {"placements", json::array()}};
+    for (const Placement& p : placements) {
+        EvaluationRequest request;
+        request.gradient = false;
+        const engine::PipelineResult r = engine::evaluate(c, p.x, request);
+        if (!r.evaluation.closed_loop) throw Error(fmt::format("simulate: controller {} reports no closed loop", c.controller_plugin));
+        const ClosedLoop& cl = *r.evaluation.closed_loop;
+        const GeneralizedPlant& g = r.plant;
+        const int ny = static_cast<int>(g.C2.value.rows()), nu = static_cast<int>(g.B2.value.cols());
+        const int nd = static_cast<int>(g.B1.value.cols()) - ny;  // w = [d; n]
+        const int nz = static_cast<int>(cl.C.rows());
+
+        // Time grid: `samples` points over `duration`; by default the fastest closed-loop mode gets
+        // 8 samples per period and the slowest decays to 1 % (capped to keep files small).
+        const Eigen::VectorXcd poles = cl.A.eigenvalues();
+        double fastest = 0.0, slowest_decay = INFINITY;
+        for (const Complex& l : poles) {
+            fastest = std::max(fastest, std::abs(l));
+            slowest_decay = std::min(slowest_decay, -l.real());
+        }
+        double duration = sopt.duration;
+        if (duration <= 0) duration = std::clamp(std::log(100.0) / std::max(slowest_decay, 1e-6), 0.1, 10.0);
+        int samples = sopt.samples;
+        if (samples <= 0) samples = std::clamp(static_cast<int>(duration * fastest * 8 / (2 * M_PI)), 200, 20000);
+        const double dt = duration / (samples - 1);
+        const Mat step = (cl.A * dt).exp();
+
+        std::vector<std::string> columns;
+        for (int j = 0; j < nd; ++j)
+            for (int i = 0; i < nz; ++i) {
+                const std::string zl = column_label(i < static_cast<int>(g.z_labels.size()) ? g.z_labels[i] : fmt::format("z{}", i + 1));
+                const std::string prefix = i < nu ? "u_" : "z_";
+                const std::string from = nd > 1 ? "@" + column_label(g.w_labels[j]) : "";
+                columns.push_back(prefix + (i < nu ? zl.substr(2, zl.size() - 3) : zl) + from);  // u(pair1) -> u_pair1
+            }
+        if (impulse_csv.empty()) impulse_csv = fmt::format("placement,t,{}\n", fmt::join(columns, ","));
+        std::vector<Mat> states;
+        Mat x = cl.B.leftCols(nd);
+        for (int k = 0; k < samples; ++k) {
+            const Mat z = cl.C * x;  // nz x nd
+            impulse_csv += fmt::format("{},{}", p.name, engine::format_number(k * dt));
+            for (int j = 0; j < nd; ++j)
+                for (int i = 0; i < nz; ++i) impulse_csv += fmt::format(",{}", engine::format_number(z(i, j)));
+            impulse_csv += "\n";
+            x = step * x;
+        }
+
+        // Frequency responses from d to the weighted performance outputs: open loop (u = 0)
+        // against closed loop, largest singular value.
+        const int ne = nz - nu;
+        const Mat Bd = g.B1.value.leftCols(nd), Ce = g.C1.value.bottomRows(ne), De = g.D11.value.bottomLeftCorner(ne, nd);
+        const Mat Bcd = cl.B.leftCols(nd), Cce = cl.C.bottomRows(ne), Dce = cl.D.bottomLeftCorner(ne, nd);
+        std::vector<std::pair<std::string, TransferFunction>> weights;
+        for (size_t i = 0; i < c.weights.disturbance.size(); ++i) weights.push_back({fmt::format("W_dist{}", i + 1), c.weights.disturbance[i]});
+        if (!c.weights.error.empty()) weights.push_back({"W_er", c.weights.error[0]});
+        if (!c.weights.control.empty()) weights.push_back({"W_in", c.weights.control[0]});
+        if (!c.weights.sensor_noise.empty()) weights.push_back({"W_sn", c.weights.sensor_noise[0]});
+        if (frequency_csv.empty()) {
+            frequency_csv = "placement,omega,open_loop,closed_loop";
+            for (const auto& w : weights) frequency_csv += fmt::format(",{}", w.first);
+            frequency_csv += "\n";
+        }
+        constexpr int kFrequencies = 800;
+        for (int k = 0; k < kFrequencies; ++k) {
+            const double omega = std::pow(10.0, -1.0 + 5.0 * k / (kFrequencies - 1));
+            frequency_csv += fmt::format("{},{},{},{}", p.name, engine::format_number(omega),
+                                         engine::format_number(max_singular_value(g.A.value, Bd, Ce, De, omega)),
+                                         engine::format_number(max_singular_value(cl.A, Bcd, Cce, Dce, omega)));
+            for (const auto& w : weights) frequency_csv += fmt::format(",{}", engine::format_number(std::abs(evaluate_tf(w.second, Complex(0, omega)))));
+            frequency_csv += "\n";
+        }
+        summary["placements"].push_back({{"name", p.name}, {"x", std::vector<double>(p.x.data(), p.x.data() + p.x.size())},
+                                         {"J", r.evaluation.J}, {"closed_loop_stable", r.evaluation.closed_loop_stable},
+                                         {"duration_s", duration}, {"samples", samples}, {"dt_s", dt}});
+    }
+    engine::write_text_atomic(dir / "impulse.csv", impulse_csv);
+    engine::write_text_atomic(dir / "frequency.csv", frequency_csv);
+    engine::write_text_atomic(dir / "simulate.json", summary.dump(2) + "\n");
+    if (opt.json) {
+        std::cout << summary.dump(2) << "\n";
+    } else {
+        for (const json& p : summary["placements"])
+            fmt::print("{}: x = {}, J = {:.9g}, {} samples over {:.3g} s\n", p["name"].get<std::string>(), p["x"].dump(),
+                       p["J"].get<double>(), p["samples"].get<int>(), p["duration_s"].get<double>());
+        fmt::print("results in {}\n", dir.string());
+    }
+    if (!sopt.no_plots) draw_plots(opt.executable, dir.string());
+    return 0;
+}
+
+}  // namespace flexloc::cli

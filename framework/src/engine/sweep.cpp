@@ -1,0 +1,273 @@
+#include "engine/sweep.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fcntl.h>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <unistd.h>
+
+namespace flexloc::engine {
+
+namespace fs = std::filesystem;
+
+double GridAxis::value(int k) const {
+    if (count <= 1) return start;
+    if (k == count - 1) return stop;  // exactly the given end, whatever the rounding of the step
+    return start + (stop - start) * static_cast<double>(k) / static_cast<double>(count - 1);
+}
+
+namespace {
+
+double parse_number(const std::string& text, const std::string& spec, const char* what) {
+    try {
+        size_t used = 0;
+        const double v = std::stod(text, &used);
+        if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument(text);
+        return v;
+    } catch (const std::exception&) {
+        throw Error(fmt::format("--grid {}: {} '{}' is not a finite number (expected NAME=START:STOP:COUNT, e.g. x1=0.05:0.95:91)",
+                                spec, what, text));
+    }
+}
+
+// FNV-1a: a stable hash of the sweep's identity (std::hash may differ between builds).
+std::uint64_t fnv1a(const std::string& text) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char ch : text) {
+        h ^= ch;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+void write_all(int fd, const std::string& text, const fs::path& path) {
+    size_t done = 0;
+    while (done < text.size()) {
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            throw Error(fmt::format("cannot write {}: {}", path.string(), std::strerror(errno)));
+        }
+        done += static_cast<size_t>(n);
+    }
+}
+
+}  // namespace
+
+GridAxis parse_grid_axis(const std::string& spec, const std::vector<std::string>& variables) {
+    const size_t eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0)
+        throw Error(fmt::format("--grid {}: expected NAME=START:STOP:COUNT, e.g. x1=0.05:0.95:91", spec));
+    GridAxis axis;
+    const std::string name = spec.substr(0, eq);
+    const std::string range = spec.substr(eq + 1);
+    auto known = std::find(variables.begin(), variables.end(), name);
+    if (known != variables.end()) {
+        axis.index = static_cast<int>(known - variables.begin());
+    } else if (name.size() > 1 && name[0] == 'x' && name.find_first_not_of("0123456789", 1) == std::string::npos) {
+        const int position = std::stoi(name.substr(1));
+        if (position < 1 || position > static_cast<int>(variables.size()))
+            throw Error(fmt::format("--grid {}: {} is out of range, the case has {} design variables ({})", spec, name,
+                                    variables.size(), fmt::join(variables, ", ")));
+        axis.index = position - 1;
+    } else {
+        throw Error(fmt::format("--grid {}: unknown design variable '{}' (the case's variables: {}; or x1..x{})", spec, name,
+                                fmt::join(variables, ", "), variables.size()));
+    }
+    axis.variable = variables[axis.index];
+    std::vector<std::string> parts;
+    std::stringstream ss(range);
+    std::string part;
+    while (std::getline(ss, part, ':')) parts.push_back(part);
+    if (parts.size() != 3 || range.back() == ':')
+        throw Error(fmt::format("--grid {}: expected START:STOP:COUNT after '=', e.g. {}=0.05:0.95:91", spec, name));
+    axis.start = parse_number(parts[0], spec, "START");
+    axis.stop = parse_number(parts[1], spec, "STOP");
+    const double count = parse_number(parts[2], spec, "COUNT");
+    if (count < 1 || count != std::floor(count) || count > 1e7)
+        throw Error(fmt::format("--grid {}: COUNT '{}' must be a whole number of points, at least 1", spec, parts[2]));
+    axis.count = static_cast<int>(count);
+    if (axis.count == 1 && axis.start != axis.stop)
+        throw Error(fmt::format("--grid {}: one point cannot span {} to {} (give COUNT >= 2 or START = STOP)", spec,
+                                parts[0], parts[1]));
+    return axis;
+}
+
+std::int64_t SweepGrid::size() const {
+    std::int64_t n = 1;
+    for (const GridAxis& a : axes) n *= a.count;
+    return n;
+}
+
+Vec SweepGrid::point(std::int64_t index) const {
+    Vec x = base;
+    // Last axis fastest: peel the indices off from the back.
+    for (size_t k = axes.size(); k-- > 0;) {
+        const GridAxis& a = axes[k];
+        x[a.index] = a.value(static_cast<int>(index % a.count));
+        index /= a.count;
+    }
+    return x;
+}
+
+SweepGrid make_grid(const Case& c, const std::vector<std::string>& specs) {
+    if (specs.empty()) throw Error("sweep: give at least one --grid NAME=START:STOP:COUNT");
+    SweepGrid grid;
+    grid.base = c.x0;
+    std::set<int> seen;
+    for (const std::string& spec : specs) {
+        GridAxis axis = parse_grid_axis(spec, c.variables);
+        if (!seen.insert(axis.index).second)
+            throw Error(fmt::format("--grid {}: variable {} is already swept by another --grid", spec, axis.variable));
+        const double lo = c.bounds.lower[axis.index], hi = c.bounds.upper[axis.index];
+        for (double v : {axis.start, axis.stop})
+            if (v < lo || v > hi)
+                throw Error(fmt::format("--grid {}: {} = {} is outside the bounds [{}, {}] of {}", spec, axis.variable, v, lo, hi,
+                                        axis.variable));
+        grid.axes.push_back(axis);
+    }
+    if (grid.size() > (std::int64_t{1} << 40)) throw Error("sweep: the grid has more than 2^40 points");
+    return grid;
+}
+
+std::string format_number(double v) {
+    if (std::isnan(v)) return "nan";
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    return fmt::format("{}", v);  // shortest text that reads back as the same double
+}
+
+std::string sweep_header(const Case& c) {
+    std::string h = "index";
+    for (const std::string& v : c.variables) h += fmt::format(",{}", v);
+    h += ",J,closed_loop_stable,stability_margin,gamma_min,gamma,status,condition";
+    return h;
+}
+
+SweepRow evaluate_sweep_point(const Case& c, const SweepGrid& grid, std::int64_t index) {
+    const Vec x = grid.point(index);
+    SweepRow row;
+    row.index = index;
+    std::string& line = row.line;
+    line = fmt::format("{}", index);
+    for (int i = 0; i < x.size(); ++i) line += fmt::format(",{}", format_number(x[i]));
+    EvaluationRequest request;
+    request.gradient = false;
+    std::string condition;
+    try {
+        const Evaluation ev = evaluate(c, x, request).evaluation;
+        auto scalar = [&](const char* name) { return ev.scalars.count(name) ? format_number(ev.scalars.at(name)) : std::string(); };
+        line += fmt::format(",{},{},{},{},{},ok,", format_number(ev.J), ev.closed_loop_stable ? 1 : 0,
+                            format_number(ev.stability_margin), scalar("gamma_min"), scalar("gamma"));
+        return row;
+    } catch (const NumericalError& e) {
+        condition = e.condition();
+    } catch (const std::exception&) {
+        condition = "error";  // a range or plugin error: the point is recorded, the sweep goes on
+    }
+    // The condition is an identifier, but keep the CSV well-formed whatever a plugin reports.
+    for (char& ch : condition)
+        if (ch == ',' || ch == '"' || ch == '\n' || ch == '\r') ch = '_';
+    line += ",,,,,,failed," + condition;
+    return row;
+}
+
+void write_text_atomic(const fs::path& path, const std::string& text) {
+    const fs::path tmp = path.string() + ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        if (!out) throw Error(fmt::format("cannot write {}", tmp.string()));
+        out << text;
+        if (!out.flush()) throw Error(fmt::format("cannot write {}", tmp.string()));
+    }
+    fs::rename(tmp, path);
+}
+
+SweepJournal::SweepJournal(fs::path dir, std::string identity) : dir_(std::move(dir)), identity_(std::move(identity)) {}
+
+SweepJournal::~SweepJournal() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+std::map<std::int64_t, std::string> SweepJournal::open(bool resume) {
+    std::map<std::int64_t, std::string> rows;
+    const std::string tag = fmt::format("# flexloc sweep {:016x}", fnv1a(identity_));
+    const fs::path path = journal_path();
+    std::string text;
+    if (resume && fs::exists(csv_path()) && !fs::exists(path)) {
+        // A finished sweep: its CSV holds every row (the journal is removed after it is written).
+        std::ifstream in(csv_path(), std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        text = tag + "\n";
+        const std::string csv = ss.str();
+        const size_t first = csv.find('\n');
+        if (first != std::string::npos) text += csv.substr(first + 1);
+        if (std::ifstream ident(dir_ / "sweep.identity"); ident) {
+            std::stringstream id;
+            id << ident.rdbuf();
+            if (id.str() != tag + "\n")
+                throw Error(fmt::format("--resume: {} holds another sweep (different config or grid); use a new -o directory "
+                                        "or drop --resume",
+                                        dir_.string()));
+        }
+    } else if (resume && fs::exists(path)) {
+        std::ifstream in(path, std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        text = ss.str();
+    }
+    if (!text.empty()) {
+        const size_t eol = text.find('\n');
+        if (eol == std::string::npos || text.substr(0, eol) != tag)
+            throw Error(fmt::format("--resume: {} was written for another sweep (different config or grid); use a new -o "
+                                    "directory or drop --resume",
+                                    path.string()));
+        size_t pos = eol + 1;
+        while (pos < text.size()) {
+            const size_t end = text.find('\n', pos);
+            if (end == std::string::npos) break;  // torn by an interruption: recomputed
+            const std::string line = text.substr(pos, end - pos);
+            const std::int64_t index = std::stoll(line.substr(0, line.find(',')));
+            rows[index] = line;
+            pos = end + 1;
+            }
+    }
+    fs::create_directories(dir_);
+    write_text_atomic(dir_ / "sweep.identity", tag + "\n");
+    // Rewrite the journal with the complete lines only, so appends never follow a torn line.
+    std::string kept = tag + "\n";
+    for (const auto& [index, line] : rows) kept += line + "\n";
+    write_text_atomic(path, kept);
+    fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+    if (fd_ < 0) throw Error(fmt::format("cannot open {}: {}", path.string(), std::strerror(errno)));
+    return rows;
+}
+
+void SweepJournal::append(const std::vector<SweepRow>& rows) {
+    if (rows.empty()) return;
+    std::string text;
+    for (const SweepRow& r : rows) text += r.line + "\n";
+    // One write per batch: an interruption leaves at most one torn line, which resume drops.
+    write_all(fd_, text, journal_path());
+}
+
+void SweepJournal::finish(const std::string& header, const std::map<std::int64_t, std::string>& rows, std::int64_t grid_size) {
+    if (static_cast<std::int64_t>(rows.size()) != grid_size)
+        throw Error(fmt::format("sweep: {} of {} points finished", rows.size(), grid_size));
+    std::string text = header + "\n";
+    for (const auto& [index, line] : rows) text += line + "\n";
+    write_text_atomic(csv_path(), text);
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    fs::remove(journal_path());
+}
+
+}  // namespace flexloc::engine
