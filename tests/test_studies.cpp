@@ -147,18 +147,22 @@ TEST(Sweep, BadInputGivesOneClearMessageAndNonZeroExit) {
     const auto plot = run_cli("plot /nonexistent/dir");
     EXPECT_NE(plot.exit_code, 0);
     EXPECT_NE(plot.err.find("not a directory"), std::string::npos) << plot.err;
+    fs::create_directories(dir);
     const auto sim = run_cli("simulate " + dir.string());
     EXPECT_NE(sim.exit_code, 0);
     EXPECT_NE(sim.err.find("not a run directory"), std::string::npos) << sim.err;
 }
 
 TEST(Sweep, FailedPointsAreRecordedWithTheirCondition) {
-    // A tiny alpha makes the approximate coprime controller fail or destabilize somewhere;
-    // whatever happens, every point has a row and the sweep exits 0.
+    // With alpha = 1e6 the approximate coprime controller destabilizes the beam at these points
+    // (flexloc eval reports closed_loop_unstable): every point keeps its row, the sweep exits 0.
     const fs::path dir = out_dir("failures");
-    const auto r = run_cli("sweep " + kBeam + " --grid x1=0.05:0.95:5 --set controller.beta=1.0 -q --no-plots -o " + dir.string());
+    const auto r = run_cli("sweep " + kBeam + " --grid x1=0.05:0.95:5 --grid x2=0.5:0.5:1 --set controller.alpha=1e6 -q --no-plots -o " +
+                           dir.string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string csv = read(dir / "sweep.csv");
     EXPECT_EQ(count_lines(dir / "sweep.csv"), 6);
+    EXPECT_NE(csv.find("2,0.5,0.5,,,,,,failed,closed_loop_unstable\n"), std::string::npos) << csv;
 }
 
 TEST(Studies, MultiStartKeepsEveryLocalResultAndTheBest) {

@@ -70,6 +70,8 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
     std::string config_path = opt.config;
     std::vector<Placement> placements;
     json run_result;
+    if (!fs::exists(opt.config))
+        throw Error(fmt::format("simulate: {} does not exist (give a case file or a run directory of flexloc run)", opt.config));
     const bool from_run = fs::is_directory(opt.config);
     if (from_run) {
         const fs::path run = opt.config;

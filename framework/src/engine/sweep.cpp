@@ -21,7 +21,10 @@ namespace fs = std::filesystem;
 double GridAxis::value(int k) const {
     if (count <= 1) return start;
     if (k == count - 1) return stop;  // exactly the given end, whatever the rounding of the step
-    return start + (stop - start) * static_cast<double>(k) / static_cast<double>(count - 1);
+    // Weighted mean of the ends rather than start + k * step: symmetric in the ends and exact at
+    // the midpoint, so round values such as 0.5 print as themselves.
+    const double n = static_cast<double>(count - 1), kk = static_cast<double>(k);
+    return (start * (n - kk) + stop * kk) / n;
 }
 
 namespace {
