@@ -153,3 +153,11 @@ TEST(Scheduler, AnExceptionInOneItemStopsTheRun) {
                              }),
                  Error);
 }
+
+TEST(SweepJournal, OneWriterPerDirectory) {
+    const fs::path dir = fresh_dir("locked");
+    SweepJournal first(dir, "identity A");
+    first.open(false);
+    SweepJournal second(dir, "identity A");
+    EXPECT_THROW(second.open(true), Error);
+}

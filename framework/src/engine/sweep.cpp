@@ -12,6 +12,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <sys/file.h>
 #include <unistd.h>
 
 namespace flexloc::engine {
@@ -197,10 +198,17 @@ SweepJournal::SweepJournal(fs::path dir, std::string identity) : dir_(std::move(
 
 SweepJournal::~SweepJournal() {
     if (fd_ >= 0) ::close(fd_);
+    if (lock_fd_ >= 0) ::close(lock_fd_);
 }
 
 std::map<std::int64_t, std::string> SweepJournal::open(bool resume) {
     std::map<std::int64_t, std::string> rows;
+    fs::create_directories(dir_);
+    // One writer per directory: a second sweep (or an orphaned MPI rank 0 of a killed mpirun)
+    // appending to the same journal would interleave rows. The lock dies with its process.
+    lock_fd_ = ::open((dir_ / "sweep.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
+        throw Error(fmt::format("sweep: another flexloc sweep is writing {} (wait for it to end, or use another -o)", dir_.string()));
     const std::string tag = fmt::format("# flexloc sweep {:016x}", fnv1a(identity_));
     const fs::path path = journal_path();
     std::string text;

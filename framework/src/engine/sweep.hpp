@@ -85,7 +85,8 @@ public:
 private:
     std::filesystem::path dir_;
     std::string identity_;
-    int fd_ = -1;
+    int fd_ = -1;       ///< the journal, opened for appending
+    int lock_fd_ = -1;  ///< DIR/sweep.lock, flock'ed while this journal is open
 };
 
 /// Writes text through a temporary file in the same directory and a rename, so a reader never
