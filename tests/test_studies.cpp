@@ -209,3 +209,21 @@ TEST(Studies, SimulateFromARunDirectoryGivesStartAndOptimalResponses) {
     std::getline(in, header);
     EXPECT_EQ(header.rfind("placement,t,u_", 0), 0u) << header;
 }
+
+TEST(Plots, RunAndSweepWritePngAndSvgAndPlotRedrawsThem) {
+    if (std::system("/usr/bin/python3 -c 'import matplotlib' > /dev/null 2>&1") != 0)
+        GTEST_SKIP() << "python3-matplotlib not installed";
+    const fs::path run = out_dir("plots_run"), sweep = out_dir("plots_sweep");
+    ASSERT_EQ(run_cli("run " + kBeam + " -o " + run.string()).exit_code, 0);
+    for (const char* f : {"J_history.png", "J_history.svg", "x_history.png", "x_history.svg"}) EXPECT_TRUE(fs::exists(run / f)) << f;
+    const auto s = run_cli("sweep " + kBeam + " --grid x1=0.05:0.95:6 --grid x2=0.05:0.95:6 -q --run " + run.string() + " -o " +
+                           sweep.string());
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+    for (const char* f : {"sweep_surface.png", "sweep_surface.svg", "sweep_contour.png", "sweep_contour.svg"}) {
+        EXPECT_TRUE(fs::exists(sweep / f)) << f;
+        fs::remove(sweep / f);
+    }
+    const auto p = run_cli("plot " + sweep.string());
+    ASSERT_EQ(p.exit_code, 0) << p.err;
+    EXPECT_TRUE(fs::exists(sweep / "sweep_contour.svg"));
+}

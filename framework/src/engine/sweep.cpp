@@ -202,13 +202,26 @@ SweepJournal::~SweepJournal() {
 }
 
 std::map<std::int64_t, std::string> SweepJournal::open(bool resume) {
-    std::map<std::int64_t, std::string> rows;
     fs::create_directories(dir_);
     // One writer per directory: a second sweep (or an orphaned MPI rank 0 of a killed mpirun)
     // appending to the same journal would interleave rows. The lock dies with its process.
     lock_fd_ = ::open((dir_ / "sweep.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
+    if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+        if (lock_fd_ >= 0) ::close(lock_fd_);
+        lock_fd_ = -1;
         throw Error(fmt::format("sweep: another flexloc sweep is writing {} (wait for it to end, or use another -o)", dir_.string()));
+    }
+    try {
+        return read_and_reopen(resume);
+    } catch (...) {
+        ::close(lock_fd_);  // a refused resume leaves the directory free
+        lock_fd_ = -1;
+        throw;
+    }
+}
+
+std::map<std::int64_t, std::string> SweepJournal::read_and_reopen(bool resume) {
+    std::map<std::int64_t, std::string> rows;
     const std::string tag = fmt::format("# flexloc sweep {:016x}", fnv1a(identity_));
     const fs::path path = journal_path();
     std::string text;

@@ -83,6 +83,8 @@ public:
     std::filesystem::path journal_path() const { return dir_ / "sweep.journal"; }
 
 private:
+    std::map<std::int64_t, std::string> read_and_reopen(bool resume);
+
     std::filesystem::path dir_;
     std::string identity_;
     int fd_ = -1;       ///< the journal, opened for appending
