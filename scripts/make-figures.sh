@@ -21,4 +21,8 @@ OUT=docs/figures
 # Figs. 6.13-6.16 (impulse responses at the start and optimal placements) and Fig. 6.17-style
 # frequency responses with the weights.
 "$FLEXLOC" simulate "$OUT/run" -o "$OUT/simulate"
+# Sec. 6.1.3: the bandpass disturbance filter (Fig. 6.17 is the weights plot) moves the optimum to
+# (0.25 L, 0.25 L), an antinode of the second mode.
+"$FLEXLOC" run configs/thesis/beam_6_1_3_bandpass.toml -o "$OUT/run_bandpass"
+"$FLEXLOC" simulate "$OUT/run_bandpass" -o "$OUT/simulate_bandpass"
 echo "figures in $OUT/"

@@ -1,5 +1,7 @@
 #include "cli/child_run.hpp"
 
+#include <fmt/format.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,9 +22,9 @@ json run_in_child(const std::string& executable, const std::string& config, cons
                   const std::string& run_dir, bool plots) {
     fs::create_directories(run_dir);
     const fs::path log = fs::path(run_dir) / "run.log";
-    std::string cmd = shell_quote(executable) + " run " + shell_quote(config);
-    for (const std::string& a : args) cmd += " " + shell_quote(a);
-    cmd += " -o " + shell_quote(run_dir) + " --json" + (plots ? "" : " --no-plots") + " > /dev/null 2> " + shell_quote(log.string());
+    std::string cmd = fmt::format("{} run {}", shell_quote(executable), shell_quote(config));
+    for (const std::string& a : args) cmd += fmt::format(" {}", shell_quote(a));
+    cmd += fmt::format(" -o {} --json{} > /dev/null 2> {}", shell_quote(run_dir), plots ? "" : " --no-plots", shell_quote(log.string()));
     const int status = std::system(cmd.c_str());
     json row;
     std::ifstream in(fs::path(run_dir) / "result.json");

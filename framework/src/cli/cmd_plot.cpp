@@ -53,8 +53,8 @@ bool draw_plots(const std::string& executable, const std::string& dir, const std
         fmt::print(stderr, "warning: plots skipped: scripts/plots/flexloc_plot.py not found (set FLEXLOC_PLOT_SCRIPT)\n");
         return false;
     }
-    std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script.string()) + " " + shell_quote(dir);
-    for (const std::string& a : extra_args) cmd += " " + shell_quote(a);
+    std::string cmd = fmt::format("{} {} {}", shell_quote(python_interpreter()), shell_quote(script.string()), shell_quote(dir));
+    for (const std::string& a : extra_args) cmd += fmt::format(" {}", shell_quote(a));
     const int status = std::system(cmd.c_str());
     if (status != 0) {
         fmt::print(stderr, "warning: plotting {} failed (exit {}); the data are written. Needs python3-matplotlib.\n", dir,
