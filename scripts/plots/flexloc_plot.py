@@ -211,7 +211,7 @@ def plot_simulate(directory):
         sub = [r for r in rows if r["placement"] == placement]
         t = [number(r["t"]) for r in sub]
         for prefix, name, title in (("z_", "impulse_outputs", "performance outputs"), ("u_", "impulse_control", "control effort")):
-            cols = [h for h in header if h.startswith(prefix)]
+            cols = [h for h in header if h.startswith(prefix) or h.startswith("W" + prefix)]
             if not cols:
                 continue
             fig, ax = plt.subplots(figsize=(7, 4))

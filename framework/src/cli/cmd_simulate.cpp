@@ -3,7 +3,7 @@
 //
 // Impulse responses are those of the generalized plant's closed loop (4.75): a unit impulse in
 // each disturbance input d_j of w (which already passes through W_dist), observed at z: the
-// weighted control efforts u(...) (W_in u) and the weighted performance outputs. They are sampled
+// control efforts u and the performance outputs (static weights divided out). They are sampled
 // exactly: x_{k+1} = expm(A_c dt) x_k, x_0 = B_c e_j, z_k = C_c x_k (no integration error).
 #include "cli/studies.hpp"
 
@@ -137,11 +137,26 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
         const double dt = duration / (samples - 1);
         const Mat step = (cl.A * dt).exp();
 
+        // z holds W_in u and W_er e. A static weight is divided out, so the columns are the control
+        // effort u and the outputs e themselves (Figs. 6.13-6.16); a dynamic weight stays in and
+        // the column says so (Wu_, Wz_).
+        std::vector<double> unweight(static_cast<size_t>(nz), 1.0);
+        std::vector<bool> weighted(static_cast<size_t>(nz), false);
+        for (int i = 0; i < nz; ++i) {
+            const std::vector<TransferFunction>& ws = i < nu ? c.weights.control : c.weights.error;
+            const size_t k = static_cast<size_t>(i < nu ? i : i - nu);
+            if (k >= ws.size()) continue;
+            const TransferFunction& w = ws[k];
+            if (w.num.size() == 1 && w.den.size() == 1 && w.num[0] != 0.0)
+                unweight[static_cast<size_t>(i)] = w.den[0] / w.num[0];
+            else
+                weighted[static_cast<size_t>(i)] = true;
+        }
         std::vector<std::string> columns;
         for (int j = 0; j < nd; ++j)
             for (int i = 0; i < nz; ++i) {
                 const std::string zl = column_label(i < static_cast<int>(g.z_labels.size()) ? g.z_labels[i] : fmt::format("z{}", i + 1));
-                const std::string prefix = i < nu ? "u_" : "z_";
+                const std::string prefix = std::string(weighted[static_cast<size_t>(i)] ? "W" : "") + (i < nu ? "u_" : "z_");
                 const std::string from = nd > 1 ? "@" + column_label(g.w_labels[j]) : "";
                 columns.push_back(prefix + (i < nu ? zl.substr(2, zl.size() - 3) : zl) + from);  // u(pair1) -> u_pair1
             }
@@ -152,7 +167,8 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
             const Mat z = cl.C * x;  // nz x nd
             impulse_csv += fmt::format("{},{}", p.name, engine::format_number(k * dt));
             for (int j = 0; j < nd; ++j)
-                for (int i = 0; i < nz; ++i) impulse_csv += fmt::format(",{}", engine::format_number(z(i, j)));
+                for (int i = 0; i < nz; ++i)
+                    impulse_csv += fmt::format(",{}", engine::format_number(z(i, j) * unweight[static_cast<size_t>(i)]));
             impulse_csv += "\n";
             x = step * x;
         }
