@@ -80,8 +80,10 @@ void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* 
              flexloc::slicot::fortran_charlen dico_len, flexloc::slicot::fortran_charlen jobe_len,
              flexloc::slicot::fortran_charlen equil_len, flexloc::slicot::fortran_charlen jobd_len);
 
-// LAPACK/SLICOT error handler; flexloc overrides it (slicot.cpp) so that an illegal
+// LAPACK/SLICOT error handler; flexloc overrides it so that an illegal
 // argument is recorded and turned into an exception instead of printing or stopping.
+// Defined in framework/src/slicot_errors/xerbla.cpp (library flexloc_xerbla), with the functions
+// of namespace flexloc::slicot above.
 void xerbla_(const char* srname, const flexloc::slicot::fortran_int* info, flexloc::slicot::fortran_charlen srname_len);
 
 }  // extern "C"

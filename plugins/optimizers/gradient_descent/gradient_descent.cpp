@@ -37,6 +37,7 @@ std::vector<ParameterSpec> gradient_descent_parameters() {
     add("min_step", ParamType::real, 1e-12, "bound scale",
         "line search gives up when t < min_step * smallest bound width", 0.0, {}, true);
     add("max_iterations", ParamType::integer, 200LL, "", "maximum number of accepted steps", 1.0, {}, false);
+    add("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0, {}, false);
     return p;
 }
 
@@ -149,7 +150,9 @@ OptimizationResult GradientDescent::minimize(Problem& problem, const Vec& x0) {
             }
             last_rejection_was_armijo = false;
             if (constraints) {
-                const Vec g = constraints->values(x_trial);
+                // Branches of conditional constraints fixed at the start point (the patches keep
+                // their order, see plugins/constraints/common/README.md).
+                const Vec g = constraints->values_on_branch(x_trial, x0);
                 int worst = 0;
                 g.maxCoeff(&worst);
                 if (g[worst] > 0.0) {
