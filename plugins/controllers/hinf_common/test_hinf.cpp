@@ -134,7 +134,9 @@ TEST_P(HinfMethods, DerivativesMatchFiniteDifferences) {
         EXPECT_TRUE(ev.closed_loop_stable);
         EXPECT_NEAR(ev.scalars.at("gamma"), p.gamma_factor * ev.scalars.at("gamma_min"), 1e-12);
     }
-    if (method == hinf::Method::exact) EXPECT_GT(objective_checks, 0) << "no point with the coupling condition active";
+    if (method == hinf::Method::exact) {
+        EXPECT_GT(objective_checks, 0) << "no point with the coupling condition active";
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(DiagonalAndExact, HinfMethods, ::testing::Values(hinf::Method::diagonal, hinf::Method::exact),
