@@ -1,5 +1,8 @@
 // One evaluation with gradient of a thesis case per controller, through the same pipeline as
 // `flexloc eval` (structure -> weights -> block diagonalization -> controller -> H2^2 + gradient).
+// low_authority_hinf should be >= 3x faster than hinf_exact (the point of the diagonal AREs);
+// hinf_exact runs with sensor noise 1e-4 (at Table 6.2's 1e-5 its Y-Riccati closed loop is
+// rejected, see plugins/controllers/hinf_exact/README.md).
 #include "engine/config.hpp"
 #include "engine/pipeline.hpp"
 #include "engine/plugin_host.hpp"
@@ -19,10 +22,11 @@ engine::PluginHost& host() {
     return h;
 }
 
-void evaluate_case(benchmark::State& state, const char* config_path, const char* controller) {
+// `override_setting` is one --set assignment ("" for none).
+void evaluate_case(benchmark::State& state, const char* config_path, const char* override_setting) {
     if (openblas_set_num_threads) openblas_set_num_threads(1);
     engine::Config config = engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/" + config_path);
-    config.apply_override(std::string("controller.plugin=") + controller);
+    if (override_setting[0]) config.apply_override(override_setting);
     const engine::Case c = engine::load_case(config, host());
     EvaluationRequest request;
     request.gradient = true;
@@ -34,8 +38,13 @@ void evaluate_case(benchmark::State& state, const char* config_path, const char*
 
 }  // namespace
 
-BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_improved, "configs/thesis/beam_6_1.toml", "coprime_improved")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_exact, "configs/thesis/beam_6_1.toml", "coprime_exact")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_hiramoto, "configs/thesis/beam_6_1.toml", "coprime_hiramoto")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_improved, "configs/thesis/beam_6_1.toml", "controller.plugin=coprime_improved")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_exact, "configs/thesis/beam_6_1.toml", "controller.plugin=coprime_exact")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_hiramoto, "configs/thesis/beam_6_1.toml", "controller.plugin=coprime_hiramoto")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_low_authority_hinf, "configs/thesis/beam_6_1_lowauth.toml", "")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_low_authority_hinf_noise_1e-4, "configs/thesis/beam_6_1_lowauth.toml", "weights.sensor_noise=1e-4")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_hinf_exact_noise_1e-4, "configs/thesis/beam_6_1_hinf.toml", "weights.sensor_noise=1e-4")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_mnrd_h2, "configs/thesis/beam_6_1_mnrd.toml", "")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_mnrd_hinf, "configs/thesis/beam_6_1_mnrd.toml", "controller.objective=hinf")->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

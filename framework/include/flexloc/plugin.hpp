@@ -66,6 +66,23 @@ struct PluginDescriptor {
     std::function<std::unique_ptr<ConstraintSet>(const ConstraintSetup&)> create_constraints;
 };
 
+/// The descriptor of a controller plugin whose class is constructible from its validated
+/// ParameterSet: `return flexloc::controller_plugin<MyController>("name", "1.0", "...", specs);`
+template <class Controller>
+PluginDescriptor controller_plugin(std::string name, std::string version, std::string description,
+                                   std::vector<ParameterSpec> parameters) {
+    PluginDescriptor d;
+    d.info.name = std::move(name);
+    d.info.kind = PluginKind::controller;
+    d.info.version = std::move(version);
+    d.info.description = std::move(description);
+    d.info.parameters = std::move(parameters);
+    d.create_controller = [](const ParameterSet& set) -> std::unique_ptr<ControllerObjective> {
+        return std::make_unique<Controller>(set);
+    };
+    return d;
+}
+
 }  // namespace flexloc
 
 #define FLEXLOC_PLUGIN(describe_function)                                                   \

@@ -38,6 +38,15 @@ engine::Config load_config(const Options& opt) {
     return config;
 }
 
+// What every case command starts from: the plugins, the config with its overrides, the case.
+struct LoadedCase {
+    engine::PluginHost host;
+    engine::Config config;
+    engine::Case c;
+    LoadedCase(const Options& opt, bool need_optimizer)
+        : host(make_host(opt)), config(load_config(opt)), c(engine::load_case(config, host, need_optimizer)) {}
+};
+
 json to_json(const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 std::string param_default(const ParameterValue& v) {
@@ -184,9 +193,8 @@ int cmd_plugins(const Options& opt) {
 }
 
 int cmd_validate(const Options& opt) {
-    const engine::PluginHost host = make_host(opt);
-    const engine::Config config = load_config(opt);
-    const engine::Case c = engine::load_case(config, host, config.has("optimizer"));
+    const LoadedCase loaded(opt, false);  // the optimizer section is validated when present
+    const engine::Case& c = loaded.c;
     if (opt.json) {
         std::cout << json{{"valid", true}, {"structure", c.structure_plugin}, {"controller", c.controller_plugin},
                           {"optimizer", c.optimizer_plugin}, {"variables", c.variables}, {"x0", to_json(c.x0)}}
@@ -201,9 +209,8 @@ int cmd_validate(const Options& opt) {
 }
 
 int cmd_eval(const Options& opt) {
-    const engine::PluginHost host = make_host(opt);
-    const engine::Config config = load_config(opt);
-    const engine::Case c = engine::load_case(config, host);
+    const LoadedCase loaded(opt, false);
+    const engine::Case& c = loaded.c;
     const Vec x = design_point(c, opt);
     EvaluationRequest request;
     request.gradient = true;
@@ -227,9 +234,8 @@ int cmd_eval(const Options& opt) {
 }
 
 int cmd_modes(const Options& opt) {
-    const engine::PluginHost host = make_host(opt);
-    const engine::Config config = load_config(opt);
-    const engine::Case c = engine::load_case(config, host);
+    const LoadedCase loaded(opt, false);
+    const engine::Case& c = loaded.c;
     const Vec x = design_point(c, opt);
     const ModalPlant m = c.structure->modal_plant(x, false);
     if (opt.json) {
@@ -243,9 +249,8 @@ int cmd_modes(const Options& opt) {
 }
 
 int cmd_check_gradient(const Options& opt) {
-    const engine::PluginHost host = make_host(opt);
-    const engine::Config config = load_config(opt);
-    const engine::Case c = engine::load_case(config, host);
+    const LoadedCase loaded(opt, false);
+    const engine::Case& c = loaded.c;
     const Vec x = design_point(c, opt);
     EvaluationRequest with_gradient;
     const engine::PipelineResult r = engine::evaluate(c, x, with_gradient);
@@ -322,9 +327,10 @@ int cmd_check_gradient(const Options& opt) {
 }
 
 int cmd_run(const Options& opt) {
-    const engine::PluginHost host = make_host(opt);
-    const engine::Config config = load_config(opt);
-    const engine::Case c = engine::load_case(config, host, true);
+    const LoadedCase loaded(opt, true);
+    const engine::Case& c = loaded.c;
+    const engine::Config& config = loaded.config;
+    const engine::PluginHost& host = loaded.host;
     const Vec x0 = design_point(c, opt);
     const fs::path dir = opt.output.empty() ? fs::path("out") / fs::path(opt.config).stem() : fs::path(opt.output);
     fs::create_directories(dir);

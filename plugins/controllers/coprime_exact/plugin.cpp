@@ -16,16 +16,9 @@ private:
 };
 
 flexloc::PluginDescriptor describe() {
-    flexloc::PluginDescriptor d;
-    d.info.name = "coprime_exact";
-    d.info.kind = flexloc::PluginKind::controller;
-    d.info.version = "1.0";
-    d.info.description = "Coprime controller (4.77) with the AREs (4.9)-(4.10) solved exactly (SLICOT), ARE derivatives (5.28)-(5.29); J = closed-loop H2^2";
-    d.info.parameters = flexloc::coprime::parameter_specs();
-    d.create_controller = [](const flexloc::ParameterSet& s) {
-        return std::make_unique<CoprimeExact>(s);
-    };
-    return d;
+    return flexloc::controller_plugin<CoprimeExact>("coprime_exact", "1.0",
+                                           "Coprime controller (4.77) with the AREs (4.9)-(4.10) solved exactly (SLICOT), ARE derivatives (5.28)-(5.29); J = closed-loop H2^2",
+                                           flexloc::coprime::parameter_specs());
 }
 
 }  // namespace

@@ -17,14 +17,9 @@ private:
 };
 
 flexloc::PluginDescriptor describe() {
-    flexloc::PluginDescriptor d;
-    d.info.name = "coprime_hiramoto";
-    d.info.kind = flexloc::PluginKind::controller;
-    d.info.version = "1.0";
-    d.info.description = "Coprime controller of Hiramoto et al. (Lemma 4.1.2, (4.15)-(4.17)): damping neglected, no weights; baseline of Figs. 6.7-6.8";
-    d.info.parameters = flexloc::hiramoto::parameter_specs();
-    d.create_controller = [](const flexloc::ParameterSet& s) { return std::make_unique<Hiramoto>(s); };
-    return d;
+    return flexloc::controller_plugin<Hiramoto>("coprime_hiramoto", "1.0",
+                                           "Coprime controller of Hiramoto et al. (Lemma 4.1.2, (4.15)-(4.17)): damping neglected, no weights; baseline of Figs. 6.7-6.8",
+                                           flexloc::hiramoto::parameter_specs());
 }
 
 }  // namespace

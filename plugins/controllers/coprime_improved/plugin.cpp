@@ -16,16 +16,9 @@ private:
 };
 
 flexloc::PluginDescriptor describe() {
-    flexloc::PluginDescriptor d;
-    d.info.name = "coprime_improved";
-    d.info.kind = flexloc::PluginKind::controller;
-    d.info.version = "1.0";
-    d.info.description = "Improved coprime controller (Sec. 4.2): diagonal AREs (4.71)-(4.72), controller (4.77); J = closed-loop H2^2";
-    d.info.parameters = flexloc::coprime::parameter_specs();
-    d.create_controller = [](const flexloc::ParameterSet& s) {
-        return std::make_unique<CoprimeImproved>(s);
-    };
-    return d;
+    return flexloc::controller_plugin<CoprimeImproved>("coprime_improved", "1.0",
+                                           "Improved coprime controller (Sec. 4.2): diagonal AREs (4.71)-(4.72), controller (4.77); J = closed-loop H2^2",
+                                           flexloc::coprime::parameter_specs());
 }
 
 }  // namespace

@@ -16,14 +16,9 @@ private:
 };
 
 flexloc::PluginDescriptor describe() {
-    flexloc::PluginDescriptor d;
-    d.info.name = "hinf_exact";
-    d.info.kind = flexloc::PluginKind::controller;
-    d.info.version = "1.0";
-    d.info.description = "Central H-infinity controller (4.25) from the exact AREs (4.23)-(4.24) (SLICOT SB02OD) at gamma = gamma_factor * gamma_min; J = closed-loop H2^2";
-    d.info.parameters = flexloc::hinf::parameter_specs(1.01);
-    d.create_controller = [](const flexloc::ParameterSet& s) { return std::make_unique<HinfExact>(s); };
-    return d;
+    return flexloc::controller_plugin<HinfExact>("hinf_exact", "1.0",
+                                           "Central H-infinity controller (4.25) from the exact AREs (4.23)-(4.24) (SLICOT SB02OD) at gamma = gamma_factor * gamma_min; J = closed-loop H2^2",
+                                           flexloc::hinf::parameter_specs(1.01));
 }
 
 }  // namespace

@@ -16,14 +16,9 @@ private:
 };
 
 flexloc::PluginDescriptor describe() {
-    flexloc::PluginDescriptor d;
-    d.info.name = "low_authority_hinf";
-    d.info.kind = flexloc::PluginKind::controller;
-    d.info.version = "1.0";
-    d.info.description = "Low-authority H-infinity controller (Sec. 4.3): scaling (4.78)-(4.82), diagonal AREs (4.83)-(4.84), central controller (4.25)/(4.85); J = closed-loop H2^2";
-    d.info.parameters = flexloc::hinf::parameter_specs(1.01);
-    d.create_controller = [](const flexloc::ParameterSet& s) { return std::make_unique<LowAuthorityHinf>(s); };
-    return d;
+    return flexloc::controller_plugin<LowAuthorityHinf>("low_authority_hinf", "1.0",
+                                           "Low-authority H-infinity controller (Sec. 4.3): scaling (4.78)-(4.82), diagonal AREs (4.83)-(4.84), central controller (4.25)/(4.85); J = closed-loop H2^2",
+                                           flexloc::hinf::parameter_specs(1.01));
 }
 
 }  // namespace

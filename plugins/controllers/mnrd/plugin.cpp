@@ -19,14 +19,9 @@ private:
 };
 
 flexloc::PluginDescriptor describe() {
-    flexloc::PluginDescriptor d;
-    d.info.name = "mnrd";
-    d.info.kind = flexloc::PluginKind::controller;
-    d.info.version = "1.0";
-    d.info.description = "MNRD optimistic values (Sec. 4.1.4-4.1.5): J = optimistic H2^2 (4.59) or H-inf value (4.58) of T_zw = P11 - P12 P12^+ P11 P21^+ P21";
-    d.info.parameters = flexloc::mnrd::parameter_specs();
-    d.create_controller = [](const flexloc::ParameterSet& s) { return std::make_unique<Mnrd>(s); };
-    return d;
+    return flexloc::controller_plugin<Mnrd>("mnrd", "1.0",
+                                           "MNRD optimistic values (Sec. 4.1.4-4.1.5): J = optimistic H2^2 (4.59) or H-inf value (4.58) of T_zw = P11 - P12 P12^+ P11 P21^+ P21",
+                                           flexloc::mnrd::parameter_specs());
 }
 
 }  // namespace
