@@ -25,4 +25,11 @@ DClosedLoop close_loop(const GeneralizedPlant& plant, const ControllerMatrices& 
 /// request.report the closed-loop H-inf norm ("closed_loop_hinf").
 Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest& request);
 
+/// evaluate_closed_loop for an observer-based controller, A_K = A - B2 C_K + B_K C2 (the coprime
+/// controllers (4.77)): in the coordinates (x, x + x_K) the closed loop is block upper triangular,
+/// [A - B2 C_K, B2 C_K; 0, A + B_K C2], so J comes from two half-size Schur forms
+/// (control::h2_squared_block_triangular). Throws Error if A_K does not have that form.
+Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
+                                         const EvaluationRequest& request);
+
 }  // namespace flexloc

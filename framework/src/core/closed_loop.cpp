@@ -93,4 +93,70 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
     return ev;
 }
 
+namespace {
+
+// T M T^-1 with T = [I 0; I I] (x, x_K) -> (x, x + x_K), T^-1 = [I 0; -I I], for an (n+n)x(n+n) M.
+Mat observer_similarity(const Mat& M, long n) {
+    Mat X = M;
+    X.bottomRows(n) += M.topRows(n);  // T M
+    Mat Y = X;
+    Y.leftCols(n) -= X.rightCols(n);  // (T M) T^-1
+    return Y;
+}
+Mat observer_input(const Mat& B, long n) {  // T B
+    Mat X = B;
+    X.bottomRows(n) += B.topRows(n);
+    return X;
+}
+Mat observer_output(const Mat& C, long n) {  // C T^-1
+    Mat X = C;
+    X.leftCols(n) -= C.rightCols(n);
+    return X;
+}
+
+}  // namespace
+
+Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
+                                         const EvaluationRequest& request) {
+    const long n = plant.states();
+    if (K.AK.value.rows() != n)
+        throw Error("evaluate_observer_closed_loop: the controller must have the plant's state dimension");
+    const Mat observer = plant.A.value - plant.B2.value * K.CK.value + K.BK.value * plant.C2.value;
+    if ((K.AK.value - observer).norm() > 1e-10 * std::max(1.0, observer.norm()))
+        throw Error("evaluate_observer_closed_loop: A_K is not A - B2 C_K + B_K C2");
+    const DClosedLoop loop = close_loop(plant, K);
+    if (loop.D.value.size() > 0 && loop.D.value.cwiseAbs().maxCoeff() > 0.0)
+        throw NumericalError("h2_feedthrough",
+                             "closed loop has a direct feedthrough D_c = D11 != 0, so its H2 norm is infinite");
+    const Mat At = observer_similarity(loop.A.value, n);
+    const Mat Bt = observer_input(loop.B.value, n);
+    const Mat Ct = observer_output(loop.C.value, n);
+    std::vector<Mat> dA, dB, dC;
+    if (request.gradient)
+        for (size_t k = 0; k < loop.A.d.size(); ++k) {
+            dA.push_back(observer_similarity(loop.A.d[k], n));
+            dB.push_back(observer_input(loop.B.d[k], n));
+            dC.push_back(observer_output(loop.C.d[k], n));
+        }
+    control::H2Result h2;
+    try {
+        h2 = control::h2_squared_block_triangular(At.topLeftCorner(n, n), At.topRightCorner(n, n), At.bottomRightCorner(n, n),
+                                                  Bt, Ct, dA, dB, dC);
+    } catch (const NumericalError& e) {
+        if (e.condition() != "closed_loop_unstable") throw;
+        return evaluate_closed_loop(loop, request);  // the general path words the instability
+    }
+    Evaluation ev;
+    ev.stability_margin = h2.spectral_abscissa;
+    ev.closed_loop_stable = true;
+    ev.J = h2.J;
+    if (request.gradient) ev.gradient = h2.gradient;
+    if (!std::isfinite(ev.J) || (request.gradient && !ev.gradient.allFinite()))
+        throw NumericalError("objective_not_finite", "closed-loop H2^2 or its gradient is not finite");
+    ev.closed_loop = ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value};
+    if (request.report)
+        ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A.value, loop.B.value, loop.C.value, loop.D.value);
+    return ev;
+}
+
 }  // namespace flexloc

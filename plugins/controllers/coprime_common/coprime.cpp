@@ -216,7 +216,8 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolut
         throw Error("coprime controller: the generalized plant must be block-diagonalized (Thm 2.6.1) first");
     const AreSolutions are = kind == AreSolution::diagonal ? diagonal_ares(plant, p.alpha) : exact_ares(plant, p.alpha);
     const Design design = design_controller(plant, are, p);
-    Evaluation ev = evaluate_closed_loop(close_loop(plant, design.K), request);
+    // (4.77) is observer-based: the closed loop is block triangular in (x, x + x_K), half-size Schur forms.
+    Evaluation ev = evaluate_observer_closed_loop(plant, design.K, request);
     ev.scalars["gamma_min"] = design.gamma_min;
     if (design.lambda_gap < 1e-3)
         ev.warnings.push_back(fmt::format("lambda_max(S T) is nearly repeated (relative gap {:.2e}): gamma_min and J "

@@ -1,0 +1,60 @@
+// h2_squared_block_triangular against the general h2_squared on the same block-triangular system.
+#include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace flexloc;
+
+namespace {
+Mat stable_block(int n, std::mt19937& rng) {
+    std::normal_distribution<double> g(0.0, 1.0);
+    Mat M(n, n);
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) M(i, j) = g(rng);
+    // Shift the spectrum left of the imaginary axis with a lightly damped margin.
+    const double shift = Eigen::EigenSolver<Mat>(M).eigenvalues().real().maxCoeff() + 0.05;
+    return M - shift * Mat::Identity(n, n);
+}
+}  // namespace
+
+TEST(H2BlockTriangular, MatchesTheGeneralSolver) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const int n1 = 7, n2 = 5, m = 3, p = 4, n = n1 + n2;
+    const Mat A11 = stable_block(n1, rng), A22 = stable_block(n2, rng);
+    Mat A12(n1, n2), B(n, m), C(p, n);
+    for (auto* M : {&A12, &B, &C})
+        for (int i = 0; i < M->rows(); ++i)
+            for (int j = 0; j < M->cols(); ++j) (*M)(i, j) = g(rng);
+    Mat A = Mat::Zero(n, n);
+    A.topLeftCorner(n1, n1) = A11;
+    A.topRightCorner(n1, n2) = A12;
+    A.bottomRightCorner(n2, n2) = A22;
+    std::vector<Mat> dA(2), dB(2), dC(2);
+    for (int k = 0; k < 2; ++k) {
+        dA[k] = Mat::Random(n, n);
+        dB[k] = Mat::Random(n, m);
+        dC[k] = Mat::Random(p, n);
+    }
+    const control::H2Result full = control::h2_squared(A, B, C, dA, dB, dC);
+    const control::H2Result blocks = control::h2_squared_block_triangular(A11, A12, A22, B, C, dA, dB, dC);
+    EXPECT_NEAR(blocks.J, full.J, 1e-10 * full.J);
+    EXPECT_LT((blocks.gradient - full.gradient).norm(), 1e-9 * full.gradient.norm());
+    EXPECT_LT((blocks.Lc - full.Lc).norm(), 1e-10 * full.Lc.norm());
+    EXPECT_LT((blocks.Lo - full.Lo).norm(), 1e-10 * full.Lo.norm());
+    EXPECT_NEAR(blocks.spectral_abscissa, full.spectral_abscissa, 1e-10);
+}
+
+TEST(H2BlockTriangular, RefusesAnUnstableBlock) {
+    const Mat A11 = Mat::Identity(2, 2) * -1.0, A22 = Mat::Identity(2, 2) * 0.5, A12 = Mat::Ones(2, 2);
+    try {
+        control::h2_squared_block_triangular(A11, A12, A22, Mat::Ones(4, 1), Mat::Ones(1, 4), {}, {}, {});
+        FAIL() << "expected closed_loop_unstable";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "closed_loop_unstable");
+    }
+}
