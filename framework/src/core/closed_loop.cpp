@@ -55,8 +55,26 @@ DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
     return cl;
 }
 
-Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest& request) {
+namespace {
+
+// The Evaluation of a stable closed loop from its H2 result (shared by both evaluation paths).
+Evaluation finished_evaluation(const DClosedLoop& loop, const control::H2Result& h2, const EvaluationRequest& request) {
     Evaluation ev;
+    ev.stability_margin = h2.spectral_abscissa;
+    ev.closed_loop_stable = true;
+    ev.J = h2.J;
+    if (request.gradient) ev.gradient = h2.gradient;
+    if (!std::isfinite(ev.J) || (request.gradient && !ev.gradient.allFinite()))
+        throw NumericalError("objective_not_finite", "closed-loop H2^2 or its gradient is not finite");
+    ev.closed_loop = ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value};
+    if (request.report)
+        ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A.value, loop.B.value, loop.C.value, loop.D.value);
+    return ev;
+}
+
+}  // namespace
+
+Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest& request) {
     if (!loop.A.value.allFinite())
         throw NumericalError("closed_loop_not_finite", "closed loop: the state matrix has non-finite entries");
     if (loop.D.value.size() > 0 && loop.D.value.cwiseAbs().maxCoeff() > 0.0)
@@ -81,16 +99,7 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
         throw NumericalError("closed_loop_unstable",
                              fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; {}", abscissa, why));
     }
-    ev.stability_margin = h2.spectral_abscissa;
-    ev.closed_loop_stable = true;
-    ev.J = h2.J;
-    if (request.gradient) ev.gradient = h2.gradient;
-    if (!std::isfinite(ev.J) || (request.gradient && !ev.gradient.allFinite()))
-        throw NumericalError("objective_not_finite", "closed-loop H2^2 or its gradient is not finite");
-    ev.closed_loop = ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value};
-    if (request.report)
-        ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A.value, loop.B.value, loop.C.value, loop.D.value);
-    return ev;
+    return finished_evaluation(loop, h2, request);
 }
 
 namespace {
@@ -146,17 +155,7 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
         if (e.condition() != "closed_loop_unstable") throw;
         return evaluate_closed_loop(loop, request);  // the general path words the instability
     }
-    Evaluation ev;
-    ev.stability_margin = h2.spectral_abscissa;
-    ev.closed_loop_stable = true;
-    ev.J = h2.J;
-    if (request.gradient) ev.gradient = h2.gradient;
-    if (!std::isfinite(ev.J) || (request.gradient && !ev.gradient.allFinite()))
-        throw NumericalError("objective_not_finite", "closed-loop H2^2 or its gradient is not finite");
-    ev.closed_loop = ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value};
-    if (request.report)
-        ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A.value, loop.B.value, loop.C.value, loop.D.value);
-    return ev;
+    return finished_evaluation(loop, h2, request);
 }
 
 }  // namespace flexloc
