@@ -1,4 +1,5 @@
 // Config keys of plate_fe and their checks (README.md lists them).
+#include "fe_common/parameter_specs.hpp"
 #include "plate_fe/plate_model.hpp"
 
 #include <fmt/format.h>
@@ -8,37 +9,9 @@
 namespace flexloc::fe {
 
 namespace {
-ParameterSpec real(std::string name, ParameterValue def, std::string unit, std::string description,
-                   std::optional<double> min = {}, bool min_exclusive = false, std::optional<double> max = {}) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = ParamType::real;
-    s.default_value = std::move(def);
-    s.unit = std::move(unit);
-    s.description = std::move(description);
-    s.min = min;
-    s.max = max;
-    s.min_exclusive = min_exclusive;
-    return s;
-}
-ParameterSpec integer(std::string name, long long def, std::string description, double min) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = ParamType::integer;
-    s.default_value = def;
-    s.description = std::move(description);
-    s.min = min;
-    return s;
-}
-ParameterSpec choice(std::string name, std::string def, std::string description, std::vector<std::string> choices) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = ParamType::string;
-    s.default_value = std::move(def);
-    s.description = std::move(description);
-    s.choices = std::move(choices);
-    return s;
-}
+using spec::choice;
+using spec::integer;
+using spec::real;
 const std::vector<std::string> kSupports = {"simply_supported", "clamped", "free"};
 EdgeSupport support(const std::string& s) {
     if (s == "clamped") return EdgeSupport::clamped;
