@@ -213,17 +213,7 @@ FeSystem BeamModel::system(const Vec& x, bool derivatives) const {
         if (dof[2 * node + 1] >= 0) s.sign_reference(dof[2 * node + 1]) = 2.0 * u / c.length;
     }
 
-    s.stiffness.resize(n, n);
-    s.stiffness.setFromTriplets(k_triplets.begin(), k_triplets.end());
-    s.mass.resize(n, n);
-    s.mass.setFromTriplets(m_triplets.begin(), m_triplets.end());
-    for (std::size_t k = 0; k < dk_triplets.size(); ++k) {
-        SparseMatrix dk(n, n), dm(n, n);
-        dk.setFromTriplets(dk_triplets[k].begin(), dk_triplets[k].end());
-        dm.setFromTriplets(dm_triplets[k].begin(), dm_triplets[k].end());
-        s.d_stiffness.push_back(std::move(dk));
-        s.d_mass.push_back(std::move(dm));
-    }
+    set_system_matrices(s, n, k_triplets, m_triplets, dk_triplets, dm_triplets);
     return s;
 }
 

@@ -40,6 +40,24 @@ struct FeSystem {
 
 enum class EigenPath { automatic, dense, sparse };
 
+using Triplets = std::vector<Eigen::Triplet<double>>;
+
+/// Fills K, M and their derivatives (n x n) of `system` from assembly triplets.
+inline void set_system_matrices(FeSystem& system, Eigen::Index n, const Triplets& k, const Triplets& m,
+                                const std::vector<Triplets>& dk, const std::vector<Triplets>& dm) {
+    system.stiffness.resize(n, n);
+    system.stiffness.setFromTriplets(k.begin(), k.end());
+    system.mass.resize(n, n);
+    system.mass.setFromTriplets(m.begin(), m.end());
+    for (std::size_t j = 0; j < dk.size(); ++j) {
+        SparseMatrix dK(n, n), dM(n, n);
+        dK.setFromTriplets(dk[j].begin(), dk[j].end());
+        dM.setFromTriplets(dm[j].begin(), dm[j].end());
+        system.d_stiffness.push_back(std::move(dK));
+        system.d_mass.push_back(std::move(dM));
+    }
+}
+
 struct ModalOptions {
     EigenPath path = EigenPath::automatic;
     int dense_limit = 100;               ///< automatic: dense solver up to this many DOFs (the shift-invert path is more accurate for the low modes of larger models, see README)

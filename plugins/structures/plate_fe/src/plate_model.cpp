@@ -274,17 +274,7 @@ FeSystem PlateModel::system(const Vec& x, bool derivatives) const {
                 if (dof[3 * nd + j] >= 0) s.sign_reference(dof[3 * nd + j]) = values[j];
         }
 
-    s.stiffness.resize(n, n);
-    s.stiffness.setFromTriplets(kt.begin(), kt.end());
-    s.mass.resize(n, n);
-    s.mass.setFromTriplets(mt.begin(), mt.end());
-    for (std::size_t k = 0; k < dkt.size(); ++k) {
-        SparseMatrix dk(n, n), dm(n, n);
-        dk.setFromTriplets(dkt[k].begin(), dkt[k].end());
-        dm.setFromTriplets(dmt[k].begin(), dmt[k].end());
-        s.d_stiffness.push_back(std::move(dk));
-        s.d_mass.push_back(std::move(dm));
-    }
+    set_system_matrices(s, n, kt, mt, dkt, dmt);
     return s;
 }
 
