@@ -58,3 +58,37 @@ TEST(H2BlockTriangular, RefusesAnUnstableBlock) {
         EXPECT_EQ(e.condition(), "closed_loop_unstable");
     }
 }
+
+TEST(H2BlockTriangular, SensitivitiesGiveTheGeneralGradient) {
+    // <J_A, dA> + <J_B, dB> + <J_C, dC> must equal h2_squared's adjoint gradient, block sizes
+    // with real and complex eigenvalue blocks on both sides.
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const int n1 = 9, n2 = 6, m = 2, p = 3, n = n1 + n2;
+    const Mat A11 = stable_block(n1, rng), A22 = stable_block(n2, rng);
+    Mat A12(n1, n2), B(n, m), C(p, n);
+    for (auto* M : {&A12, &B, &C})
+        for (int i = 0; i < M->rows(); ++i)
+            for (int j = 0; j < M->cols(); ++j) (*M)(i, j) = g(rng);
+    Mat A = Mat::Zero(n, n);
+    A.topLeftCorner(n1, n1) = A11;
+    A.topRightCorner(n1, n2) = A12;
+    A.bottomRightCorner(n2, n2) = A22;
+    std::vector<Mat> dA(3), dB(3), dC(3);
+    for (int k = 0; k < 3; ++k) {
+        dA[k] = Mat::Random(n, n);
+        dB[k] = Mat::Random(n, m);
+        dC[k] = Mat::Random(p, n);
+    }
+    const control::H2Result full = control::h2_squared(A, B, C, dA, dB, dC);
+    const control::H2Sensitivities s = control::h2_sensitivities_block_triangular(A11, A12, A22, B, C);
+    EXPECT_NEAR(s.J, full.J, 1e-12 * full.J);
+    EXPECT_NEAR(s.spectral_abscissa, full.spectral_abscissa, 1e-10);
+    for (int k = 0; k < 3; ++k) {
+        const double d = s.J_A.cwiseProduct(dA[k]).sum() + s.J_B.cwiseProduct(dB[k]).sum() + s.J_C.cwiseProduct(dC[k]).sum();
+        EXPECT_NEAR(d, full.gradient[k], 1e-11 * full.gradient.norm()) << "k = " << k;
+    }
+    const control::H2Sensitivities value_only = control::h2_sensitivities_block_triangular(A11, A12, A22, B, C, false);
+    EXPECT_EQ(value_only.J, s.J);
+    EXPECT_EQ(value_only.J_A.size(), 0);
+}

@@ -108,11 +108,25 @@ namespace flexloc::control {
 
 /// h2_squared for a block upper-triangular A = [A11, A12; 0, A22] (an observer-based closed loop
 /// in the coordinates (x, x + x_K), where A11 = A - B2 C_K and A22 = A + B_K C2): the Gramians
-/// come from the Schur forms of A11 and A22 (LAPACK DTRSYL on each block equation) instead of one
-/// Schur form of the whole A, about 4x less work. Same result, gradient formula and conditions as
+/// come from the Schur forms of A11 and A22 (quasi-triangular Bartels-Stewart on each block
+/// equation, in the Schur coordinates) instead of one Schur form of the whole A, about 4x less work. Same result, gradient formula and conditions as
 /// h2_squared; dA, dB, dC refer to the full A, B, C.
 H2Result h2_squared_block_triangular(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B, const Mat& C,
                                      const std::vector<Mat>& dA, const std::vector<Mat>& dB,
                                      const std::vector<Mat>& dC);
+
+/// J = ||C (sI - A)^-1 B||_2^2 for the same block upper-triangular A, with its sensitivities to
+/// the system matrices (the adjoint formula in matrix form): for any perturbation dA, dB, dC,
+///   dJ = <J_A, dA> + <J_B, dB> + <J_C, dC>,  J_A = 2 L_o L_c, J_B = 2 L_o B, J_C = 2 C L_c
+/// (<X, Y> = trace(X' Y)). A caller whose A, B, C are built from smaller pieces contracts these
+/// with the pieces' derivatives instead of assembling full-size derivative matrices.
+/// `sensitivities` = false computes J only. Conditions as h2_squared_block_triangular.
+struct H2Sensitivities {
+    double J = 0.0;
+    Mat J_A, J_B, J_C;
+    double spectral_abscissa = 0.0;
+};
+H2Sensitivities h2_sensitivities_block_triangular(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B,
+                                                  const Mat& C, bool sensitivities = true);
 
 }  // namespace flexloc::control

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace flexloc {
 
@@ -57,18 +58,19 @@ DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
 
 namespace {
 
-// The Evaluation of a stable closed loop from its H2 result (shared by both evaluation paths).
-Evaluation finished_evaluation(const DClosedLoop& loop, const control::H2Result& h2, const EvaluationRequest& request) {
+// The Evaluation of a stable closed loop from J, its gradient and the spectral abscissa (shared
+// by both evaluation paths).
+Evaluation finished_evaluation(ClosedLoop loop, double J, Vec gradient, double abscissa,
+                               const EvaluationRequest& request) {
     Evaluation ev;
-    ev.stability_margin = h2.spectral_abscissa;
+    ev.stability_margin = abscissa;
     ev.closed_loop_stable = true;
-    ev.J = h2.J;
-    if (request.gradient) ev.gradient = h2.gradient;
+    ev.J = J;
+    if (request.gradient) ev.gradient = std::move(gradient);
     if (!std::isfinite(ev.J) || (request.gradient && !ev.gradient.allFinite()))
         throw NumericalError("objective_not_finite", "closed-loop H2^2 or its gradient is not finite");
-    ev.closed_loop = ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value};
-    if (request.report)
-        ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A.value, loop.B.value, loop.C.value, loop.D.value);
+    if (request.report) ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A, loop.B, loop.C, loop.D);
+    ev.closed_loop = std::move(loop);
     return ev;
 }
 
@@ -99,28 +101,17 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
         throw NumericalError("closed_loop_unstable",
                              fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; {}", abscissa, why));
     }
-    return finished_evaluation(loop, h2, request);
+    return finished_evaluation(ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value}, h2.J,
+                               std::move(h2.gradient), h2.spectral_abscissa, request);
 }
 
 namespace {
 
-// T M T^-1 with T = [I 0; I I] (x, x_K) -> (x, x + x_K), T^-1 = [I 0; -I I], for an (n+n)x(n+n) M.
-Mat observer_similarity(const Mat& M, long n) {
-    Mat X = M;
-    X.bottomRows(n) += M.topRows(n);  // T M
-    Mat Y = X;
-    Y.leftCols(n) -= X.rightCols(n);  // (T M) T^-1
-    return Y;
-}
-Mat observer_input(const Mat& B, long n) {  // T B
-    Mat X = B;
-    X.bottomRows(n) += B.topRows(n);
-    return X;
-}
-Mat observer_output(const Mat& C, long n) {  // C T^-1
-    Mat X = C;
-    X.leftCols(n) -= C.rightCols(n);
-    return X;
+// <X, dX> with an empty dX (a zero derivative) allowed.
+double inner(const Mat& X, const Mat& dX) { return dX.size() == 0 ? 0.0 : X.cwiseProduct(dX).sum(); }
+const Mat& tangent(const DMat& M, std::size_t k) {
+    static const Mat none;
+    return k < M.d.size() ? M.d[k] : none;
 }
 
 }  // namespace
@@ -130,32 +121,71 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
     const long n = plant.states();
     if (K.AK.value.rows() != n)
         throw Error("evaluate_observer_closed_loop: the controller must have the plant's state dimension");
-    const Mat observer = plant.A.value - plant.B2.value * K.CK.value + K.BK.value * plant.C2.value;
-    if ((K.AK.value - observer).norm() > 1e-10 * std::max(1.0, observer.norm()))
+    const Mat& A = plant.A.value;
+    const Mat &B1 = plant.B1.value, &B2 = plant.B2.value, &C1 = plant.C1.value, &C2 = plant.C2.value;
+    const Mat &D12 = plant.D12.value, &D21 = plant.D21.value;
+    const Mat &BK = K.BK.value, &CK = K.CK.value;
+    const Mat B2_CK = B2 * CK, BK_C2 = BK * C2;
+    const Mat A11 = A - B2_CK, A22 = A + BK_C2;
+    if ((K.AK.value - (A11 + BK_C2)).norm() > 1e-10 * std::max(1.0, K.AK.value.norm()))
         throw Error("evaluate_observer_closed_loop: A_K is not A - B2 C_K + B_K C2");
-    const DClosedLoop loop = close_loop(plant, K);
-    if (loop.D.value.size() > 0 && loop.D.value.cwiseAbs().maxCoeff() > 0.0)
+    if (plant.D11.value.size() > 0 && plant.D11.value.cwiseAbs().maxCoeff() > 0.0)
         throw NumericalError("h2_feedthrough",
                              "closed loop has a direct feedthrough D_c = D11 != 0, so its H2 norm is infinite");
-    const Mat At = observer_similarity(loop.A.value, n);
-    const Mat Bt = observer_input(loop.B.value, n);
-    const Mat Ct = observer_output(loop.C.value, n);
-    std::vector<Mat> dA, dB, dC;
-    if (request.gradient)
-        for (size_t k = 0; k < loop.A.d.size(); ++k) {
-            dA.push_back(observer_similarity(loop.A.d[k], n));
-            dB.push_back(observer_input(loop.B.d[k], n));
-            dC.push_back(observer_output(loop.C.d[k], n));
-        }
-    control::H2Result h2;
+    // The closed loop (4.75) and, with T = [I 0; I I] ((x, x_K) -> (x, x + x_K)), its block
+    // triangular form A~ = T A_c T^-1 = [A11, B2 C_K; 0, A22], B~ = T B_c, C~ = C_c T^-1.
+    ClosedLoop loop;
+    loop.A.resize(2 * n, 2 * n);
+    loop.A << A, B2_CK, BK_C2, K.AK.value;
+    loop.B.resize(2 * n, B1.cols());
+    loop.B << B1, BK * D21;
+    loop.C.resize(C1.rows(), 2 * n);
+    loop.C << C1, D12 * CK;
+    loop.D = plant.D11.value;
+    Mat Bt = loop.B, Ct = loop.C;
+    Bt.bottomRows(n) += loop.B.topRows(n);
+    Ct.leftCols(n) -= loop.C.rightCols(n);
+    control::H2Sensitivities h2;
     try {
-        h2 = control::h2_squared_block_triangular(At.topLeftCorner(n, n), At.topRightCorner(n, n), At.bottomRightCorner(n, n),
-                                                  Bt, Ct, dA, dB, dC);
+        h2 = control::h2_sensitivities_block_triangular(A11, B2_CK, A22, Bt, Ct, request.gradient);
     } catch (const NumericalError& e) {
         if (e.condition() != "closed_loop_unstable") throw;
-        return evaluate_closed_loop(loop, request);  // the general path words the instability
+        return evaluate_closed_loop(close_loop(plant, K), request);  // the general path words the instability
     }
-    return finished_evaluation(loop, h2, request);
+    Vec gradient;
+    if (request.gradient) {
+        // Sensitivities in the (x, x_K) coordinates: J_Ac = T' J_A~ T^-T, J_Bc = T' J_B~,
+        // J_Cc = J_C~ T^-T, i.e. with P = J_A~, H = J_B~, F = J_C~ in blocks:
+        //   J_Ac = [P11 + P21, P12 + P22 - P11 - P21; P21, P22 - P21], J_Bc = [H1 + H2; H2],
+        //   J_Cc = [F1, F2 - F1].
+        const Mat& P = h2.J_A;
+        const Mat G11 = P.topLeftCorner(n, n) + P.bottomLeftCorner(n, n);
+        const Mat G12 = P.topRightCorner(n, n) + P.bottomRightCorner(n, n) - G11;
+        const Mat G21 = P.bottomLeftCorner(n, n);
+        const Mat G22 = P.bottomRightCorner(n, n) - G21;
+        const Mat E1 = h2.J_B.topRows(n) + h2.J_B.bottomRows(n);
+        const Mat E2 = h2.J_B.bottomRows(n);
+        const Mat K1 = h2.J_C.leftCols(n);
+        const Mat K2 = h2.J_C.rightCols(n) - K1;
+        // dA_c = [dA, dB2 C_K + B2 dC_K; dB_K C2 + B_K dC2, dA_K], dB_c = [dB1; dB_K D21 + B_K dD21],
+        // dC_c = [dC1, dD12 C_K + D12 dC_K]: each product term contracts with a thin matrix formed
+        // once, e.g. <G12, dB2 C_K> = <G12 C_K', dB2>, so no 2n x 2n derivative is assembled.
+        const Mat S_B2 = G12 * CK.transpose();
+        const Mat S_CK = B2.transpose() * G12 + D12.transpose() * K2;
+        const Mat S_BK = G21 * C2.transpose() + E2 * D21.transpose();
+        const Mat S_C2 = BK.transpose() * G21;
+        const Mat S_D21 = BK.transpose() * E2;
+        const Mat S_D12 = K2 * CK.transpose();
+        const std::size_t nd = K.AK.d.size();
+        gradient.resize(static_cast<Eigen::Index>(nd));
+        for (std::size_t k = 0; k < nd; ++k)
+            gradient[static_cast<Eigen::Index>(k)] =
+                inner(G11, tangent(plant.A, k)) + inner(S_B2, tangent(plant.B2, k)) + inner(S_CK, tangent(K.CK, k)) +
+                inner(S_BK, tangent(K.BK, k)) + inner(S_C2, tangent(plant.C2, k)) + inner(G22, tangent(K.AK, k)) +
+                inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) + inner(K1, tangent(plant.C1, k)) +
+                inner(S_D12, tangent(plant.D12, k));
+    }
+    return finished_evaluation(std::move(loop), h2.J, std::move(gradient), h2.spectral_abscissa, request);
 }
 
 }  // namespace flexloc

@@ -6,6 +6,7 @@
 // SLICOT, turns INFO into a named condition, and checks what SLICOT returned.
 #include "flexloc/control.hpp"
 
+#include "core/schur_solvers.hpp"
 #include "core/slicot.hpp"
 #include "flexloc/errors.hpp"
 
@@ -25,6 +26,8 @@ namespace flexloc::control {
 
 namespace {
 
+using detail::SchurFactor;
+using detail::solve_quasi_triangular_lyapunov;
 using slicot::fortran_int;
 using slicot::fortran_logical;
 
@@ -437,149 +440,6 @@ const Mat* derivative_or_null(const std::vector<Mat>& derivatives, std::size_t k
     if (derivatives.empty() || derivatives[k].size() == 0) return nullptr;
     return &derivatives[k];
 }
-
-// Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
-// quasi-triangular S, plus a final entry n.
-void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts) {
-    const Eigen::Index n = S.rows();
-    starts.clear();
-    for (Eigen::Index i = 0; i < n;) {
-        starts.push_back(i);
-        i += (i + 1 < n && S(i + 1, i) != 0.0) ? 2 : 1;
-    }
-    starts.push_back(n);
-}
-
-// Solves S X + X S' = C in place (C symmetric on entry, the symmetric X on exit) for an upper
-// quasi-triangular S: Bartels-Stewart by block rows from the bottom. Block (k, l), l >= k, reads
-//   S_kk X_kl + X_kl S_ll' = C_kl - S(k, >k) X(>k, l) - X(k, >l) S(l, >l)',
-// which needs only the already-solved trailing block X(>k, >k) and the blocks of row k to the
-// right of l. Each S_kk X + X S_ll' = R is a 1x1..4x4 Kronecker system. `row` is scratch.
-// Used by h2_squared with one Schur form for both Gramians instead of two SB03MD calls: this
-// avoids SB03MD's per-element DLASY2 calls and lets both right-hand sides be transformed as
-// thin products U' B, C U (the benchmark in bench/bench_control.cpp shows the difference).
-void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Index>& starts, Mat& X, Mat& row) {
-    const Eigen::Index n = S.rows();
-    const std::size_t blocks = starts.size() - 1;
-    row.resize(2, n);
-    // Solve S_kk Y + Y S_ll' = R (Y, R are s x q, s, q <= 2) through the Kronecker system
-    // (I_q (x) S_kk + S_ll (x) I_s) vec Y = vec R, by Gaussian elimination with partial pivoting
-    // on a fixed 4x5 array (these tiny solves run O(n^2) times: no library call overhead).
-    const auto solve_small = [&](Eigen::Index k0, Eigen::Index s, Eigen::Index l0, Eigen::Index q, auto&& rhs) {
-        const int size = static_cast<int>(s * q);
-        double K[4][5] = {};
-        for (int b = 0; b < q; ++b)
-            for (int a = 0; a < s; ++a) {
-                for (int c = 0; c < s; ++c) K[b * s + a][b * s + c] += S(k0 + a, k0 + c);
-                for (int d = 0; d < q; ++d) K[b * s + a][d * s + a] += S(l0 + b, l0 + d);
-                K[b * s + a][4] = rhs(a, b);
-            }
-        for (int col = 0; col < size; ++col) {
-            int pivot = col;
-            for (int r = col + 1; r < size; ++r)
-                if (std::abs(K[r][col]) > std::abs(K[pivot][col])) pivot = r;
-            if (pivot != col)
-                for (int c = 0; c < 5; ++c) std::swap(K[pivot][c], K[col][c]);
-            // A zero pivot means lambda_i + lambda_j = 0; the caller checks stability first, and
-            // any Inf/NaN produced here is caught by its finiteness check.
-            for (int r = col + 1; r < size; ++r) {
-                const double factor = K[r][col] / K[col][col];
-                for (int c = col; c < size; ++c) K[r][c] -= factor * K[col][c];
-                K[r][4] -= factor * K[col][4];
-            }
-        }
-        for (int r = size - 1; r >= 0; --r) {
-            double value = K[r][4];
-            for (int c = r + 1; c < size; ++c) value -= K[r][c] * K[c][4];
-            K[r][4] = value / K[r][r];
-        }
-        for (int b = 0; b < q; ++b)
-            for (int a = 0; a < s; ++a) rhs(a, b) = K[b * s + a][4];
-    };
-    for (std::size_t kb = blocks; kb-- > 0;) {
-        const Eigen::Index k0 = starts[kb], s = starts[kb + 1] - k0, tail = k0 + s, width = n - tail;
-        auto R = row.topRows(s);
-        // Right-hand sides of the whole block row, columns right of the diagonal block.
-        if (width > 0) {
-            R.rightCols(width) = X.block(k0, tail, s, width);
-            R.rightCols(width).noalias() -= S.block(k0, tail, s, width) * X.bottomRightCorner(width, width);
-        }
-        for (std::size_t lb = blocks; lb-- > kb + 1;) {
-            const Eigen::Index l0 = starts[lb], q = starts[lb + 1] - l0, right = n - (l0 + q);
-            auto block = R.middleCols(l0, q);
-            if (right > 0)
-                block -= R.rightCols(right).lazyProduct(S.block(l0, l0 + q, q, right).transpose());
-            solve_small(k0, s, l0, q, block);
-        }
-        // The diagonal block: C_kk - P - P' with P = S(k, >k) X(>k, k) = S(k, >k) X(k, >k)'.
-        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2> diagonal = X.block(k0, k0, s, s);
-        if (width > 0) {
-            const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2> P =
-                S.block(k0, tail, s, width).lazyProduct(R.rightCols(width).transpose());
-            diagonal -= P + P.transpose();
-        }
-        solve_small(k0, s, k0, s, diagonal);
-        diagonal = 0.5 * (diagonal + diagonal.transpose()).eval();
-        X.block(k0, k0, s, s) = diagonal;
-        if (width > 0) {
-            X.block(k0, tail, s, width) = R.rightCols(width);
-            X.block(tail, k0, width, s) = R.rightCols(width).transpose();
-        }
-    }
-}
-
-// A = U S U' (Eigen's real Schur form; in bench_control at n = 42 it took about 0.8x the CPU
-// time of LAPACK DGEES with Schur vectors) with what the quasi-triangular solver needs.
-struct SchurFactor {
-    Eigen::RealSchur<Mat> real_schur;  // reused: keeps its storage between factorizations
-    Mat schur, vectors, reversed_schur;
-    Vec wr, wi;  // eigenvalues, read off the diagonal blocks
-    std::vector<Eigen::Index> blocks, reversed_blocks;
-
-    // Throws when the QR algorithm fails.
-    void factor(const Mat& A, const char* function) {
-        const Eigen::Index n = A.rows();
-        real_schur.compute(A, /*computeU=*/true);
-        if (real_schur.info() != Eigen::Success)
-            throw NumericalError("lyapunov_schur_failed",
-                                 fmt::format("flexloc::control::{}: the QR algorithm did not converge; no real Schur "
-                                             "form of A",
-                                             function));
-        schur = real_schur.matrixT();
-        vectors = real_schur.matrixU();
-        // Only the quasi-triangle is meaningful; make the rest exactly zero for the solver.
-        for (Eigen::Index j = 0; j < n; ++j)
-            for (Eigen::Index i = j + 2; i < n; ++i) schur(i, j) = 0.0;
-        quasi_triangular_blocks(schur, blocks);
-        wr.resize(n);
-        wi.resize(n);
-        for (std::size_t b = 0; b + 1 < blocks.size(); ++b) {
-            const Eigen::Index i = blocks[b];
-            if (blocks[b + 1] - i == 1) {
-                wr[i] = schur(i, i);
-                wi[i] = 0.0;
-                continue;
-            }
-            // [p q; r t]: lambda = (p + t)/2 +- sqrt(((p - t)/2)^2 + q r).
-            const double mean = 0.5 * (schur(i, i) + schur(i + 1, i + 1));
-            const double half_difference = 0.5 * (schur(i, i) - schur(i + 1, i + 1));
-            const double discriminant = half_difference * half_difference + schur(i, i + 1) * schur(i + 1, i);
-            if (discriminant >= 0.0) {
-                wr[i] = mean + std::sqrt(discriminant);
-                wr[i + 1] = mean - std::sqrt(discriminant);
-                wi[i] = wi[i + 1] = 0.0;
-            } else {
-                wr[i] = wr[i + 1] = mean;
-                wi[i] = std::sqrt(-discriminant);
-                wi[i + 1] = -wi[i];
-            }
-        }
-        // S' X + X S = C is S~ Z + Z S~' = P C P with S~ = P S' P (P the reversal), again upper
-        // quasi-triangular: one solver serves both kinds of equation.
-        reversed_schur = schur.transpose().reverse();
-        quasi_triangular_blocks(reversed_schur, reversed_blocks);
-    }
-};
 
 // Work arrays of h2_squared, kept per thread so repeated evaluations do not allocate.
 struct GramianWork {

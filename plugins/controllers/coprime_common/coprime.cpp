@@ -7,7 +7,9 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace flexloc::coprime {
 
@@ -112,7 +114,81 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
     return are;
 }
 
-Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p) {
+namespace {
+
+bool is_diagonal(const AreSolutions& are) {
+    if (!are.S.value.isDiagonal(0.0) || !are.T.value.isDiagonal(0.0)) return false;
+    for (const Mat& d : are.S.d)
+        if (!d.isDiagonal(0.0)) return false;
+    for (const Mat& d : are.T.d)
+        if (!d.isDiagonal(0.0)) return false;
+    return true;
+}
+
+// design_controller for diagonal S, T and tangents (the diagonal AREs (4.71)-(4.72)): the same
+// formulas on the diagonals, W = (1 - gamma^2) I + S T and M = W^-T T diagonal, so no n x n
+// product or solve; only A_K and its tangents are n x n (rank-m updates of A).
+Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p) {
+    const int n = plant.states(), nd = plant.design_size();
+    const double a2 = p.alpha * p.alpha;
+    const Vec s = are.S.value.diagonal(), t = are.T.value.diagonal();
+    const Vec st = s.cwiseProduct(t);
+    // lambda_max(S T): its eigenvector is a unit vector; both states of a 2x2 block share s_i t_i,
+    // so the competitor is the best other block's value.
+    Eigen::Index top = 0;
+    const double lambda = n > 0 ? st.maxCoeff(&top) : 0.0;
+    double second = 0.0;
+    for (const ModalBlock& b : plant.blocks)
+        if (!(top >= b.offset && top < b.offset + b.size)) second = std::max(second, st[b.offset]);
+    if (!std::isfinite(lambda) || lambda < 0.0)
+        throw NumericalError("gamma_min_invalid", fmt::format("lambda_max(S T) = {} is not a finite non-negative number", lambda));
+    Design d;
+    d.lambda_gap = lambda > 0.0 ? (lambda - second) / lambda : 0.0;
+    d.gamma_min = std::sqrt(1.0 + lambda);
+    d.gamma = p.beta * d.gamma_min;
+    const double g2 = d.gamma * d.gamma;
+    const Vec w = st.array() + (1.0 - g2);  // W (4.77)
+    const Vec m = t.cwiseQuotient(w);       // W^-T T
+    const Mat& A = plant.A.value;
+    const Mat& B2 = plant.B2.value;
+    const Mat& C2 = plant.C2.value;
+    d.K.CK.value = a2 * B2.transpose() * s.asDiagonal();
+    d.K.BK.value = g2 * m.asDiagonal() * C2.transpose();
+    d.K.AK.value = A;
+    d.K.AK.value.noalias() -= B2 * d.K.CK.value;
+    d.K.AK.value.noalias() += d.K.BK.value * C2;
+    d.d_gamma_min.resize(nd);
+    for (int k = 0; k < nd; ++k) {
+        const Vec ds = are.S.d[k].diagonal(), dt = are.T.d[k].diagonal();
+        // d lambda = v'T (dS T + S dT) v / (v'T v) with v = e_top.
+        const double dlambda = n > 0 && t[top] != 0.0 ? ds[top] * t[top] + s[top] * dt[top] : 0.0;
+        const double dgmin = dlambda / (2.0 * d.gamma_min);
+        d.d_gamma_min[k] = dgmin;
+        const double dg2 = 2.0 * d.gamma * p.beta * dgmin;
+        const Vec dw = (ds.cwiseProduct(t) + s.cwiseProduct(dt)).array() - dg2;
+        const Vec dm = (dt - dw.cwiseProduct(m)).cwiseQuotient(w);
+        const Mat& dB2 = plant.B2.d[k];
+        const Mat& dC2 = plant.C2.d[k];
+        Mat dCK = a2 * (dB2.transpose() * s.asDiagonal());
+        dCK.noalias() += a2 * (B2.transpose() * ds.asDiagonal());
+        Mat dBK = (dg2 * m + g2 * dm).asDiagonal() * C2.transpose();
+        dBK.noalias() += g2 * (m.asDiagonal() * dC2.transpose());
+        Mat dAK = plant.A.d[k];
+        dAK.noalias() -= dB2 * d.K.CK.value;
+        dAK.noalias() -= B2 * dCK;
+        dAK.noalias() += dBK * C2;
+        dAK.noalias() += d.K.BK.value * dC2;
+        d.K.CK.d.push_back(std::move(dCK));
+        d.K.BK.d.push_back(std::move(dBK));
+        d.K.AK.d.push_back(std::move(dAK));
+    }
+    return d;
+}
+
+}  // namespace
+
+Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p, DesignPath path) {
+    if (path == DesignPath::automatic && is_diagonal(are)) return diagonal_design(plant, are, p);
     const Mat& S = are.S.value;
     const Mat& T = are.T.value;
     const int n = plant.states(), nd = plant.design_size();

@@ -41,9 +41,15 @@ struct Design {
     double lambda_gap = 1.0; ///< (lambda_1 - lambda_2) / lambda_1 of S T: small means J has a kink nearby
 };
 
+/// How design_controller computes: `automatic` takes the diagonal shortcut (vector operations on
+/// the diagonals of S, T, W, W^-T T) when S, T and all their tangents are diagonal, `dense` always
+/// uses the general n x n formulas (tests compare the two).
+enum class DesignPath { automatic, dense };
+
 /// Controller (4.77): W = (1 - gamma^2) I + S T, A_K = A - alpha^2 B2 B2' S + gamma^2 W^-T T C2' C2,
 /// B_K = gamma^2 W^-T T C2', C_K = alpha^2 B2' S.
-Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p);
+Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p,
+                         DesignPath path = DesignPath::automatic);
 
 /// Tables 6.3-6.5: diagonal entries of the exact Gramians and ARE solutions next to the diagonal
 /// ones ("lc1_exact", "lc1_diag", ..., "care_exact", "fare_diag"), in state order.

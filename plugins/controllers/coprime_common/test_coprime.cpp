@@ -151,3 +151,51 @@ TEST(Coprime, RequiresABlockDiagonalPlant) {
     EvaluationRequest req;
     EXPECT_THROW(coprime::evaluate(g, params, coprime::AreSolution::diagonal, req), Error);
 }
+
+namespace {
+double relative_difference(const Mat& a, const Mat& b) { return (a - b).norm() / std::max(b.norm(), 1e-300); }
+}  // namespace
+
+TEST(CoprimeFastPaths, DiagonalDesignEqualsTheDenseFormulas) {
+    for (double zeta : {0.01, 0.001})
+        for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
+            const GeneralizedPlant g = plant_at(x, true, zeta);
+            const coprime::AreSolutions are = coprime::diagonal_ares(g, params.alpha);
+            const coprime::Design fast = coprime::design_controller(g, are, params);
+            const coprime::Design dense = coprime::design_controller(g, are, params, coprime::DesignPath::dense);
+            EXPECT_NEAR(fast.gamma_min, dense.gamma_min, 1e-14 * dense.gamma_min);
+            EXPECT_NEAR(fast.lambda_gap, dense.lambda_gap, 1e-12);
+            EXPECT_LT(relative_difference(fast.K.AK.value, dense.K.AK.value), 1e-13);
+            EXPECT_LT(relative_difference(fast.K.BK.value, dense.K.BK.value), 1e-13);
+            EXPECT_LT(relative_difference(fast.K.CK.value, dense.K.CK.value), 1e-13);
+            for (int k = 0; k < g.design_size(); ++k) {
+                EXPECT_NEAR(fast.d_gamma_min[k], dense.d_gamma_min[k], 1e-12 * std::abs(dense.d_gamma_min[k]) + 1e-300);
+                EXPECT_LT(relative_difference(fast.K.AK.d[k], dense.K.AK.d[k]), 1e-12);
+                EXPECT_LT(relative_difference(fast.K.BK.d[k], dense.K.BK.d[k]), 1e-12);
+                EXPECT_LT(relative_difference(fast.K.CK.d[k], dense.K.CK.d[k]), 1e-12);
+            }
+        }
+}
+
+TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoop) {
+    // evaluate_observer_closed_loop (block-triangular Gramians, gradient contracted blockwise)
+    // against evaluate_closed_loop on the assembled 2n-state loop with its derivative matrices.
+    for (const coprime::AreSolution kind : {coprime::AreSolution::diagonal, coprime::AreSolution::exact})
+        for (double zeta : {0.01, 0.001})
+            for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
+                const GeneralizedPlant g = plant_at(x, true, zeta);
+                const coprime::AreSolutions are =
+                    kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, params.alpha) : coprime::exact_ares(g, params.alpha);
+                const coprime::Design d = coprime::design_controller(g, are, params);
+                EvaluationRequest req;
+                const Evaluation fast = evaluate_observer_closed_loop(g, d.K, req);
+                const Evaluation general = evaluate_closed_loop(close_loop(g, d.K), req);
+                EXPECT_NEAR(fast.J, general.J, 1e-12 * general.J);
+                EXPECT_LT((fast.gradient - general.gradient).norm(), 1e-11 * general.gradient.norm());
+                EXPECT_NEAR(fast.stability_margin, general.stability_margin, 1e-9 * std::abs(general.stability_margin));
+                ASSERT_TRUE(fast.closed_loop && general.closed_loop);
+                EXPECT_EQ(fast.closed_loop->A, general.closed_loop->A);
+                EXPECT_EQ(fast.closed_loop->B, general.closed_loop->B);
+                EXPECT_EQ(fast.closed_loop->C, general.closed_loop->C);
+            }
+}

@@ -1,0 +1,42 @@
+// Internal (not SDK): real Schur factorizations and Bartels-Stewart solvers on quasi-triangular
+// matrices, shared by h2_squared, LyapunovSolver and h2_squared_block_triangular.
+#pragma once
+
+#include "flexloc/types.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <vector>
+
+namespace flexloc::control::detail {
+
+/// Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
+/// quasi-triangular S, plus a final entry n.
+void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts);
+
+/// Solves S X + X S' = C in place (C symmetric on entry, the symmetric X on exit) for an upper
+/// quasi-triangular S with diagonal blocks `starts`. `row` is scratch.
+void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Index>& starts, Mat& X, Mat& row);
+
+/// Solves P X + X Q' = C in place (C on entry, X on exit; P m x m and Q n x n upper
+/// quasi-triangular with diagonal blocks `p_starts`, `q_starts`). `row` is scratch.
+void solve_quasi_triangular_sylvester(const Mat& P, const std::vector<Eigen::Index>& p_starts, const Mat& Q,
+                                      const std::vector<Eigen::Index>& q_starts, Mat& X, Mat& row);
+
+/// A = U S U' (Eigen's real Schur form; in bench_control at n = 42 it took about 0.8x the CPU
+/// time of LAPACK DGEES with Schur vectors) with what the quasi-triangular solvers need.
+struct SchurFactor {
+    Eigen::RealSchur<Mat> real_schur;  // reused: keeps its storage between factorizations
+    Mat schur, vectors, reversed_schur;
+    Vec wr, wi;  // eigenvalues, read off the diagonal blocks
+    std::vector<Eigen::Index> blocks, reversed_blocks;
+
+    /// Throws NumericalError("lyapunov_schur_failed") naming `function` when the QR algorithm fails.
+    /// S' X + X S = C is S~ Z + Z S~' = P C P with S~ = P S' P (P the reversal, `reversed_schur`),
+    /// again upper quasi-triangular: one solver serves both kinds of equation.
+    void factor(const Mat& A, const char* function);
+    /// max Re(lambda); -infinity for an empty A.
+    double spectral_abscissa() const;
+};
+
+}  // namespace flexloc::control::detail
