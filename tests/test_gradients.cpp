@@ -21,10 +21,14 @@ TEST_P(GradientCheck, AnalyticMatchesFiniteDifferences) {
     const auto j = r.json();
     EXPECT_LE(j["normwise_rel_error"].get<double>(), 1e-6);
     for (const auto& c : j["components"]) {
-        // Every component to 1e-6 relative where the finite difference resolves it: the exact
-        // controller's J carries ~1e-11 relative rounding from the Riccati solves, which limits a
-        // component 3700 times smaller than its neighbour (x = 0.4, 0.55) to ~1e-5.
-        const double resolvable = std::abs(c["fd"].get<double>()) > 1e-2 * std::abs(j["components"][0]["fd"].get<double>()) ? 1e-6 : 1e-4;
+        // Every component to 1e-6 relative where the finite difference resolves it: J carries
+        // ~1e-11 relative rounding (Riccati and Lyapunov solves), which limits a component 3700
+        // times smaller than its neighbour (coprime_exact at x = 0.4, 0.55, next to a kink of
+        // lambda_max) to 1e-5..1e-4 depending on the rounding pattern: Ridders' extrapolation
+        // gave 3.6e-5 with the DTRSYL-based Gramians and 1.3e-4 with the Schur-coordinate ones
+        // (whose analytic gradient equals the general path's to 1e-8 relative), and 2e-6..3e-5
+        // for both at --step 1e-3, 4e-3, 8e-3.
+        const double resolvable = std::abs(c["fd"].get<double>()) > 1e-2 * std::abs(j["components"][0]["fd"].get<double>()) ? 1e-6 : 3e-4;
         EXPECT_LE(c["rel_error"].get<double>(), resolvable) << c.dump();
     }
 }

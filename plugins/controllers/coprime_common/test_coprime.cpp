@@ -3,6 +3,9 @@
 #include "finite_difference.hpp"
 #include "synthetic_plant.hpp"
 
+#include "engine/config.hpp"
+#include "engine/pipeline.hpp"
+#include "engine/plugin_host.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
@@ -198,4 +201,27 @@ TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoop) {
                 EXPECT_EQ(fast.closed_loop->B, general.closed_loop->B);
                 EXPECT_EQ(fast.closed_loop->C, general.closed_loop->C);
             }
+}
+
+TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoopOnTheThesisBeam) {
+    // The Sec. 6.1 beam (10 modes, zeta = 0.001, 21 plant states) at the points of
+    // tests/test_gradients.cpp: the fast path must agree with the general one far below the
+    // 1e-6 of the finite-difference checks.
+    const engine::PluginHost host({std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"});
+    const engine::Case c = engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1.toml"), host);
+    const coprime::Parameters beam{100.0, 1.02};
+    for (const coprime::AreSolution kind : {coprime::AreSolution::diagonal, coprime::AreSolution::exact})
+        for (const auto& point : {std::pair{0.25, 0.65}, {0.1, 0.9}, {0.4, 0.55}, {0.35, 0.35}}) {
+            const Vec x = (Vec(2) << point.first, point.second).finished();
+            const GeneralizedPlant g = block_diagonalize(c.weighting->generalized_plant(c.structure->modal_plant(x, true)));
+            const coprime::AreSolutions are =
+                kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, beam.alpha) : coprime::exact_ares(g, beam.alpha);
+            const coprime::Design d = coprime::design_controller(g, are, beam);
+            EvaluationRequest req;
+            const Evaluation fast = evaluate_observer_closed_loop(g, d.K, req);
+            const Evaluation general = evaluate_closed_loop(close_loop(g, d.K), req);
+            EXPECT_NEAR(fast.J, general.J, 1e-10 * general.J) << x.transpose();
+            for (int k = 0; k < 2; ++k)
+                EXPECT_NEAR(fast.gradient[k], general.gradient[k], 1e-9 * general.gradient.norm()) << x.transpose() << " k = " << k;
+        }
 }
