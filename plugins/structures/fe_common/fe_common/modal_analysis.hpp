@@ -10,14 +10,16 @@
 //
 // Derivatives: d(w_r^2) = phi_r' (dK - w_r^2 dM) phi_r (5.3), and d(phi_r) either by the full
 // modal expansion of the dense problem (all n modes, never truncated) or by Nelson's method
-// on the sparse path. Nearly repeated eigenvalues make d(phi_r) undefined: that is reported as
-// a NumericalError("repeated_eigenvalues") naming the modes.
+// on the sparse path. Nearly repeated eigenvalues make the individual d(phi_r) undefined: by
+// default that is reported as a NumericalError("repeated_eigenvalues") naming the modes; with
+// RepeatedModes::degenerate_pair the degenerate-pair method is used instead (see ModalOptions).
 #pragma once
 
 #include "flexloc/types.hpp"
 
 #include <Eigen/SparseCore>
 
+#include <string>
 #include <vector>
 
 namespace flexloc::fe {
@@ -58,10 +60,26 @@ inline void set_system_matrices(FeSystem& system, Eigen::Index n, const Triplets
     }
 }
 
+/// What to do with (nearly) repeated eigenvalues among the retained modes when derivatives are asked for.
+enum class RepeatedModes {
+    refuse,           ///< NumericalError("repeated_eigenvalues") naming the modes and their gap
+    /// Degenerate-pair method (Nelson/Dailey for repeated roots): inside each cluster the basis is
+    /// rotated to the eigenvectors of G_k = Phi_c' (dK_k - lambda dM_k) Phi_c, the "adjacent"
+    /// eigenvectors that the modes of x + t e_k tend to as t -> 0. Eigenvalue derivatives (the
+    /// eigenvalues of G_k) and the mode-shape components outside the cluster are exact; the rotation
+    /// rate inside the cluster needs second derivatives of K and M and is left out (set to the
+    /// M-orthonormality part only). So the result is exact for every quantity invariant to a
+    /// rotation of the modes within the cluster (e.g. an H2 norm with exact Riccati solutions), not
+    /// for one built mode by mode. Refused when the design variables split the cluster in different
+    /// bases (the G_k do not commute): then no single basis serves all of them.
+    degenerate_pair,
+};
+
 struct ModalOptions {
     EigenPath path = EigenPath::automatic;
     int dense_limit = 100;               ///< automatic: dense solver up to this many DOFs (the shift-invert path is more accurate for the low modes of larger models, see README)
     double repeated_tolerance = 1e-7;    ///< relative gap |w_i^2 - w_j^2| / w_j^2 below which modes count as repeated
+    RepeatedModes repeated = RepeatedModes::refuse;
 };
 
 struct ModalResult {
@@ -71,6 +89,8 @@ struct ModalResult {
     std::vector<Mat> d_participation;   ///< d(Phi' C)/d x_k
     Mat modes;                          ///< n_dof x N mass-normalized mode shapes (sign fixed, see .cpp)
     bool used_sparse = false;
+    /// Clusters handled by the degenerate-pair method, e.g. "modes 7-8 (relative gap 3.1e-16)".
+    std::vector<std::string> degenerate_clusters;
 };
 
 /// The first `modes` modes. Throws ConfigError-free NumericalErrors: "too_few_dofs" when the model

@@ -24,22 +24,110 @@ void fix_signs(Mat& phi, const Vec& reference) {
         if (reference.dot(phi.col(r)) < 0.0) phi.col(r) *= -1.0;
 }
 
-// Nearly repeated eigenvalue pairs among modes 0..count-1 (and between count-1 and the next one,
-// when `next` is given): their mode shapes, hence the participations, have no derivative.
-void check_distinct(const Vec& lambda, int count, double tolerance) {
-    for (int r = 0; r + 1 < std::min<int>(count + 1, static_cast<int>(lambda.size())); ++r) {
+// A run of (nearly) repeated eigenvalues among the retained modes: modes [begin, end), 0-based.
+struct Cluster {
+    int begin = 0, end = 0;
+    std::string text;  ///< "modes 7 and 8 (37.02 and 37.02 rad/s, relative gap 3.1e-16)"
+};
+
+std::string describe_cluster(const Vec& lambda, int begin, int end) {
+    const double lo = lambda(begin), hi = lambda(end - 1);
+    const double gap = std::abs(hi - lo) / std::max({std::abs(lo), std::abs(hi), 1e-300});
+    std::string names, freqs;
+    for (int r = begin; r < end; ++r) {
+        const char* sep = r == begin ? "" : (r + 1 == end ? " and " : ", ");
+        names += fmt::format("{}{}", sep, r + 1);
+        freqs += fmt::format("{}{:.9g}", sep, std::sqrt(std::max(0.0, lambda(r))));
+    }
+    return fmt::format("modes {} ({} rad/s, relative gap {:.2e})", names, freqs, gap);
+}
+
+// Runs of eigenvalues whose neighbours differ by at most `tolerance` relative, among modes 0..count-1.
+// A run that continues past the last retained mode makes the retained set itself ambiguous: refused.
+std::vector<Cluster> find_clusters(const Vec& lambda, int count, double tolerance) {
+    auto close = [&](int r) {
         const double scale = std::max(std::abs(lambda(r + 1)), std::abs(lambda(r)));
-        if (scale > 0 && std::abs(lambda(r + 1) - lambda(r)) <= tolerance * scale) {
+        return scale > 0 && std::abs(lambda(r + 1) - lambda(r)) <= tolerance * scale;
+    };
+    std::vector<Cluster> clusters;
+    for (int r = 0; r < count;) {
+        int end = r + 1;
+        while (end < lambda.size() && close(end - 1)) ++end;
+        if (end > count)
+            throw NumericalError("repeated_eigenvalues",
+                                 fmt::format("{} have (nearly) the same frequency and the model keeps only the first {}: "
+                                             "the retained modes are not unique, so the modal plant has no derivative "
+                                             "at this design; keep {} or {} modes",
+                                             describe_cluster(lambda, r, end), count, r, end));
+        if (end - r > 1) clusters.push_back({r, end, describe_cluster(lambda, r, end)});
+        r = end;
+    }
+    return clusters;
+}
+
+void refuse_repeated(const Cluster& c) {
+    throw NumericalError(
+        "repeated_eigenvalues",
+        fmt::format("{} have (nearly) the same frequency: their individual mode shapes are not unique, so neither "
+                    "are the modal participations nor their derivatives at this design. J is differentiable here only "
+                    "if it is invariant to a rotation of these modes (exact Riccati solutions, e.g. coprime_exact): "
+                    "then set structure.repeated_modes = \"degenerate_pair\". Controllers built mode by mode "
+                    "(diagonal Gramians and AREs, (4.61)-(4.72): coprime_improved, coprime_hiramoto, "
+                    "low_authority_hinf) depend on the basis, so their J has a kink here; move a pair or a "
+                    "disturbance off the symmetry line",
+                    c.text));
+}
+
+// Degenerate-pair method: rotates the cluster's columns of phi to the common eigenvectors of
+// G_k = Phi_c' (dK_k - lambda dM_k) Phi_c over all design variables k (the limits of the modes of
+// x + t e_k as t -> 0; Sec. 5.5 and its refs. [68-71] for repeated roots). Generic weights combine
+// the G_k into one symmetric matrix; each G_k must be diagonal in its eigenvectors.
+void adapt_cluster_basis(Mat& phi, const Vec& lambda, const Cluster& c, const FeSystem& sys) {
+    const int m = c.end - c.begin;
+    const double lambda_mean = lambda.segment(c.begin, m).mean();
+    const Mat block = phi.middleCols(c.begin, m);
+    std::vector<Mat> G;
+    Mat combined = Mat::Zero(m, m);
+    for (std::size_t k = 0; k < sys.d_stiffness.size(); ++k) {
+        Mat g = block.transpose() * (sys.d_stiffness[k] * block - lambda_mean * (sys.d_mass[k] * block));
+        g = 0.5 * (g + g.transpose()).eval();
+        const double size = g.norm();
+        if (size > 0) combined += g / size * (1.0 + 0.6180339887 * static_cast<double>(k));
+        G.push_back(std::move(g));
+    }
+    const Eigen::SelfAdjointEigenSolver<Mat> solver(combined);
+    const Mat Q = solver.eigenvectors();
+    for (std::size_t k = 0; k < G.size(); ++k) {
+        Mat rotated = Q.transpose() * G[k] * Q;
+        const double size = rotated.norm();
+        rotated.diagonal().setZero();
+        // 1e-6: an off-diagonal left out of dG shifts the derivatives of the cluster by as much (relative)
+        if (rotated.norm() > 1e-6 * size)
             throw NumericalError(
                 "repeated_eigenvalues",
-                fmt::format("modes {} and {} have (nearly) the same frequency ({:.9g} and {:.9g} rad/s, relative gap "
-                            "{:.2e} <= {:.1e}): their mode shapes are not unique, so the modal participations have no "
-                            "derivative at this design{}; move a pair or disturbance off the symmetry line",
-                            r + 1, r + 2, std::sqrt(std::max(0.0, lambda(r))), std::sqrt(std::max(0.0, lambda(r + 1))),
-                            std::abs(lambda(r + 1) - lambda(r)) / scale, tolerance,
-                            r + 1 == count ? " (the pair straddles the last retained mode)" : ""));
-        }
+                fmt::format("{} have (nearly) the same frequency and the design variables split them in different "
+                            "bases (design variable {} leaves {:.1e} relative off the common diagonal): no single "
+                            "basis of the degenerate modes serves every direction, so the plant has directional "
+                            "derivatives only; move a pair or a disturbance off the symmetry line",
+                            c.text, k + 1, rotated.norm() / size));
     }
+    phi.middleCols(c.begin, m) = block * Q;
+}
+
+// Handles the clusters before derivatives are taken: refuse, or rotate them (degenerate pair);
+// returns cluster_of[j] (the cluster index of mode j, -1 when alone) for the derivative formulas.
+std::vector<int> prepare_clusters(Mat& phi, const Vec& lambda, int count, const FeSystem& sys,
+                                  const ModalOptions& options, ModalResult& out) {
+    const std::vector<Cluster> clusters = find_clusters(lambda, count, options.repeated_tolerance);
+    std::vector<int> cluster_of(static_cast<std::size_t>(phi.cols()), -1);
+    for (std::size_t i = 0; i < clusters.size(); ++i) {
+        if (options.repeated == RepeatedModes::refuse) refuse_repeated(clusters[i]);
+        adapt_cluster_basis(phi, lambda, clusters[i], sys);
+        out.degenerate_clusters.push_back(clusters[i].text);
+        for (int r = clusters[i].begin; r < clusters[i].end; ++r) cluster_of[static_cast<std::size_t>(r)] = static_cast<int>(i);
+    }
+    if (!clusters.empty()) fix_signs(phi, sys.sign_reference);
+    return cluster_of;
 }
 
 ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const ModalOptions& options) {
@@ -52,13 +140,15 @@ ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const Modal
     fix_signs(phi_all, sys.sign_reference);
 
     ModalResult out;
+    const std::vector<int> cluster_of =
+        derivatives ? prepare_clusters(phi_all, lambda, N, sys, options, out) : std::vector<int>(lambda.size(), -1);
     out.omega = lambda.head(N).cwiseMax(0.0).cwiseSqrt();
     out.modes = phi_all.leftCols(N);
     out.participation = out.modes.transpose() * sys.observation;
     if (!derivatives) return out;
-    check_distinct(lambda, N, options.repeated_tolerance);
 
     // Full modal expansion (5.4) with the corrected (5.5): dphi_r = sum_j c_jr phi_j over all n modes.
+    // Within a degenerate cluster only the M-orthonormality part -phi_j' dM phi_r / 2 is kept.
     const Mat Q = phi_all.transpose() * sys.observation;  // n x m
     const Eigen::Index n = lambda.size();
     for (std::size_t k = 0; k < sys.d_stiffness.size(); ++k) {
@@ -70,8 +160,9 @@ ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const Modal
             const double d_lambda = GK(r, r) - lambda(r) * GM(r, r);
             d_omega(r) = d_lambda / (2.0 * out.omega(r));
             for (Eigen::Index j = 0; j < n; ++j) {
-                coefficients(j, r) = (j == r) ? -0.5 * GM(r, r)
-                                              : (GK(j, r) - lambda(r) * GM(j, r)) / (lambda(r) - lambda(j));
+                const bool same_cluster = j == r || (cluster_of[j] >= 0 && cluster_of[j] == cluster_of[r]);
+                coefficients(j, r) = same_cluster ? -0.5 * GM(j, r)
+                                                  : (GK(j, r) - lambda(r) * GM(j, r)) / (lambda(r) - lambda(j));
             }
         }
         out.d_omega.push_back(d_omega);
@@ -80,6 +171,50 @@ ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const Modal
         out.d_participation.push_back(dp);
     }
     return out;
+}
+
+// Mode-shape derivatives of mode r of a degenerate cluster (basis already adapted): the part
+// M-orthogonal to the cluster from the bordered system
+//   [K - l_r M, M Phi_c; Phi_c' M, 0] [v; mu] = [f; 0],  f = -(dK - l_r dM) phi_r + dl_r M phi_r,
+// which is nonsingular although K - l_r M is (nearly) singular on the cluster, plus the
+// M-orthonormality part -phi_j' dM phi_r / 2 along each cluster mode j (the in-cluster rotation
+// rate needs second derivatives; ModalOptions explains why it is left out).
+Mat degenerate_mode_derivative(const FeSystem& sys, double lambda_r, const Mat& modes, const std::vector<int>& cluster_of,
+                               int r, const Mat& rhs) {
+    const Eigen::Index n = sys.stiffness.rows();
+    std::vector<Eigen::Index> members;
+    for (std::size_t j = 0; j < cluster_of.size(); ++j)
+        if (cluster_of[j] == cluster_of[static_cast<std::size_t>(r)] && static_cast<Eigen::Index>(j) < modes.cols())
+            members.push_back(static_cast<Eigen::Index>(j));
+    const auto m = static_cast<Eigen::Index>(members.size());
+    Mat m_phi_c(n, m);
+    for (Eigen::Index i = 0; i < m; ++i) m_phi_c.col(i) = sys.mass * modes.col(members[static_cast<std::size_t>(i)]);
+    Triplets t;
+    const SparseMatrix A = sys.stiffness - lambda_r * sys.mass;
+    for (Eigen::Index j = 0; j < A.outerSize(); ++j)
+        for (SparseMatrix::InnerIterator it(A, j); it; ++it) t.emplace_back(it.row(), it.col(), it.value());
+    for (Eigen::Index i = 0; i < m; ++i)
+        for (Eigen::Index q = 0; q < n; ++q)
+            if (m_phi_c(q, i) != 0.0) {
+                t.emplace_back(q, n + i, m_phi_c(q, i));
+                t.emplace_back(n + i, q, m_phi_c(q, i));
+            }
+    SparseMatrix bordered(n + m, n + m);
+    bordered.setFromTriplets(t.begin(), t.end());
+    Eigen::SparseLU<SparseMatrix> lu(bordered);
+    if (lu.info() != Eigen::Success)
+        throw NumericalError("eigen_solver_failed",
+                             fmt::format("degenerate-pair method: the bordered system of mode {} is singular", r + 1));
+    Mat full_rhs = Mat::Zero(n + m, rhs.cols());
+    full_rhs.topRows(n) = rhs;
+    const Mat v = lu.solve(full_rhs).topRows(n);
+    Mat d_phi = v;
+    for (std::size_t k = 0; k < sys.d_mass.size(); ++k)
+        for (const Eigen::Index j : members) {
+            const double c = -0.5 * modes.col(j).dot(sys.d_mass[k] * modes.col(r));
+            d_phi.col(static_cast<Eigen::Index>(k)) += c * modes.col(j);
+        }
+    return d_phi;
 }
 
 ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const ModalOptions& options) {
@@ -123,17 +258,19 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
 
     ModalResult out;
     out.used_sparse = true;
+    const std::vector<int> cluster_of =
+        derivatives ? prepare_clusters(phi, lambda, N, sys, options, out) : std::vector<int>(lambda.size(), -1);
     out.omega = lambda.head(N).cwiseMax(0.0).cwiseSqrt();
     out.modes = phi.leftCols(N);
     out.participation = out.modes.transpose() * sys.observation;
     if (!derivatives) return out;
-    check_distinct(lambda, N, options.repeated_tolerance);
 
     const std::size_t design_size = sys.d_stiffness.size();
     std::vector<Vec> d_omega(design_size, Vec(N));
     std::vector<Mat> d_participation(design_size, Mat(N, sys.observation.cols()));
     // Nelson's method: (K - l_r M) v = -(dK - l_r dM) phi_r + dl_r M phi_r with the entry of phi_r
     // of largest magnitude held at zero, then dphi_r = v + c phi_r, c = -phi_r' M v - phi_r' dM phi_r / 2.
+    // Modes of a degenerate cluster use the bordered system of degenerate_mode_derivative instead.
     // K - l_r M has the same sparsity for every mode (pinning zeroes values, keeps the pattern), so
     // the symbolic analysis of the sparse LU is done once.
     SparseMatrix pattern = sys.stiffness + sys.mass;
@@ -147,45 +284,51 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
     bool lu_analyzed = false;
     for (int r = 0; r < N; ++r) {
         const Vec phi_r = out.modes.col(r);
-        Eigen::Index pinned = 0;
-        phi_r.cwiseAbs().maxCoeff(&pinned);
-        SparseMatrix A = sys.stiffness - lambda(r) * sys.mass;  // pattern of K + M
-        A.makeCompressed();
-        for (Eigen::Index j = 0; j < A.outerSize(); ++j)
-            for (SparseMatrix::InnerIterator it(A, j); it; ++it)
-                if (it.row() == pinned || it.col() == pinned) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
-        ldlt.factorize(A);
+        const Vec m_phi = sys.mass * phi_r;
         Mat rhs(n, static_cast<Eigen::Index>(design_size));
         std::vector<double> d_lambda(design_size), phi_dm_phi(design_size);
         for (std::size_t k = 0; k < design_size; ++k) {
             const Vec dk_phi = sys.d_stiffness[k] * phi_r, dm_phi = sys.d_mass[k] * phi_r;
             phi_dm_phi[k] = phi_r.dot(dm_phi);
             d_lambda[k] = phi_r.dot(dk_phi) - lambda(r) * phi_dm_phi[k];
-            Vec f = -(dk_phi - lambda(r) * dm_phi) + d_lambda[k] * (sys.mass * phi_r);
-            f(pinned) = 0.0;
-            rhs.col(static_cast<Eigen::Index>(k)) = f;
+            rhs.col(static_cast<Eigen::Index>(k)) = -(dk_phi - lambda(r) * dm_phi) + d_lambda[k] * m_phi;
         }
-        Mat v;
-        if (ldlt.info() == Eigen::Success) v = ldlt.solve(rhs);
-        if (ldlt.info() != Eigen::Success || !v.allFinite() ||
-            (A * v - rhs).norm() > 1e-10 * (rhs.norm() + A.norm() * v.norm())) {
-            if (!lu_analyzed) {
-                lu.analyzePattern(pattern);
-                lu_analyzed = true;
+        Mat d_phi(n, static_cast<Eigen::Index>(design_size));
+        if (cluster_of[static_cast<std::size_t>(r)] >= 0) {
+            d_phi = degenerate_mode_derivative(sys, lambda(r), out.modes, cluster_of, r, rhs);
+        } else {
+            Eigen::Index pinned = 0;
+            phi_r.cwiseAbs().maxCoeff(&pinned);
+            SparseMatrix A = sys.stiffness - lambda(r) * sys.mass;  // pattern of K + M
+            A.makeCompressed();
+            for (Eigen::Index j = 0; j < A.outerSize(); ++j)
+                for (SparseMatrix::InnerIterator it(A, j); it; ++it)
+                    if (it.row() == pinned || it.col() == pinned) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
+            rhs.row(pinned).setZero();
+            ldlt.factorize(A);
+            Mat v;
+            if (ldlt.info() == Eigen::Success) v = ldlt.solve(rhs);
+            if (ldlt.info() != Eigen::Success || !v.allFinite() ||
+                (A * v - rhs).norm() > 1e-10 * (rhs.norm() + A.norm() * v.norm())) {
+                if (!lu_analyzed) {
+                    lu.analyzePattern(pattern);
+                    lu_analyzed = true;
+                }
+                lu.factorize(A);
+                if (lu.info() != Eigen::Success)
+                    throw NumericalError("eigen_solver_failed",
+                                         fmt::format("Nelson's method: factorization failed for mode {}", r + 1));
+                v = lu.solve(rhs);
             }
-            lu.factorize(A);
-            if (lu.info() != Eigen::Success)
-                throw NumericalError("eigen_solver_failed",
-                                     fmt::format("Nelson's method: factorization failed for mode {}", r + 1));
-            v = lu.solve(rhs);
+            for (std::size_t k = 0; k < design_size; ++k) {
+                const auto kk = static_cast<Eigen::Index>(k);
+                const double c = -m_phi.dot(v.col(kk)) - 0.5 * phi_dm_phi[k];
+                d_phi.col(kk) = v.col(kk) + c * phi_r;
+            }
         }
-        const Vec m_phi = sys.mass * phi_r;
         for (std::size_t k = 0; k < design_size; ++k) {
-            const Vec vk = v.col(static_cast<Eigen::Index>(k));
-            const double c = -m_phi.dot(vk) - 0.5 * phi_dm_phi[k];
-            const Vec d_phi = vk + c * phi_r;
             d_omega[k](r) = d_lambda[k] / (2.0 * out.omega(r));
-            d_participation[k].row(r) = d_phi.transpose() * sys.observation;
+            d_participation[k].row(r) = d_phi.col(static_cast<Eigen::Index>(k)).transpose() * sys.observation;
             if (!sys.d_observation.empty()) d_participation[k].row(r) += phi_r.transpose() * sys.d_observation[k];
         }
     }

@@ -4,6 +4,8 @@
 #include "fe_common/modal_analysis.hpp"
 #include "flexloc/errors.hpp"
 
+#include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -111,23 +113,144 @@ TEST(ModalAnalysis, DenseAndSparsePathsAgree) {
     EXPECT_LT((a.d_participation[0] - b.d_participation[0]).norm(), 1e-7 * a.d_participation[0].norm());
 }
 
-TEST(ModalAnalysis, RepeatedEigenvaluesAreRefusedForDerivatives) {
-    // Two identical, uncoupled oscillators: a repeated eigenvalue.
+namespace {
+// A pencil with a double eigenvalue at p = 0: K(p) = U diag(1, 2, 2, ...) U' + p K1, M(p) = I + p M1
+// (U, K1, M1 fixed, deterministic). With two design variables the second direction either is twice
+// the first (its G_2 = 2 G_1 commutes) or splits the degenerate plane in a basis rotated by 30 degrees.
+FeSystem degenerate_pencil(double p, int n, bool with_derivatives, bool second_commutes = true, int design = 1) {
+    Mat A(n, n), K1(n, n), M1(n, n);
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            A(i, j) = std::sin(1.3 * i + 0.7 * j * j + 0.1);
+            K1(i, j) = std::cos(0.37 * i * j + i + j);
+            M1(i, j) = 0.05 * std::sin(0.21 * i * j + 0.5 * (i + j));
+        }
+    const Mat U = Eigen::HouseholderQR<Mat>(A).householderQ();
+    Vec d(n);
+    for (int i = 0; i < n; ++i) d(i) = i == 0 ? 1.0 : (i < 3 ? 2.0 : 1.0 + 1.2 * (i - 1) + 0.05 * i * i);
+    const Mat K0 = U * d.asDiagonal() * U.transpose();
+    Mat K2 = 2.0 * K1, M2 = 2.0 * M1;
+    if (!second_commutes) {
+        const Mat u = U.middleCols(1, 2);
+        const Eigen::Matrix2d G1 = u.transpose() * K1 * u - 2.0 * u.transpose() * M1 * u;
+        const Eigen::Matrix2d R = Eigen::Rotation2Dd(0.5235987756).toRotationMatrix();
+        K2 = K1 + u * (R * G1 * R.transpose() - G1) * u.transpose();  // G_2 = R G_1 R'
+        M2 = M1;
+    }
     FeSystem s;
-    s.stiffness = Mat(Eigen::Vector3d(2.0, 2.0, 5.0).asDiagonal()).sparseView();
-    s.mass = Mat(Mat::Identity(3, 3)).sparseView();
-    s.d_stiffness = {s.mass};
-    s.d_mass = {SparseMatrix(3, 3)};
-    s.observation = Mat::Ones(3, 1);
-    EXPECT_NO_THROW(modal_analysis(s, 3, false));
+    s.stiffness = Mat(K0 + p * K1).sparseView();
+    s.mass = Mat(Mat::Identity(n, n) + p * M1).sparseView();
+    if (with_derivatives) {
+        s.d_stiffness = {Mat(K1).sparseView()};
+        s.d_mass = {Mat(M1).sparseView()};
+        if (design == 2) {
+            s.d_stiffness.push_back(Mat(K2).sparseView());
+            s.d_mass.push_back(Mat(M2).sparseView());
+        }
+    }
+    s.observation = Mat::Zero(n, 2);
+    for (int i = 0; i < n; ++i) {
+        s.observation(i, 0) = std::cos(0.7 * i);
+        s.observation(i, 1) = 1.0 / (1.0 + i);
+    }
+    s.sign_reference = Vec::LinSpaced(n, 1.0, 2.0);
+    return s;
+}
+
+// A rotation-invariant function of the modal data: R = P' diag(1 / (lambda_i + 1)) P over the first N
+// modes (a resolvent-like sum, smooth in p while the cluster stays inside the first N modes).
+Mat invariant(const Vec& omega, const Mat& P) {
+    return P.transpose() * (omega.array().square() + 1.0).inverse().matrix().asDiagonal() * P;
+}
+Mat invariant_derivative(const ModalResult& r, int k) {
+    const Vec D = (r.omega.array().square() + 1.0).inverse();
+    const Vec dD = -(2.0 * r.omega.array() * r.d_omega[k].array()) * D.array().square();
+    const Mat& P = r.participation;
+    const Mat& dP = r.d_participation[k];
+    return dP.transpose() * D.asDiagonal() * P + P.transpose() * D.asDiagonal() * dP + P.transpose() * dD.asDiagonal() * P;
+}
+}  // namespace
+
+TEST(ModalAnalysis, RepeatedEigenvaluesAreRefusedByDefault) {
+    const FeSystem s = degenerate_pencil(0.0, 30, true);
+    EXPECT_NO_THROW(modal_analysis(s, 6, false));
     try {
-        modal_analysis(s, 3, true);
+        modal_analysis(s, 6, true);
         FAIL() << "expected a NumericalError";
     } catch (const NumericalError& e) {
         EXPECT_EQ(e.condition(), "repeated_eigenvalues");
-        EXPECT_NE(std::string(e.what()).find("modes 1 and 2"), std::string::npos) << e.what();
+        for (const char* part : {"modes 2 and 3", "relative gap", "degenerate_pair", "kink"})
+            EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << part << " in " << e.what();
     }
 }
+
+TEST(ModalAnalysis, RepeatedPairStraddlingTheLastModeIsRefused) {
+    ModalOptions opt;
+    opt.repeated = RepeatedModes::degenerate_pair;
+    for (EigenPath path : {EigenPath::dense, EigenPath::sparse}) {
+        opt.path = path;
+        try {
+            modal_analysis(degenerate_pencil(0.0, 30, true), 2, true, opt);
+            FAIL() << "expected a NumericalError";
+        } catch (const NumericalError& e) {
+            EXPECT_NE(std::string(e.what()).find("keep 1 or 3 modes"), std::string::npos) << e.what();
+        }
+    }
+}
+
+class DegeneratePair : public ::testing::TestWithParam<EigenPath> {};
+
+TEST_P(DegeneratePair, ExactForRotationInvariantQuantities) {
+    ModalOptions opt;
+    opt.path = GetParam();
+    opt.repeated = RepeatedModes::degenerate_pair;
+    const int n = 30, N = 6;
+    const ModalResult r = modal_analysis(degenerate_pencil(0.0, n, true), N, true, opt);
+    EXPECT_EQ(r.used_sparse, GetParam() == EigenPath::sparse);
+    ASSERT_EQ(r.degenerate_clusters.size(), 1u);
+    EXPECT_NE(r.degenerate_clusters[0].find("modes 2 and 3"), std::string::npos) << r.degenerate_clusters[0];
+    // Away from p = 0 the eigenvalues are distinct: central differences of the invariant are fine.
+    const double h = 1e-5;
+    const ModalResult up = modal_analysis(degenerate_pencil(h, n, false), N, false, opt);
+    const ModalResult down = modal_analysis(degenerate_pencil(-h, n, false), N, false, opt);
+    const Mat fd = (invariant(up.omega, up.participation) - invariant(down.omega, down.participation)) / (2 * h);
+    const Mat analytic = invariant_derivative(r, 0);
+    EXPECT_LT((fd - analytic).norm(), 1e-7 * analytic.norm()) << "fd\n" << fd << "\nanalytic\n" << analytic;
+    // The split frequencies: the branch derivatives are the one-sided slopes of the sorted
+    // frequencies (the branches cross at p = 0); forward differences carry O(h) error.
+    const double hf = 1e-7;
+    const ModalResult ahead = modal_analysis(degenerate_pencil(hf, n, false), N, false, opt);
+    const Vec forward = (ahead.omega - r.omega) / hf;
+    EXPECT_LT((forward - r.d_omega[0]).norm(), 1e-5 * r.d_omega[0].norm()) << forward.transpose() << "\n"
+                                                                              << r.d_omega[0].transpose();
+    // M-orthonormal after the rotation
+    const Mat mm = r.modes.transpose() * (degenerate_pencil(0.0, n, false).mass * r.modes);
+    EXPECT_LT((mm - Mat::Identity(N, N)).norm(), 1e-10);
+}
+
+TEST_P(DegeneratePair, CommutingDirectionsShareOneBasis) {
+    ModalOptions opt;
+    opt.path = GetParam();
+    opt.repeated = RepeatedModes::degenerate_pair;
+    const ModalResult r = modal_analysis(degenerate_pencil(0.0, 30, true, true, 2), 6, true, opt);
+    ASSERT_EQ(r.d_omega.size(), 2u);
+    EXPECT_LT((r.d_participation[1] - 2.0 * r.d_participation[0]).norm(), 1e-8 * r.d_participation[0].norm());
+}
+
+TEST_P(DegeneratePair, NonCommutingDirectionsAreRefused) {
+    ModalOptions opt;
+    opt.path = GetParam();
+    opt.repeated = RepeatedModes::degenerate_pair;
+    try {
+        modal_analysis(degenerate_pencil(0.0, 30, true, false, 2), 6, true, opt);
+        FAIL() << "expected a NumericalError";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "repeated_eigenvalues");
+        EXPECT_NE(std::string(e.what()).find("different bases"), std::string::npos) << e.what();
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Paths, DegeneratePair, ::testing::Values(EigenPath::dense, EigenPath::sparse));
 
 TEST(ModalAnalysis, MoreModesThanDofsIsAnError) {
     const FeSystem s = chain(0.0, 5, false);

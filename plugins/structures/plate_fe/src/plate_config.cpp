@@ -39,6 +39,10 @@ std::vector<ParameterSpec> plate_parameters() {
         choice("eigen_solver", "auto", "auto: dense up to dense_limit DOFs, else sparse shift-invert (Spectra)",
                {"auto", "dense", "sparse"}),
         integer("dense_limit", 100, "largest model (free DOFs) the auto eigen solver treats densely", 1),
+        choice("repeated_modes", "refuse",
+               "(nearly) repeated frequencies with derivatives: refuse (say why), or degenerate_pair (exact for a J "
+               "invariant to rotations of the repeated modes, e.g. coprime_exact; see plate_fe README)",
+               {"refuse", "degenerate_pair"}),
     };
 }
 
@@ -95,6 +99,7 @@ PlateConfig plate_config_from(const StructureSetup& setup) {
     const std::string& solver = s.string("eigen_solver");
     c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
     c.modal.dense_limit = static_cast<int>(s.integer("dense_limit"));
+    c.modal.repeated = s.string("repeated_modes") == "degenerate_pair" ? RepeatedModes::degenerate_pair : RepeatedModes::refuse;
 
     if (setup.pairs.empty())
         throw s.error("plugin", "plate_fe needs at least one [[actuator]] entry", "add an [[actuator]] with x and y");
