@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
 #include <fstream>
 
 using flexloc::e2e::run_cli;
@@ -72,4 +73,61 @@ TEST(BadInput, MalformedDesignPointAndOverride) {
     expect_message(run_cli("eval configs/thesis/beam_6_1.toml --set controller.alpha"), 2, {"--set"});
     expect_message(run_cli("eval configs/thesis/beam_6_1.toml --set controller.alpha=-3"), 2, {"controller.alpha"});
     expect_message(run_cli("eval configs/thesis/missing.toml"), 2, {"missing.toml"});
+}
+
+// Finite-element structures (beam_fe, plate_fe; issue 3).
+namespace {
+const std::string kPlate = "configs/thesis/plate_6_2.toml";
+const std::string kPztPlate = "configs/thesis/plate_pzt_6_4.toml";
+const std::string kPztBeam = "configs/thesis/beam_pzt_6_3.toml";
+}  // namespace
+
+TEST(BadInputFe, PairOrPatchOutsideTheStructure) {
+    expect_message(run_cli("eval " + kPlate + " --set actuator[1].x=2.5"), 2, {"actuator[1].x", "outside the plate", "[0, 2.4]"});
+    expect_message(run_cli("eval " + kPlate + " --x 1.0,2.5"), 1, {"pair1.y", "outside"});
+    expect_message(run_cli("eval " + kPztPlate + " --set actuator[1].x=2.3"), 2, {"actuator[1].x", "patch to 2.54 m", "[0, 2.16]"});
+    expect_message(run_cli("eval " + kPztPlate + " --x 2.3,0.5"), 1, {"pair1.x", "outside"});
+    expect_message(run_cli("eval " + kPztBeam + " --set actuator[1].position=0.95"), 2,
+                   {"actuator[1].position", "beyond the beam end", "[0, 0.9]"});
+    expect_message(run_cli("eval " + kPlate + " --set disturbance[1].y=2.6"), 2, {"disturbance[1].y", "outside the plate"});
+}
+
+TEST(BadInputFe, PatchLargerThanTheStructure) {
+    expect_message(run_cli("eval " + kPztPlate + " --set actuator[1].patch_length_x=2.5"), 2,
+                   {"actuator[1].patch_length_x", "does not fit"});
+    expect_message(run_cli("eval " + kPztPlate + " --set actuator[1].patch_length_y=2.4"), 2,
+                   {"actuator[1].patch_length_y", "does not fit"});
+    expect_message(run_cli("eval " + kPztBeam + " --set actuator[2].patch_length=1.5"), 2,
+                   {"actuator[2].patch_length", "does not fit"});
+}
+
+TEST(BadInputFe, NonPositiveThickness) {
+    for (const std::string& c : {kPlate, kPztBeam}) {
+        expect_message(run_cli("eval " + c + " --set structure.thickness=0"), 2, {"structure.thickness", "> 0"});
+        expect_message(run_cli("eval " + c + " --set structure.thickness=-0.005"), 2, {"structure.thickness", "> 0"});
+    }
+}
+
+TEST(BadInputFe, PoissonRatioOutsideItsRange) {
+    for (const char* nu : {"0.5", "0.7"})
+        expect_message(run_cli("eval " + kPlate + " --set structure.nu=" + nu), 2, {"structure.nu", "(-1, 0.5)"});
+    expect_message(run_cli("eval " + kPlate + " --set structure.nu=-1"), 2, {"structure.nu", "> -1"});
+}
+
+TEST(BadInputFe, MoreModesThanTheMeshHas) {
+    expect_message(run_cli("eval " + kPlate + " --set structure.modes=500"), 2, {"structure.modes", "only 198 free DOFs"});
+    expect_message(run_cli("eval " + kPztBeam + " --set structure.modes=200"), 2, {"structure.modes", "only 26 free DOFs"});
+}
+
+TEST(BadInputFe, DisturbanceExactlyOnAPatchEdge) {
+    // in the config: named and refused before any mesh is built
+    expect_message(run_cli("eval " + kPztPlate + " --set disturbance[1].x=0.84 --set disturbance[1].y=0.7"), 2,
+                   {"disturbance[1].x", "exactly on an edge of pair1's patch"});
+    expect_message(run_cli("eval " + kPztPlate + " --set disturbance[1].x=0.7 --set disturbance[1].y=0.6"), 2,
+                   {"disturbance[1].y", "exactly on an edge of pair1's patch"});
+    expect_message(run_cli("eval " + kPztBeam + " --set disturbance[1].position=0.25"), 2,
+                   {"disturbance[1].position", "exactly on an edge of pair1's patch"});
+    // a design point that puts a patch edge on the disturbance: the mesh derivative is undefined there
+    expect_message(run_cli("eval " + kPztPlate + " --x 0.96,1.0"), 3, {"coinciding_nodes", "pair1, d1"});
+    expect_message(run_cli("eval " + kPztBeam + " --x 0.25,0.6"), 3, {"coinciding_nodes", "pair1, d1"});
 }
