@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <string>
 #include <fstream>
+#include <string>
 
 using flexloc::e2e::run_cli;
 
