@@ -6,12 +6,11 @@
 #include "engine/config.hpp"
 #include "engine/pipeline.hpp"
 #include "engine/plugin_host.hpp"
+#include "engine/process.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include <memory>
-
-extern "C" void openblas_set_num_threads(int) __attribute__((weak));
 
 namespace {
 
@@ -24,7 +23,7 @@ engine::PluginHost& host() {
 
 // `override_setting` is one --set assignment ("" for none).
 void evaluate_case(benchmark::State& state, const char* config_path, const char* override_setting) {
-    if (openblas_set_num_threads) openblas_set_num_threads(1);
+    engine::tune_process();
     engine::Config config = engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/" + config_path);
     if (override_setting[0]) config.apply_override(override_setting);
     const engine::Case c = engine::load_case(config, host());

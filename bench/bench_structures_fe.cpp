@@ -4,13 +4,12 @@
 #include "engine/config.hpp"
 #include "engine/pipeline.hpp"
 #include "engine/plugin_host.hpp"
+#include "engine/process.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include <string>
 #include <vector>
-
-extern "C" void openblas_set_num_threads(int) __attribute__((weak));
 
 namespace {
 
@@ -22,7 +21,7 @@ engine::PluginHost& host() {
 }
 
 engine::Case load(const std::vector<std::string>& overrides) {
-    if (openblas_set_num_threads) openblas_set_num_threads(1);
+    engine::tune_process();
     engine::Config config = engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/plate_6_2.toml");
     for (const std::string& o : overrides) config.apply_override(o);
     return engine::load_case(config, host());

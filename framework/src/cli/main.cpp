@@ -1,6 +1,7 @@
 // flexloc command line: plugins, validate, eval, run, check-gradient, modes.
 #include "cli/commands.hpp"
 #include "cli/studies.hpp"
+#include "engine/process.hpp"
 
 #include "flexloc/errors.hpp"
 
@@ -9,13 +10,9 @@
 
 #include <cstdio>
 
-// OpenBLAS threads only cost time on flexloc's small dense matrices (tens to hundreds of states);
-// parallelism belongs to sweeps and multi-starts. Weak, so another BLAS links fine.
-extern "C" void openblas_set_num_threads(int) __attribute__((weak));
-
 int main(int argc, char** argv) {
     using namespace flexloc::cli;
-    if (openblas_set_num_threads) openblas_set_num_threads(1);
+    flexloc::engine::tune_process();  // one OpenBLAS thread, malloc keeps large blocks
     CLI::App app{"flexloc: closed-loop actuator/sensor placement on flexible structures"};
     app.require_subcommand(1);
     app.set_version_flag("--version", std::string("flexloc ") + kVersion);
