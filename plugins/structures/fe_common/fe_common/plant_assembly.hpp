@@ -20,6 +20,27 @@ struct PlantLayout {
     std::vector<std::string> pair_labels, disturbance_labels, error_labels;
 };
 
+/// The layout beam_fe and plate_fe share: every pair is an actuator, a collocated sensor and a
+/// performance output (its deflection, "w(pair1)"), then every disturbance's deflection;
+/// `where(d)` gives a disturbance's location for its label ("d1@0.35", "d1@(1.2,1.92)").
+template <class Pairs, class Disturbances, class Where>
+PlantLayout collocated_layout(const Pairs& pairs, const Disturbances& disturbances, double damping, Where where) {
+    PlantLayout layout;
+    layout.pairs = static_cast<int>(pairs.size());
+    layout.disturbances = static_cast<int>(disturbances.size());
+    layout.errors = layout.pairs + layout.disturbances;
+    layout.damping = damping;
+    for (const auto& p : pairs) {
+        layout.pair_labels.push_back(p.label);
+        layout.error_labels.push_back("w(" + p.label + ")");
+    }
+    for (const auto& d : disturbances) {
+        layout.disturbance_labels.push_back(d.label + "@" + where(d));
+        layout.error_labels.push_back("w(" + d.label + ")");
+    }
+    return layout;
+}
+
 inline ModalPlant to_modal_plant(const ModalResult& modal, const PlantLayout& layout) {
     ModalPlant plant;
     const int N = static_cast<int>(modal.omega.size());

@@ -280,20 +280,8 @@ FeSystem PlateModel::system(const Vec& x, bool derivatives) const {
 
 ModalPlant PlateModel::modal_plant(const Vec& x, bool derivatives) const {
     const ModalResult modal = modal_analysis(system(x, derivatives), config_.modes, derivatives, config_.modal);
-    PlantLayout layout;
-    layout.pairs = static_cast<int>(config_.pairs.size());
-    layout.disturbances = static_cast<int>(config_.disturbances.size());
-    layout.errors = layout.pairs + layout.disturbances;
-    layout.damping = config_.damping;
-    for (const PlatePair& p : config_.pairs) {
-        layout.pair_labels.push_back(p.label);
-        layout.error_labels.push_back("w(" + p.label + ")");
-    }
-    for (const PlateDisturbance& d : config_.disturbances) {
-        layout.disturbance_labels.push_back(fmt::format("{}@({},{})", d.label, d.x, d.y));
-        layout.error_labels.push_back("w(" + d.label + ")");
-    }
-    return to_modal_plant(modal, layout);
+    return to_modal_plant(modal, collocated_layout(config_.pairs, config_.disturbances, config_.damping,
+                                                   [](const PlateDisturbance& d) { return fmt::format("({},{})", d.x, d.y); }));
 }
 
 }  // namespace flexloc::fe
