@@ -128,7 +128,7 @@ void print_tables(const engine::PipelineResult& r) {
     for (const ModalBlock& b : r.plant.blocks)
         for (int s = 0; s < b.size; ++s) state_names.push_back(fmt::format("{} {}{}", origin_label(b.origin), b.channel + 1, b.size == 2 ? (s ? "b" : "a") : ""));
     auto table = [&](const char* title, const char* h1, const char* a, const char* b, const char* h2, const char* c, const char* d) {
-        if (!t.count(a) || !t.count(c)) return;
+        if (!t.count(a) || !t.count(b) || !t.count(c) || !t.count(d)) return;
         fmt::print("\n{}\n", title);
         fmt::print("  {:<12} {:>36} {:>36}\n", "state", h1, h2);
         fmt::print("  {:<12} {:>18}{:>18} {:>18}{:>18}\n", "", "exact", "diagonal", "exact", "diagonal");
@@ -138,6 +138,8 @@ void print_tables(const engine::PipelineResult& r) {
     table("Controllability Gramians (Table 6.3)", "(A, B1)", "lc1_exact", "lc1_diag", "(A, B2)", "lc2_exact", "lc2_diag");
     table("Observability Gramians (Table 6.4)", "(C1, A)", "lo1_exact", "lo1_diag", "(C2, A)", "lo2_exact", "lo2_diag");
     table("ARE solutions (Table 6.5)", "CARE", "care_exact", "care_diag", "FARE", "fare_exact", "fare_diag");
+    table("H-infinity ARE solutions at gamma (diagonals, Table 6.5 style)", "X_inf (4.23)", "xinf_exact", "xinf_diag",
+          "Y_inf (4.24)", "yinf_exact", "yinf_diag");
 }
 
 json evaluation_json(const engine::Case& c, const Vec& x, const engine::PipelineResult& r, bool tables) {
@@ -383,6 +385,10 @@ int cmd_run(const Options& opt) {
                    join_x(c.variables, result.x), result.J, start.evaluation.J, result.iterations, result.f_evals, result.wall_s);
         fmt::print("closed loop {} (max Re lambda = {:.6g}); results in {}\n", final_eval.evaluation.closed_loop_stable ? "stable" : "UNSTABLE",
                    final_eval.evaluation.stability_margin, dir.string());
+        const auto& sc = final_eval.evaluation.scalars;
+        if (sc.count("closed_loop_hinf"))
+            fmt::print("closed-loop H-infinity norm {:.9g}{}\n", sc.at("closed_loop_hinf"),
+                       sc.count("gamma") ? fmt::format(" (gamma {:.9g}, gamma_min {:.9g})", sc.at("gamma"), sc.at("gamma_min")) : "");
     }
     return 0;
 }

@@ -80,6 +80,19 @@ void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* 
              flexloc::slicot::fortran_charlen dico_len, flexloc::slicot::fortran_charlen jobe_len,
              flexloc::slicot::fortran_charlen equil_len, flexloc::slicot::fortran_charlen jobd_len);
 
+// H-infinity (sub)optimal controller at a given gamma (Glover-Doyle 1988 formulas); used by
+// tests as an independent judge of admissibility (INFO = 6, 7, 8 when gamma is too small).
+void sb10fd_(const flexloc::slicot::fortran_int* n, const flexloc::slicot::fortran_int* m,
+             const flexloc::slicot::fortran_int* np, const flexloc::slicot::fortran_int* ncon,
+             const flexloc::slicot::fortran_int* nmeas, const double* gamma, double* a,
+             const flexloc::slicot::fortran_int* lda, double* b, const flexloc::slicot::fortran_int* ldb, double* c,
+             const flexloc::slicot::fortran_int* ldc, double* d, const flexloc::slicot::fortran_int* ldd, double* ak,
+             const flexloc::slicot::fortran_int* ldak, double* bk, const flexloc::slicot::fortran_int* ldbk,
+             double* ck, const flexloc::slicot::fortran_int* ldck, double* dk,
+             const flexloc::slicot::fortran_int* lddk, double* rcond, const double* tol,
+             flexloc::slicot::fortran_int* iwork, double* dwork, const flexloc::slicot::fortran_int* ldwork,
+             flexloc::slicot::fortran_logical* bwork, flexloc::slicot::fortran_int* info);
+
 // LAPACK/SLICOT error handler; flexloc overrides it so that an illegal
 // argument is recorded and turned into an exception instead of printing or stopping.
 // Defined in framework/src/slicot_errors/xerbla.cpp (library flexloc_xerbla), with the functions

@@ -2,7 +2,7 @@
 # (4.23)-(4.24), gamma_min, central controller (4.25)/(4.85) with derivatives (not a plugin).
 add_library(flexloc_hinf_common STATIC hinf.cpp)
 target_include_directories(flexloc_hinf_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(flexloc_hinf_common PUBLIC flexloc_core)
+target_link_libraries(flexloc_hinf_common PUBLIC flexloc_core mnrd_impl)  # mnrd::OptimisticResponse for the ARE thresholds
 set_target_properties(flexloc_hinf_common PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON POSITION_INDEPENDENT_CODE ON)
 flexloc_warnings(flexloc_hinf_common)
 flexloc_add_test(hinf_common_test SOURCES test_hinf.cpp LIBS flexloc_hinf_common flexloc_engine flexloc_slicot flexloc_test_support)

@@ -3,6 +3,7 @@
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
+#include "mnrd.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -438,7 +439,30 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         }
         return out;
     }
-    // The exact Riccati existence is active: keep bisecting to full accuracy.
+    // A Riccati existence condition is active. With an X-ARE (Y-ARE) whose Hamiltonian reaches
+    // the imaginary axis, the threshold is the peak over w of sigma_max((I - P12 P12^+) P11)
+    // (of P11 (I - P21^+ P21)), see mnrd::Part: a smooth function of x (away from a peak switch)
+    // with gradient Re(u* dT v) at the peak, far better resolved than a Riccati solver's
+    // pass/fail near coalescing imaginary-axis eigenvalues. Used when the bisection bracket
+    // confirms it and the AREs hold just above it.
+    if (method == Method::exact && (fail.kind == "x_are" || fail.kind == "y_are")) {
+        const mnrd::OptimisticResponse T(plant, derivatives,
+                                         fail.kind == "x_are" ? mnrd::Part::full_information : mnrd::Part::full_control);
+        const mnrd::Value peak = mnrd::optimistic_hinf(T, mnrd::Parameters{}, derivatives);
+        Riccati above;
+        const double slack = 1e-6;
+        if (peak.value > lo * (1.0 - slack) && peak.value <= hi * (1.0 + slack) &&
+            solve(plant, s, method, peak.value * (1.0 + slack), above).ok()) {
+            out.value = peak.value;
+            out.frequency = peak.frequency;
+            if (derivatives) out.d = peak.gradient;
+            return out;
+        }
+        out.warnings.push_back(fmt::format("the {} threshold {:.10g} (peak at w = {:.6g}) disagrees with the bisection "
+                                           "bracket [{:.10g}, {:.10g}]: gamma_min refined by bisection",
+                                           fail.kind, peak.value, peak.frequency, lo, hi));
+    }
+    // Otherwise (X or Y not >= 0, or no frequency-domain confirmation): keep bisecting to full accuracy.
     auto refine = [&](const GeneralizedPlant& q, const ScaledPlant& sq, double a, double b) {
         Riccati rq;
         // Widen [a, b] until a is infeasible and b feasible, then bisect to ~1e-13.
@@ -560,6 +584,7 @@ Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Paramete
     ev.scalars["gamma_min"] = gm.value;
     ev.scalars["gamma"] = gamma;
     ev.scalars["rho_xy"] = r.rho;
+    if (gm.frequency > 0.0) ev.scalars["gamma_min_frequency"] = gm.frequency;
     for (int k = 0; k < gm.d.size(); ++k) ev.scalars[fmt::format("d_gamma_min_dx{}", k + 1)] = gm.d[k];
     for (const std::string& w : gm.warnings) ev.warnings.push_back(w);
     if (ev.scalars.count("closed_loop_hinf") && !(ev.scalars.at("closed_loop_hinf") < gamma))

@@ -68,6 +68,7 @@ struct GammaMin {
     double value = 0.0;
     Vec d;                   ///< d gamma_min / dx
     std::string active;      ///< the condition that sets gamma_min
+    double frequency = 0.0;  ///< [rad/s] where the active ARE's Hamiltonian meets the imaginary axis (0: not used)
     int bisection_steps = 0;
     std::vector<std::string> warnings;
 };

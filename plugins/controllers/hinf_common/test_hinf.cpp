@@ -5,6 +5,7 @@
 #include "finite_difference.hpp"
 #include "synthetic_plant.hpp"
 
+#include "core/slicot.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
@@ -12,7 +13,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 using namespace flexloc;
 using test_support::fd_relative_error;
@@ -174,6 +177,83 @@ TEST(HinfExact, SolvesBothRiccatiEquationsAndTheNormIsBelowGamma) {
         // nearly optimal): it cannot be below gamma_min.
         EXPECT_GE(ev.scalars.at("closed_loop_hinf"), ev.scalars.at("gamma_min") * (1 - 1e-6));
     }
+}
+
+namespace {
+
+// SLICOT SB10FD on (A, [B1 B2], [C1; C2], [D11 D12; D21 D22]) at gamma: its own normalization
+// (SB10PD) and Riccati solver (SB02RD), i.e. an implementation independent of hinf::solve.
+// Returns INFO (0: admissible; 6, 7, 8: gamma too small) and the controller in AK.
+int sb10fd(const Mat& A, const Mat& B, const Mat& C, const Mat& D, int ncon, int nmeas, double gamma, Mat* AK = nullptr) {
+    using slicot::fortran_int;
+    const fortran_int n = static_cast<fortran_int>(A.rows()), m = static_cast<fortran_int>(B.cols()),
+                      np = static_cast<fortran_int>(C.rows());
+    Mat a = A, b = B, c = C, d = D, ak(n, n), bk(n, nmeas), ck(ncon, n), dk(ncon, nmeas);
+    const int q = std::max({m - ncon, ncon, np - nmeas, nmeas});
+    // The documented upper bound on LDWORK.
+    const long ldwork = 2L * q * (3 * q + 2 * n) +
+                        std::max({1L, long(n + q) * (n + q + 6), long(q) * (q + std::max({n, q, 5}) + 1),
+                                  2L * n * (n + 2 * q) + std::max(1L, std::max(4L * q * q + std::max(2L * q, 3L * n * n + std::max(2L * n * q, 10L * n * n + 12 * n + 5)),
+                                                                                long(q) * (3 * n + 3 * q + std::max(2 * n, 4 * q + std::max(n, q)))))});
+    std::vector<double> dwork(static_cast<size_t>(ldwork)), rcond(4);
+    std::vector<fortran_int> iwork(static_cast<size_t>(std::max(2 * std::max({n, m - ncon, np - nmeas, ncon}), n * n)));
+    std::vector<slicot::fortran_logical> bwork(static_cast<size_t>(2 * n));
+    const fortran_int ldw = static_cast<fortran_int>(ldwork), lda = std::max(1, n), ldc = std::max(1, np),
+                      ldck = std::max(1, ncon);
+    const double tol = 0.0;
+    fortran_int info = 0;
+    sb10fd_(&n, &m, &np, &ncon, &nmeas, &gamma, a.data(), &lda, b.data(), &lda, c.data(), &ldc, d.data(), &ldc,
+            ak.data(), &lda, bk.data(), &lda, ck.data(), &ldck, dk.data(), &ldck, rcond.data(), &tol, iwork.data(),
+            dwork.data(), &ldw, bwork.data(), &info);
+    if (AK) *AK = ak;
+    return info;
+}
+
+int sb10fd(const GeneralizedPlant& g, double gamma) {
+    Mat B(g.states(), g.B1.value.cols() + g.B2.value.cols()), C(g.C1.value.rows() + g.C2.value.rows(), g.states());
+    B << g.B1.value, g.B2.value;
+    C << g.C1.value, g.C2.value;
+    Mat D(C.rows(), B.cols());
+    D << g.D11.value, g.D12.value, g.D21.value, g.D22.value;
+    return sb10fd(g.A.value, B, C, D, static_cast<int>(g.B2.value.cols()), static_cast<int>(g.C2.value.rows()), gamma);
+}
+
+}  // namespace
+
+TEST(HinfExact, Sb10fdReproducesItsDocumentedExample) {
+    // SLICOT's SB10FD example (libslicot-doc, SB10FD.dat/.res): n = 6, gamma = 15. Checks the
+    // binding the gamma_min test below relies on.
+    Mat A(6, 6), B(6, 5), C(5, 6), D(5, 5);
+    A << -1, 0, 4, 5, -3, -2, -2, 4, -7, -2, 0, 3, -6, 9, -5, 0, 2, -1, -8, 4, 7, -1, -3, 0, 2, 5, 8, -9, 1, -4, 3, -5, 8, 0, 2, -6;
+    B << -3, -4, -2, 1, 0, 2, 0, 1, -5, 2, -5, -7, 0, 7, -2, 4, -6, 1, 1, -2, -3, 9, -8, 0, 5, 1, -2, 3, -6, -2;
+    C << 1, -1, 2, -4, 0, -3, -3, 0, 5, -1, 1, 1, -7, 5, 0, -8, 2, -2, 9, -3, 4, 0, 3, 7, 0, 1, -2, 1, -6, -2;
+    D << 1, -2, -3, 0, 0, 0, 4, 0, 1, 0, 5, -3, -4, 0, 1, 0, 1, 0, 1, -3, 0, 0, 1, 7, 1;
+    Mat AK;
+    ASSERT_EQ(sb10fd(A, B, C, D, 2, 2, 15.0, &AK), 0);
+    // First row of the printed AK (4 decimals).
+    const double row[6] = {-2.8043, 14.7367, 4.6658, 8.1596, 0.0848, 2.5290};
+    for (int j = 0; j < 6; ++j) EXPECT_NEAR(AK(0, j), row[j], 1e-4) << j;
+}
+
+TEST(HinfExact, GammaMinAgreesWithSb10fdAdmissibility) {
+    // gamma_min of hinf::gamma_min against a bisection on SB10FD's verdict (INFO = 0 admissible,
+    // 6-8 not): both to 1e-4 relative (the brief's bisection accuracy).
+    for (double noise : {0.1, 1e-3})
+        for (const Vec& x : {x0, x1}) {
+            const GeneralizedPlant g = plant_at(x, false, 0.01, weights(0.4, noise));
+            const hinf::GammaMin gm = hinf::gamma_min(g, hinf::scale(g), hinf::Method::exact, hinf::Parameters{}, false);
+            double lo = 0.5 * gm.value, hi = 2.0 * gm.value;
+            ASSERT_NE(sb10fd(g, lo), 0) << "SB10FD accepts gamma = gamma_min / 2";
+            ASSERT_EQ(sb10fd(g, hi), 0) << "SB10FD rejects gamma = 2 gamma_min";
+            while (hi / lo - 1.0 > 1e-6) {
+                const double mid = std::sqrt(lo * hi);
+                const int info = sb10fd(g, mid);
+                ASSERT_TRUE(info == 0 || info == 6 || info == 7 || info == 8) << "SB10FD INFO " << info;
+                (info == 0 ? hi : lo) = mid;
+            }
+            std::cout << "noise " << noise << ": gamma_min " << gm.value << " (" << gm.active << "), SB10FD " << hi << "\n";
+            EXPECT_NEAR(gm.value, hi, 1e-4 * hi) << "noise " << noise << ", active " << gm.active;
+        }
 }
 
 TEST(HinfBadInput, RankDeficientWeightsAreNamed) {

@@ -66,7 +66,7 @@ CMat complex_of(const Mat& m) { return m.cast<cd>(); }
 
 }  // namespace
 
-OptimisticResponse::OptimisticResponse(const GeneralizedPlant& g, bool derivatives) {
+OptimisticResponse::OptimisticResponse(const GeneralizedPlant& g, bool derivatives, Part part) : part_(part) {
     const Mat& A = g.A.value;
     const int n = g.states();
     const Eigen::EigenSolver<Mat> es(A);
@@ -114,22 +114,30 @@ CMat OptimisticResponse::at(double w, std::vector<CMat>* dT) const {
     const CMat P11 = C1V_ * DG1 + D11_;
     const CMat P12 = C1V_ * DG2 + D12_;
     const CMat P21 = C2V_ * DG1 + D21_;
-    const Projector pr12 = projector(P12);
-    const Projector pr21 = projector(P21.adjoint());  // P21^+ P21 = projector onto range(P21*)
-    const CMat P11Pi21 = P11 * pr21.Pi;
-    const CMat T = P11 - pr12.Pi * P11Pi21;
+    const bool x_side = part_ != Part::full_control, y_side = part_ != Part::full_information;
+    const Projector pr12 = x_side ? projector(P12) : Projector{};
+    const Projector pr21 = y_side ? projector(P21.adjoint()) : Projector{};  // P21^+ P21 = projector onto range(P21*)
+    // T = P11 - Pi12 P11 Pi21 with Pi21 = I (full information) or Pi12 = I (full control).
+    const CMat P11Pi21 = y_side ? CMat(P11 * pr21.Pi) : P11;
+    const CMat T = x_side ? CMat(P11 - pr12.Pi * P11Pi21) : CMat(P11 - P11Pi21);
     if (dT) {
         dT->clear();
         for (int k = 0; k < nd_; ++k) {
             // d[(sI - A)^-1 B] = (sI - A)^-1 (dA (sI - A)^-1 B + dB), in eigen-coordinates.
             const CMat dDG1 = D.asDiagonal() * (E_[k] * DG1 + dG1_[k]);
-            const CMat dDG2 = D.asDiagonal() * (E_[k] * DG2 + dG2_[k]);
             const CMat dP11 = dC1V_[k] * DG1 + C1V_ * dDG1 + dD11_[k];
+            CMat dP11Pi21 = dP11;
+            if (y_side) {
+                const CMat dP21 = dC2V_[k] * DG1 + C2V_ * dDG1 + dD21_[k];
+                dP11Pi21 = dP11 * pr21.Pi + P11 * d_projector(pr21, dP21.adjoint());
+            }
+            if (!x_side) {
+                dT->push_back(dP11 - dP11Pi21);
+                continue;
+            }
+            const CMat dDG2 = D.asDiagonal() * (E_[k] * DG2 + dG2_[k]);
             const CMat dP12 = dC1V_[k] * DG2 + C1V_ * dDG2 + dD12_[k];
-            const CMat dP21 = dC2V_[k] * DG1 + C2V_ * dDG1 + dD21_[k];
-            const CMat dPi12 = d_projector(pr12, dP12);
-            const CMat dPi21 = d_projector(pr21, dP21.adjoint());
-            dT->push_back(dP11 - dPi12 * P11Pi21 - pr12.Pi * (dP11 * pr21.Pi + P11 * dPi21));
+            dT->push_back(dP11 - d_projector(pr12, dP12) * P11Pi21 - pr12.Pi * dP11Pi21);
         }
     }
     return T;

@@ -26,10 +26,19 @@ Parameters read_parameters(const ParameterSet& set);
 
 using CMat = Eigen::MatrixXcd;
 
-/// T_zw(jw) of the generalized plant and, when `derivatives`, dT/dx_k.
+/// Which part of w -> z a response is:
+/// - `optimistic`: T_zw = P11 - P12 P12^+ P11 P21^+ P21 (MNRD, (4.57));
+/// - `full_information`: (I - P12 P12^+) P11. The X-ARE (4.23) Hamiltonian has an eigenvalue jw
+///   exactly when gamma is a singular value of it at w (its Popov function
+///   [P12*P12, P12*P11; P11*P12, P11*P11 - gamma^2 I] is singular there; Schur complement on the
+///   first block, D12'C1 = 0), so its peak is the gamma where the X-ARE loses its stabilizing solution;
+/// - `full_control`: P11 (I - P21^+ P21), the same for the Y-ARE (4.24) (the dual problem).
+enum class Part { optimistic, full_information, full_control };
+
+/// T_zw(jw) of the generalized plant (or the part chosen) and, when `derivatives`, dT/dx_k.
 class OptimisticResponse {
 public:
-    OptimisticResponse(const GeneralizedPlant& plant, bool derivatives);
+    OptimisticResponse(const GeneralizedPlant& plant, bool derivatives, Part part = Part::optimistic);
     /// T(jw); dT filled with one matrix per design variable when derivatives were requested.
     CMat at(double w, std::vector<CMat>* dT) const;
     /// Frequencies (|Im lambda|) and half-widths (|Re lambda|) of the lightly damped poles of A.
@@ -40,6 +49,7 @@ public:
 
 private:
     int nd_ = 0;
+    Part part_ = Part::optimistic;
     Eigen::VectorXcd lambda_;  // eigenvalues of A = V diag(lambda) V^-1
     CMat C1V_, C2V_, G1_, G2_; // C V and V^-1 B: T needs O(n m) work per frequency
     CMat D11_, D12_, D21_;
