@@ -7,7 +7,9 @@
 // (SLICOT/LAPACK rejected an argument; reported by an xerbla_ override, never an exit).
 //
 // "Stable" means max Re(lambda) < -100 eps ||A||_F: eigenvalues within roundoff of the imaginary
-// axis count as unstable.
+// axis count as unstable. h2_squared and hinf_norm judge it on the diagonally balanced
+// D^-1 A D (LAPACK DGEBAL; same eigenvalues, resolved to eps ||D^-1 A D||); care with B and R on
+// the closed-loop spectrum of SB02OD's pencil.
 #pragma once
 
 #include "flexloc/plant.hpp"

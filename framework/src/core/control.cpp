@@ -21,6 +21,10 @@
 #include <string>
 #include <vector>
 
+// LAPACK: balance a general matrix (JOB = 'S': diagonal similarity only).
+extern "C" void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi, double* scale,
+                        int* info, std::size_t job_len);
+
 namespace flexloc::control {
 
 namespace {
@@ -157,7 +161,10 @@ void finish_lyapunov_solution(Mat& X, double scale, const char* function, const 
 }
 
 // The three checks a returned CARE solution must pass (see control.hpp).
-void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function, double margin_factor = 100.0) {
+// `abscissa`/`size`, when given (finite), are the closed-loop spectral abscissa and the scale it
+// was computed at (another route than eig(closed_loop_A)); otherwise eig(closed_loop_A) is used.
+void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function, double margin_factor = 100.0,
+                         double given_abscissa = std::numeric_limits<double>::quiet_NaN(), double given_size = 0.0) {
     if (!X.allFinite())
         throw NumericalError("care_no_stabilizing_solution",
                              fmt::format("flexloc::control::{}: solution check 'finite' failed: X contains NaN or Inf",
@@ -174,8 +181,10 @@ void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function,
                              fmt::format("flexloc::control::{}: solution check 'stabilizing' failed: the closed-loop "
                                          "matrix is not finite",
                                          function));
-    const double abscissa = spectral_abscissa(closed_loop_A),
-                 margin = margin_factor / 100.0 * stability_margin(closed_loop_A);
+    const bool given = !std::isnan(given_abscissa);
+    const double abscissa = given ? given_abscissa : spectral_abscissa(closed_loop_A),
+                 margin = given ? margin_factor * machine_epsilon * given_size
+                                : margin_factor / 100.0 * stability_margin(closed_loop_A);
     if (!(abscissa < -margin))
         throw NumericalError("care_no_stabilizing_solution",
                              fmt::format("flexloc::control::{}: solution check 'stabilizing' failed: "
@@ -295,6 +304,8 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     Mat l = has_cross_term ? Mat(L * input_scale.asDiagonal()) : Mat::Zero(1, 1);
     // Copies for the closed-loop check below (SB02OD works on b, r, l in place).
     const Mat scaled_B = b, scaled_L = l;
+    // Scale of the extended pencil [A 0 B; Q A' L; L' B' R] that QZ works on (R has unit diagonal).
+    const double pencil_size = std::sqrt(2.0 * a.squaredNorm() + 2.0 * b.squaredNorm() + q.squaredNorm() + r.squaredNorm());
 
     // R^-1 is only needed for the closed-loop check (R may be indefinite, e.g. in H-infinity
     // problems). A singular R has no closed-loop formula: refuse it up front.
@@ -357,9 +368,36 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     Mat gain_rhs = scaled_B.transpose() * x;
     if (has_cross_term) gain_rhs += scaled_L.transpose();
     const Mat closed_loop_A = A - scaled_B * r_factor.solve(gain_rhs);
-    check_care_solution(x, closed_loop_A, function, margin_factor);
+    // 'stabilizing' is judged on the closed-loop spectrum SB02OD computed by QZ on the
+    // (equilibrated) extended pencil, the first N of (ALFAR + i ALFAI) / BETA: forming
+    // A - B R^-1 (B'X + L') and taking its eigenvalues loses them to eps ||A_cl||, which a filter
+    // ARE with tiny sensor noise makes ~1e9 (its genuine slow pole ~-5e-6 came out as +3e-6).
+    double pencil_abscissa = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < n; ++i)
+        pencil_abscissa = std::max(pencil_abscissa, beta[i] != 0.0 ? alfar[i] / beta[i] : std::numeric_limits<double>::infinity());
+    check_care_solution(x, closed_loop_A, function, margin_factor, pencil_abscissa, pencil_size);
     return x;
 }
+
+namespace {
+// In place A <- D^-1 A D by LAPACK DGEBAL (JOB = 'S', power-of-two diagonal D, exact); returns
+// D (ones if DGEBAL refuses). Eigenvalues of the result are resolved to ~eps ||D^-1 A D||.
+Vec balance_diagonally(Mat& A) {
+    const Eigen::Index n = A.rows();
+    Vec d = Vec::Ones(n);
+    if (n == 0) return d;
+    const Mat original = A;
+    const char job = 'S';
+    const int nn = static_cast<int>(n), lda = static_cast<int>(n);
+    int ilo = 0, ihi = 0, info = 0;
+    dgebal_(&job, &nn, A.data(), &lda, &ilo, &ihi, d.data(), &info, 1);
+    if (info != 0) {
+        A = original;
+        d.setOnes();
+    }
+    return d;
+}
+}  // namespace
 
 double spectral_abscissa(const Mat& A) {
     require_square("spectral_abscissa", "A", A);
@@ -385,14 +423,17 @@ double hinf_norm(const Mat& A, const Mat& B, const Mat& C, const Mat& D) {
     require_finite(function, "D", D);
     if (m == 0 || p == 0) return 0.0;
     if (n == 0) return has_feedthrough ? Eigen::JacobiSVD<Mat>(D).singularValues()(0) : 0.0;
-    const double abscissa = spectral_abscissa(A), margin = stability_margin(A);
+    // Stability judged on the balanced A (see h2_squared); AB13DD gets the balanced system too.
+    Mat a = A;
+    const Vec balance = balance_diagonally(a);
+    const double abscissa = spectral_abscissa(a), margin = stability_margin(a);
     if (!(abscissa < -margin))
         throw NumericalError("unstable_system",
                              fmt::format("flexloc::control::hinf_norm: A is not stable, max Re(lambda) = {:.6g} >= "
                                          "-{:.3g}; the H-infinity norm is infinite",
                                          abscissa, margin));
 
-    Mat a = A, b = B, c = C;
+    Mat b = balance.cwiseInverse().asDiagonal() * B, c = C * balance.asDiagonal();
     Mat d = has_feedthrough ? D : Mat::Zero(1, 1);
     double e_unused = 0.0;
     double fpeak[2] = {0.0, 1.0};  // no estimate of the peak frequency
@@ -622,9 +663,21 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
 
     // One real Schur form A = U S U' serves both Gramians (thread_local: no allocation per call
     // once the sizes are known). Its eigenvalues decide stability before anything else.
+    // Diagonal balancing first (LAPACK DGEBAL, JOB = 'S'): A_b = D^-1 A D with D a power-of-two
+    // diagonal, so exact in floating point; B_b = D^-1 B, C_b = C D leave J unchanged and
+    // L_c = D L_c,b D, L_o = D^-1 L_o,b D^-1. QR on A_b resolves eigenvalues to about
+    // eps ||A_b|| instead of eps ||A||: an H-infinity closed loop with sensor noise 1e-5 has
+    // ||A_c||_F ~ 4e9 from low-rank observer gains and a genuine pole at ~-5e-5, which only the
+    // balanced matrix separates from the imaginary axis.
     thread_local GramianWork work;
-    work.factor.factor(A, function);
-    const double abscissa = max_real_part(work.factor.wr.data(), n), margin = stability_margin(A);
+    thread_local Mat balanced_A, balanced_B, balanced_C;
+    thread_local Vec balance;
+    balanced_A = A;
+    balance = balance_diagonally(balanced_A);
+    balanced_B = balance.cwiseInverse().asDiagonal() * B;
+    balanced_C = C * balance.asDiagonal();
+    work.factor.factor(balanced_A, function);
+    const double abscissa = max_real_part(work.factor.wr.data(), n), margin = stability_margin(balanced_A);
     if (!(abscissa < -margin))
         throw NumericalError("closed_loop_unstable",
                              fmt::format("flexloc::control::h2_squared: A is not stable, max Re(lambda) = {:.6g} >= "
@@ -634,14 +687,14 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
 
     // A L_c + L_c A' + B B' = 0 (3.21) becomes S Xc + Xc S' = -(U'B)(U'B)' with L_c = U Xc U'.
     work.B_schur.resize(n, m);
-    work.B_schur.noalias() = work.factor.vectors.transpose() * B;
+    work.B_schur.noalias() = work.factor.vectors.transpose() * balanced_B;
     work.Xc.resize(n, n);
     work.Xc.noalias() = -work.B_schur * work.B_schur.transpose();
     solve_quasi_triangular_lyapunov(work.factor.schur, work.factor.blocks, work.Xc, work.row);
 
     // A' L_o + L_o A + C'C = 0 becomes S' Xo + Xo S = -(CU)'(CU); solved reversed (see factor()).
     work.C_schur.resize(p, n);
-    work.C_schur.noalias() = C * work.factor.vectors;
+    work.C_schur.noalias() = balanced_C * work.factor.vectors;
     work.Xo.resize(n, n);
     work.Xo.noalias() = -work.C_schur.rowwise().reverse().transpose() * work.C_schur.rowwise().reverse();
     solve_quasi_triangular_lyapunov(work.factor.reversed_schur, work.factor.reversed_blocks, work.Xo, work.row);
@@ -666,6 +719,10 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     work.product.noalias() = work.factor.vectors * work.Xo;
     result.Lo.noalias() = work.product * work.factor.vectors.transpose();
     symmetrize(result.Lo);
+    if (!balance.isOnes(0.0)) {
+        result.Lc = balance.asDiagonal() * result.Lc * balance.asDiagonal();
+        result.Lo = balance.cwiseInverse().asDiagonal() * result.Lo * balance.cwiseInverse().asDiagonal();
+    }
     if (design_size == 0) return result;
 
     // dJ = trace(L_o (dA L_c + L_c dA' + dB B' + B dB')) + 2 trace(dC L_c C'). With L_o, L_c

@@ -242,8 +242,8 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         const Mat Ry = block_diag(s.R2, -g2 * Mat::Identity(nz, nz));
         try {
             // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
-            // pole near the rate sensors' zero at s = 0 (about -5e-5 on the Sec. 6.1 beam with
-            // ||A_cl||_F ~ 4e9); it is resolved at eps ||A_cl||, not at the default 100 eps ||A_cl||.
+            // pole near the rate sensors' zero at s = 0 (about -5e-6 on the Sec. 6.1 beam); care
+            // judges it on SB02OD's pencil spectrum, at eps times the pencil's size.
             out.Y = control::care(A.transpose(), By, s.B1.value * s.B1.value.transpose(), Ry, Mat(), 1.0);
         } catch (const NumericalError& e) {
             c.kind = "y_are";

@@ -1,0 +1,123 @@
+// The H-infinity and MNRD plugins at Table 6.2's sensor-noise weight 1e-5 through the CLI: the
+// Sec. 6.1 beam and the Sec. 6.4 PZT plate (Thm 4.1.7, exact closed loop stable and below gamma,
+// low-authority next to exact, MNRD below both), check-gradient on plate_fe and beam_fe, and the
+// bad-input messages of the H-infinity design.
+#include "cli_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+using flexloc::e2e::run_cli;
+
+namespace {
+
+nlohmann::json eval(const std::string& config, const std::string& x, const std::string& extra = "") {
+    const auto r = run_cli("eval " + config + " --x " + x + " --json " + extra);
+    EXPECT_EQ(r.exit_code, 0) << config << " at " << x << ": " << r.err;
+    return r.exit_code == 0 ? r.json() : nlohmann::json::object();
+}
+
+// The exact design at x: stable, ||T_zw||_inf in [gamma_min, gamma), and the MNRD optimistic value
+// at most gamma_min (Thm 4.1.7).
+void check_exact_design(const std::string& hinf_config, const std::string& mnrd_config, const std::string& x) {
+    const auto h = eval(hinf_config, x);
+    const auto m = eval(mnrd_config, x);
+    ASSERT_TRUE(h.contains("gamma_min") && h.contains("closed_loop_hinf") && m.contains("mnrd_hinf")) << x;
+    const double gmin = h["gamma_min"], gamma = h["gamma"], norm = h["closed_loop_hinf"];
+    EXPECT_TRUE(h["closed_loop_stable"].get<bool>()) << x;
+    EXPECT_LT(h["stability_margin"].get<double>(), 0.0) << x;
+    EXPECT_LT(norm, gamma) << x;
+    EXPECT_GE(norm, gmin * (1 - 1e-6)) << x;
+    EXPECT_LE(m["mnrd_hinf"].get<double>(), gmin * (1 + 1e-6)) << x;
+    for (const auto& w : h["warnings"]) ADD_FAILURE() << "warning at " << x << ": " << w;
+    std::cout << hinf_config << " x = " << x << ": gamma_min " << gmin << ", |T_c|_inf " << norm << ", mnrd_hinf "
+              << m["mnrd_hinf"] << ", J hinf " << h["J"] << ", J mnrd " << m["J"] << "\n";
+}
+
+// beam_6_1_fem.toml with another controller (its [controller] section replaced).
+std::string fem_variant(const std::string& plugin) {
+    std::ifstream in(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1_fem.toml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string from = "plugin = \"coprime_improved\"\nalpha = 100.0\nbeta = 1.02\n";
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos);
+    if (at != std::string::npos) text.replace(at, from.size(), "plugin = \"" + plugin + "\"\n");
+    const std::string path = std::string(FLEXLOC_BINARY_DIR) + "/tests/beam_6_1_fem_" + plugin + ".toml";
+    std::ofstream(path) << text;
+    return path;
+}
+
+void check_gradient(const std::string& config, const std::string& x, double tolerance) {
+    const auto r = run_cli("check-gradient " + config + (x.empty() ? "" : " --x " + x) + " --tolerance " +
+                           std::to_string(tolerance) + " --json");
+    EXPECT_EQ(r.exit_code, 0) << config << " " << x << ": " << r.out << r.err;
+}
+
+}  // namespace
+
+TEST(HinfCases, BeamAtTableNoiseExactLoopBelowGammaAndOptimisticBound) {
+    for (const std::string x : {"0.25,0.65", "0.15,0.8", "0.45,0.6"})
+        check_exact_design("configs/thesis/beam_6_1_hinf.toml", "configs/thesis/beam_6_1_mnrd.toml", x);
+}
+
+TEST(HinfCases, PlateExactLoopBelowGammaAndOptimisticBound) {
+    for (const std::string x : {"0.6,0.6", "1.0,0.4", "1.6,0.8"})
+        check_exact_design("configs/thesis/plate_pzt_6_4_hinf.toml", "configs/thesis/plate_pzt_6_4_mnrd.toml", x);
+}
+
+TEST(HinfCases, PlateLowAuthorityCloseToExactAndMnrdBelowBoth) {
+    // Figs. 6.39-6.43: the low-authority design tracks the exact one; the optimistic (MNRD) H2^2 is
+    // below every designed controller's J.
+    for (const std::string x : {"0.6,0.6", "1.0,0.4"}) {
+        const auto l = eval("configs/thesis/plate_pzt_6_4_lowauth.toml", x, "--tables");
+        const auto h = eval("configs/thesis/plate_pzt_6_4_hinf.toml", x);
+        const auto m = eval("configs/thesis/plate_pzt_6_4_mnrd.toml", x);
+        ASSERT_TRUE(l.contains("J") && h.contains("J") && m.contains("J")) << x;
+        const double Jl = l["J"], Jh = h["J"], Jm = m["J"];
+        EXPECT_NEAR(l["gamma_min"].get<double>(), h["gamma_min"].get<double>(), 2e-3 * h["gamma_min"].get<double>()) << x;
+        EXPECT_GT(Jl, Jh) << x;
+        EXPECT_LT(Jl, 1.1 * Jh) << x;
+        EXPECT_LT(Jm, Jh) << x;
+        ASSERT_TRUE(l["tables"].contains("xinf_exact") && l["tables"].contains("yinf_diag")) << x;
+    }
+}
+
+TEST(HinfCases, CheckGradientOnPlateFe) {
+    check_gradient("configs/thesis/plate_pzt_6_4_lowauth.toml", "", 1e-5);
+    check_gradient("configs/thesis/plate_pzt_6_4_hinf.toml", "", 1e-5);
+    check_gradient("configs/thesis/plate_pzt_6_4_hinf.toml", "1.0,0.4", 1e-5);
+    check_gradient("configs/thesis/plate_pzt_6_4_mnrd.toml", "", 1e-4);
+}
+
+TEST(HinfCases, CheckGradientOnBeamFe) {
+    check_gradient(fem_variant("mnrd"), "", 1e-4);
+}
+
+TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {
+    const auto r = run_cli("eval configs/thesis/plate_pzt_6_4_lowauth.toml --tables");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const char* part : {"closed_loop_hinf", "gamma_min", "gamma ", "H-infinity ARE solutions", "X_inf"})
+        EXPECT_NE(r.out.find(part), std::string::npos) << part << " missing in:\n" << r.out;
+}
+
+TEST(HinfCases, BadInputNamesTheFailedCondition) {
+    struct Case {
+        const char* set;
+        int code;
+        const char* condition;
+        const char* hint;
+    };
+    for (const char* config : {"configs/thesis/beam_6_1_hinf.toml", "configs/thesis/beam_6_1_lowauth.toml"})
+        for (const Case& c : {Case{"weights.control=0", 3, "[D12_rank_deficient]", "control weight"},
+                              Case{"weights.sensor_noise=0", 3, "[D21_rank_deficient]", "sensor-noise weight"},
+                              Case{"controller.gamma_max=1e-3", 3, "[gamma_infeasible]", "gamma_max"}}) {
+            const auto r = run_cli(std::string("eval ") + config + " --set " + c.set);
+            EXPECT_EQ(r.exit_code, c.code) << config << " " << c.set << ": " << r.err;
+            EXPECT_NE(r.err.find(c.condition), std::string::npos) << r.err;
+            EXPECT_NE(r.err.find(c.hint), std::string::npos) << r.err;
+            EXPECT_EQ(r.err.find("terminate"), std::string::npos) << r.err;
+        }
+}
