@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Overlays the J histories of several `flexloc run` directories in one figure (PNG + SVG).
 
     compare_histories.py OUT_NAME OUT_DIR LABEL=RUN_DIR [LABEL=RUN_DIR ...] [--title T] [--log]
