@@ -49,8 +49,8 @@ BENCHMARK_CAPTURE(evaluate_case, beam_6_1_mnrd_hinf, "configs/thesis/beam_6_1_mn
 
 // Issue 4: the H-infinity controllers and MNRD on the Sec. 6.2 plate (plate_fe, 50 modes) with
 // Table 6.7's weights (sensor noise 1e-5).
-BENCHMARK_CAPTURE(evaluate_case, plate_6_2_low_authority_hinf, "configs/thesis/plate_6_2.toml", "controller.plugin=low_authority_hinf")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(evaluate_case, plate_6_2_hinf_exact, "configs/thesis/plate_6_2.toml", "controller.plugin=hinf_exact")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(evaluate_case, plate_6_2_mnrd, "configs/thesis/plate_6_2.toml", "controller.plugin=mnrd")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(evaluate_case, plate_6_2_low_authority_hinf, "configs/thesis/plate_6_2_lowauth.toml", "")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(evaluate_case, plate_6_2_hinf_exact, "configs/thesis/plate_6_2_hinf.toml", "")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(evaluate_case, plate_6_2_mnrd, "configs/thesis/plate_6_2_mnrd.toml", "")->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
