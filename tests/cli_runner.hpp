@@ -5,6 +5,9 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <sys/wait.h>
@@ -38,6 +41,23 @@ inline CliResult run_cli(const std::string& args) {
         std::remove(err_file.c_str());
     }
     return r;
+}
+
+/// An empty output directory FLEXLOC_BINARY_DIR/tests/<group>/<name> for one test (removed if it
+/// exists; its parent is created, the directory itself is left to the command under test).
+inline std::filesystem::path fresh_dir(const std::string& group, const std::string& name) {
+    const std::filesystem::path dir = std::filesystem::path(FLEXLOC_BINARY_DIR) / "tests" / group / name;
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir.parent_path());
+    return dir;
+}
+
+/// A whole file as text ("" when it cannot be read).
+inline std::string read_text(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
 }
 
 }  // namespace flexloc::e2e

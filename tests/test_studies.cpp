@@ -21,19 +21,9 @@ namespace {
 
 const std::string kBeam = "configs/thesis/beam_6_1.toml";
 
-fs::path out_dir(const std::string& name) {
-    const fs::path dir = fs::path(FLEXLOC_BINARY_DIR) / "tests" / "studies" / name;
-    fs::remove_all(dir);
-    fs::create_directories(dir.parent_path());
-    return dir;
-}
+fs::path out_dir(const std::string& name) { return flexloc::e2e::fresh_dir("studies", name); }
 
-std::string read(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+std::string read(const fs::path& p) { return flexloc::e2e::read_text(p); }
 
 int count_lines(const fs::path& p) {
     const std::string text = read(p);

@@ -59,6 +59,11 @@ class Optimizer {
 public:
     virtual ~Optimizer() = default;
     virtual OptimizationResult minimize(Problem& problem, const Vec& x0) = 0;
+    /// How the optimizer treats conditional constraints (Sec. 3.4): true when it keeps the
+    /// branches chosen at its start point for the whole run (ConstraintSet::values_on_branch; smooth
+    /// methods), false when it re-chooses them at every point (values(x); mfd, as the thesis does).
+    /// The host prints the start point's branches in the run log when this is true.
+    virtual bool keeps_start_branches() const { return true; }
 };
 
 }  // namespace flexloc

@@ -30,7 +30,9 @@ json run_in_child(const std::string& executable, const std::string& config, cons
     std::ifstream in(fs::path(run_dir) / "result.json");
     if (status == 0 && in) {
         const json r = json::parse(in);
-        for (const char* key : {"x0", "x", "J0", "J", "iterations", "converged", "closed_loop_stable"}) row[key] = r[key];
+        for (const char* key : {"x0", "x", "J0", "J", "iterations", "converged", "closed_loop_stable", "f_evals", "g_evals",
+                                "wall_s", "stop_reason", "max_violation", "feasible", "element_counts_unchanged"})
+            row[key] = r.value(key, json());
         row["status"] = "ok";
         return row;
     }

@@ -3,6 +3,7 @@
 // named in summary.json. Runs are spread over threads and MPI ranks like sweep points.
 #include "cli/studies.hpp"
 #include "cli/child_run.hpp"
+#include "cli/start_points.hpp"
 
 #include "engine/cluster.hpp"
 #include "engine/config.hpp"
@@ -23,7 +24,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <random>
 #include <sstream>
 
 namespace flexloc::cli {
@@ -32,20 +32,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-// Start k: the config's start for k = 1 (so the plain run is among the starts), otherwise a
-// uniform draw. mt19937_64 with an explicit transform keeps the points identical on every platform
-// (std::uniform_real_distribution is implementation-defined).
-Vec start_point(const engine::Case& c, unsigned seed, int k) {
-    if (k == 1) return c.x0;
-    std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 1000003ull + static_cast<std::uint64_t>(k));
-    Vec x(c.x0.size());
-    for (int i = 0; i < x.size(); ++i) {
-        const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
-        x[i] = c.bounds.lower[i] + u * (c.bounds.upper[i] - c.bounds.lower[i]);
-    }
-    return x;
-}
 
 std::string join_numbers(const Vec& x, const char* sep) {
     std::vector<std::string> parts;
@@ -70,6 +56,9 @@ int cmd_multistart(const Options& opt, const StudyOptions& sopt) {
     }
     // Each start is its own `flexloc run` in a child process: optimizers keep state per run and
     // the child's run directory is exactly what a single run writes (history, result, plots).
+    // With constraints and --start-search, every start is a feasible draw; otherwise a child run
+    // refuses an infeasible start and that start is reported as failed.
+    const std::vector<Vec> start_points = choose_starts(probe, probe.x0, opt.seed, sopt.starts, opt.start_search);
     std::vector<std::int64_t> starts;
     for (int k = 1; k <= sopt.starts; ++k) starts.push_back(k);
     const std::string config_copy = (dir / "config.toml").string();
@@ -81,7 +70,7 @@ int cmd_multistart(const Options& opt, const StudyOptions& sopt) {
     engine::run_distributed(
         cluster, starts, jobs, 1,
         [&](int, std::int64_t k) {
-            const Vec x0 = start_point(probe, sopt.seed, static_cast<int>(k));
+            const Vec& x0 = start_points[static_cast<std::size_t>(k - 1)];
             const fs::path run_dir = dir / "runs" / fmt::format("{}", k);
             json row = run_in_child(opt.executable, config_copy, {"--x", join_numbers(x0, ",")}, run_dir.string(), !sopt.no_plots);
             row["start"] = k;
@@ -120,7 +109,7 @@ int cmd_multistart(const Options& opt, const StudyOptions& sopt) {
         runs.push_back(row);
     }
     engine::write_text_atomic(dir / "summary.csv", csv);
-    json summary{{"config", opt.config}, {"starts", sopt.starts}, {"seed", sopt.seed}, {"variables", probe.variables}, {"runs", runs}};
+    json summary{{"config", opt.config}, {"starts", sopt.starts}, {"seed", opt.seed}, {"variables", probe.variables}, {"runs", runs}};
     if (best >= 0) {
         summary["best"] = {{"start", best}, {"J", best_J}, {"run_dir", (dir / "runs" / fmt::format("{}", best)).string()}};
         // The best run's result at the top, so the directory reads like a single run's.

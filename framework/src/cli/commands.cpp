@@ -1,4 +1,5 @@
 #include "cli/commands.hpp"
+#include "cli/start_points.hpp"
 
 #include "engine/config.hpp"
 #include "engine/pipeline.hpp"
@@ -158,6 +159,21 @@ json evaluation_json(const engine::Case& c, const Vec& x, const engine::Pipeline
 
 Vec design_point(const engine::Case& c, const Options& opt) { return opt.x.empty() ? c.x0 : c.parse_design(opt.x); }
 
+// The run log's account of the constraints: how many, and the branch of every conditional one
+// when the optimizer keeps the start point's branches (Sec. 3.4; mfd re-chooses them).
+void print_constraint_log(std::FILE* out, const engine::Case& c, const Optimizer& optimizer, const Vec& x0) {
+    fmt::print(out, "constraints: {} rows from {} (start point feasible)\n", c.constraints->size(),
+               fmt::join(c.constraint_plugins, ", "));
+    const std::string branches = c.constraints->describe_branches(x0);
+    if (branches.empty()) return;
+    if (optimizer.keeps_start_branches())
+        fmt::print(out, "conditional constraints: {} keeps the branches of the start point for the whole run:\n{}\n",
+                   c.optimizer_plugin, branches);
+    else
+        fmt::print(out, "conditional constraints: {} re-chooses the branches at every point; at the start point:\n{}\n",
+                   c.optimizer_plugin, branches);
+}
+
 }  // namespace
 
 int cmd_plugins(const Options& opt) {
@@ -197,13 +213,21 @@ int cmd_validate(const Options& opt) {
     const engine::Case& c = loaded.c;
     if (opt.json) {
         std::cout << json{{"valid", true}, {"structure", c.structure_plugin}, {"controller", c.controller_plugin},
-                          {"optimizer", c.optimizer_plugin}, {"variables", c.variables}, {"x0", to_json(c.x0)}}
+                          {"optimizer", c.optimizer_plugin}, {"variables", c.variables}, {"x0", to_json(c.x0)},
+                          {"constraints", c.constraints ? c.constraints->names() : std::vector<std::string>{}},
+                          {"start_violations", engine::violated_constraints(c, c.x0)}}
                          .dump(2)
                   << "\n";
     } else {
         fmt::print("{}: valid\n  structure {} ({} design variables: {})\n  controller {}\n", opt.config, c.structure_plugin,
                    c.variables.size(), fmt::join(c.variables, ", "), c.controller_plugin);
         if (!c.optimizer_plugin.empty()) fmt::print("  optimizer {}\n", c.optimizer_plugin);
+        if (c.constraints) {
+            fmt::print("  constraints {} rows from {}\n", c.constraints->size(), fmt::join(c.constraint_plugins, ", "));
+            const std::vector<std::string> violated = engine::violated_constraints(c, c.x0);
+            if (!violated.empty())
+                fmt::print("  warning: the start point violates {}\n", fmt::join(violated, "; "));
+        }
     }
     return 0;
 }
@@ -331,7 +355,9 @@ int cmd_run(const Options& opt) {
     const engine::Case& c = loaded.c;
     const engine::Config& config = loaded.config;
     const engine::PluginHost& host = loaded.host;
-    const Vec x0 = design_point(c, opt);
+    // Start point: the config's (or --x), or with --start-search the first feasible candidate.
+    const Vec x0 = choose_starts(c, design_point(c, opt), opt.seed, 1, opt.start_search).front();
+    engine::require_feasible(c, x0, "start point");
     const fs::path dir = opt.output.empty() ? fs::path("out") / fs::path(opt.config).stem() : fs::path(opt.output);
     fs::create_directories(dir);
     write_file_atomic(dir / "config.toml", config.resolved_toml());
@@ -348,6 +374,9 @@ int cmd_run(const Options& opt) {
     for (const std::string& v : c.variables) history << "," << v;
     history << ",J,gradient_norm,step,f_evals,g_evals\n";
     fmt::print(progress, "optimizing {} with {} ({} variables), J0 = {:.9g}\n", opt.config, c.optimizer_plugin, c.variables.size(), start.evaluation.J);
+    if (opt.start_search > 0 || !opt.x.empty()) fmt::print(progress, "start point {}\n", join_x(c.variables, x0));
+    std::shared_ptr<Optimizer> optimizer = host.create_optimizer(c.optimizer_plugin, c.optimizer_parameters);
+    if (c.constraints) print_constraint_log(progress, c, *optimizer, x0);
     fmt::print(progress, "{:>5} {:>16} {:>12} {:>12} {:>6}  x\n", "iter", "J", "|grad|", "step", "evals");
     auto reporter = [&](const IterationRecord& rec) {
         history << rec.iteration;
@@ -360,7 +389,6 @@ int cmd_run(const Options& opt) {
         if (tty) std::fflush(progress);
     };
     engine::CaseProblem problem(c, reporter);
-    std::shared_ptr<Optimizer> optimizer = host.create_optimizer(c.optimizer_plugin, c.optimizer_parameters);
     const auto t0 = std::chrono::steady_clock::now();
     OptimizationResult result = optimizer->minimize(problem, x0);
     result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -375,12 +403,26 @@ int cmd_run(const Options& opt) {
              {"closed_loop_stable", final_eval.evaluation.closed_loop_stable},
              {"stability_margin", final_eval.evaluation.stability_margin}, {"gradient", to_json(final_eval.evaluation.gradient)}};
     for (const auto& [k, v] : final_eval.evaluation.scalars) out[k] = v;
+    // Constraints at the end, branches chosen at the final point (the thesis' feasibility rule).
+    const double violation = engine::max_violation(c, result.x);
+    out["max_violation"] = violation;
+    out["feasible"] = violation <= engine::kFeasibilityTolerance;
+    out["violated_constraints"] = engine::violated_constraints(c, result.x);
+    const std::vector<int> counts0 = c.constraints ? c.constraints->element_counts(x0) : std::vector<int>{};
+    const std::vector<int> counts = c.constraints ? c.constraints->element_counts(result.x) : std::vector<int>{};
+    out["element_counts0"] = counts0;
+    out["element_counts"] = counts;
+    out["element_counts_unchanged"] = counts0 == counts;
     write_file_atomic(dir / "result.json", out.dump(2) + "\n");
     if (opt.json) {
         std::cout << out.dump(2) << "\n";
     } else {
         fmt::print("\n{}\nx* = {}\nJ* = {:.9g} (from {:.9g}), {} iterations, {} evaluations, {:.3f} s\n", result.stop_reason,
                    join_x(c.variables, result.x), result.J, start.evaluation.J, result.iterations, result.f_evals, result.wall_s);
+        if (c.constraints)
+            fmt::print("constraints: max violation {:.3g} ({}); patch element counts {}\n", violation,
+                       out["feasible"].get<bool>() ? "feasible" : "INFEASIBLE",
+                       counts0 == counts ? "unchanged" : "CHANGED");
         fmt::print("closed loop {} (max Re lambda = {:.6g}); results in {}\n", final_eval.evaluation.closed_loop_stable ? "stable" : "UNSTABLE",
                    final_eval.evaluation.stability_margin, dir.string());
     }

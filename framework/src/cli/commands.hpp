@@ -21,6 +21,8 @@ struct Options {
     bool tables = false;
     double step = 0.0;
     double tolerance = 1e-6;
+    unsigned seed = 1;      ///< --seed: random start points (multi-start, --start-search, compare --starts)
+    int start_search = 0;   ///< --start-search N: up to N random draws for a feasible start
 };
 
 int cmd_plugins(const Options& opt);
@@ -29,5 +31,13 @@ int cmd_eval(const Options& opt);
 int cmd_run(const Options& opt);
 int cmd_check_gradient(const Options& opt);
 int cmd_modes(const Options& opt);
+
+/// flexloc compare: several optimizers on one case from the same start points (cmd_compare.cpp).
+struct CompareOptions {
+    std::string optimizers;  ///< "mfd,ipopt,nlopt:LD_SLSQP,..."
+    int starts = 1;
+    bool quiet = false;
+};
+int cmd_compare(const Options& opt, const CompareOptions& copt);
 
 }  // namespace flexloc::cli

@@ -1,4 +1,4 @@
-// flexloc command line: plugins, validate, eval, run, check-gradient, modes.
+// flexloc command line: plugins, validate, eval, run, check-gradient, modes, compare.
 #include "cli/commands.hpp"
 #include "cli/studies.hpp"
 
@@ -38,6 +38,20 @@ int main(int argc, char** argv) {
     CLI::App* run = app.add_subcommand("run", "optimize the actuator/sensor locations");
     add_case_options(run, true);
     run->add_option("-o,--output", opt.output, "output directory (default out/<config name>)");
+    const char* search_help = "draw up to N random points inside the bounds (after the config's start) and start from "
+                              "the first that satisfies every constraint (see --seed)";
+    run->add_option("--start-search", opt.start_search, search_help)->check(CLI::NonNegativeNumber);
+    CompareOptions compare_opt;
+    CLI::App* compare = app.add_subcommand("compare", "several optimizers on one case from the same start points");
+    add_case_options(compare, true);
+    compare->add_option("--optimizers", compare_opt.optimizers, "comma-separated, e.g. mfd,ipopt,nlopt:LD_SLSQP,gradient_descent "
+                                                                "(nlopt:ALG sets the nlopt algorithm)")->required();
+    compare->add_option("--starts", compare_opt.starts, "K start points: the config's (or --x), then random draws inside the bounds")
+        ->check(CLI::PositiveNumber);
+    compare->add_option("--seed", opt.seed, "seed of the random start points and of every optimizer's `seed` (default 1)");
+    compare->add_option("--start-search", opt.start_search, search_help)->check(CLI::NonNegativeNumber);
+    compare->add_option("-o,--output", opt.output, "output directory (default out/<config name>-compare)");
+    compare->add_flag("-q,--quiet", compare_opt.quiet, "no progress output");
     CLI::App* check = app.add_subcommand("check-gradient", "analytic gradient against central finite differences");
     add_case_options(check, true);
     check->add_option("--step", opt.step, "initial step of Ridders' extrapolation (default 2e-3 times max(1, |x_i|))");
@@ -61,6 +75,7 @@ int main(int argc, char** argv) {
         if (*run) return cmd_run(opt);
         if (*check) return cmd_check_gradient(opt);
         if (*modes) return cmd_modes(opt);
+        if (*compare) return cmd_compare(opt, compare_opt);
     } catch (const flexloc::ConfigError& e) {
         std::fprintf(stderr, "flexloc: config error: %s\n", e.what());
         return kExitConfig;

@@ -23,7 +23,6 @@ struct StudyOptions {
     std::string run_dir;             ///< sweep --run DIR: optimizer path on the plots
     std::string directory;           ///< plot DIR, simulate RUN_DIR
     int starts = 0;                  ///< run --starts K
-    unsigned seed = 1;
     double duration = 0.0;           ///< simulate: impulse-response length [s] (0: from the slowest mode)
     int samples = 0;                 ///< simulate: time samples (0: automatic)
 };

@@ -51,7 +51,7 @@ void register_study_commands(CLI::App& app, Options& opt, StudyOptions& sopt) {
 
     if (CLI::App* run = app.get_subcommand("run")) {
         run->add_option("--starts", sopt.starts, "multi-start: K optimizations from random start points")->check(CLI::PositiveNumber);
-        run->add_option("--seed", sopt.seed, "multi-start random seed (default 1)");
+        run->add_option("--seed", opt.seed, "random seed of the multi-start and --start-search draws (default 1)");
         run->add_option("-j,--jobs", sopt.jobs, "multi-start threads (default: all cores)")->check(CLI::NonNegativeNumber);
         run->add_flag("--no-plots", sopt.no_plots, "write the data only");
         run->add_flag("-q,--quiet", sopt.quiet, "no progress output");

@@ -1,10 +1,13 @@
 #include "engine/pipeline.hpp"
 
+#include "engine/constraint_union.hpp"
+
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -78,6 +81,32 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
     for (int i = 0; i < ndist; ++i) check_weight(dist_weights[i], fmt::format("disturbance[{}].weight", i + 1));
     c.weighting = std::make_shared<TransferFunctionWeighting>(c.weights);
 
+    // Constraints: one plugin per [[constraints]] entry, stacked in entry order (Sec. 3.4).
+    std::vector<std::shared_ptr<const ConstraintSet>> constraint_sets;
+    for (int i = 0; i < config.array_size("constraints"); ++i) {
+        const std::string section = fmt::format("constraints[{}]", i + 1);
+        const std::string name = config.plugin_name(section);
+        const PluginDescriptor* found = nullptr;
+        try {
+            found = &host.find(name, PluginKind::constraints);
+        } catch (const PluginError& e) {
+            throw config.error(section + ".plugin", e.what(), "name a constraints plugin listed by `flexloc plugins`");
+        }
+        const PluginDescriptor& kd = *found;
+        ConstraintSetup setup;
+        setup.parameters = config.array_entry("constraints", i, kd.info.parameters, {"plugin"});
+        setup.variables = c.variables;
+        setup.bounds = c.bounds;
+        setup.structure = c.setup;
+        std::shared_ptr<const ConstraintSet> set = host.create_constraints(name, setup);
+        if (set->size() > 0 && set->values(c.x0).size() != set->size())
+            throw Error(fmt::format("constraint plugin '{}' ({}) gives {} values for {} constraints", name, section,
+                                    set->values(c.x0).size(), set->size()));
+        c.constraint_plugins.push_back(name);
+        constraint_sets.push_back(std::move(set));
+    }
+    if (!constraint_sets.empty()) c.constraints = std::make_shared<ConstraintUnion>(std::move(constraint_sets));
+
     c.controller_plugin = config.plugin_name("controller");
     const PluginDescriptor& cd = host.find(c.controller_plugin, PluginKind::controller);
     c.controller = host.create_controller(c.controller_plugin, config.parameters("controller", cd.info.parameters));
@@ -108,6 +137,35 @@ Vec Case::parse_design(const std::string& text) const {
         throw Error(fmt::format("--x: {} values given, the design vector has {} ({})", values.size(), variables.size(),
                                 fmt::join(variables, ", ")));
     return Eigen::Map<Vec>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+double max_violation(const Case& c, const Vec& x) {
+    double worst = 0.0;
+    for (int i = 0; i < x.size(); ++i)
+        worst = std::max({worst, c.bounds.lower[i] - x[i], x[i] - c.bounds.upper[i]});
+    if (c.constraints && c.constraints->size() > 0) worst = std::max(worst, c.constraints->values(x).maxCoeff());
+    return worst;
+}
+
+std::vector<std::string> violated_constraints(const Case& c, const Vec& x) {
+    std::vector<std::string> out;
+    if (!c.constraints || c.constraints->size() == 0) return out;
+    const Vec g = c.constraints->values(x);
+    const std::vector<std::string> names = c.constraints->names();
+    for (int j = 0; j < g.size(); ++j)
+        if (!(g[j] <= 0.0)) out.push_back(fmt::format("{} (g = {:.6g})", names[j], g[j]));
+    return out;
+}
+
+void require_feasible(const Case& c, const Vec& x, const std::string& what) {
+    const std::vector<std::string> violated = violated_constraints(c, x);
+    if (violated.empty()) return;
+    std::vector<std::string> coordinates;
+    for (int i = 0; i < x.size(); ++i) coordinates.push_back(fmt::format("{} = {:.6g}", c.variables[i], x[i]));
+    throw Error(fmt::format("the {} ({}) violates {} constraint{}:\n  {}\n(fix: move the pairs in the config or "
+                            "with --x, or let --start-search N draw a feasible start point)",
+                            what, fmt::join(coordinates, ", "), violated.size(), violated.size() == 1 ? "" : "s",
+                            fmt::join(violated, "\n  ")));
 }
 
 PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& request) {

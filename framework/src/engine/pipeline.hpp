@@ -36,6 +36,9 @@ struct Case {
     std::vector<std::string> variables;
     Bounds bounds;
     Vec x0;
+    /// The [[constraints]] entries stacked in one set (ConstraintUnion); nullptr when there are none.
+    std::shared_ptr<const ConstraintSet> constraints;
+    std::vector<std::string> constraint_plugins;  ///< plugin of each [[constraints]] entry, in order
 
     /// Parses "v1,v2,..." into a design vector of the right size (Error naming the problem).
     Vec parse_design(const std::string& text) const;
@@ -43,6 +46,22 @@ struct Case {
 
 /// Builds a case; every config problem is a ConfigError naming file, line and key.
 Case load_case(const Config& config, const PluginHost& host, bool need_optimizer = false);
+
+/// A run ends feasible when its max_violation is at most this (constraint units, metres for the
+/// Sec. 3.4 sets): the smooth optimizers' constraint tolerance (1e-8 by default).
+inline constexpr double kFeasibilityTolerance = 1e-8;
+
+/// Largest constraint violation at x: max(0, max_j g_j(x)) over the case's constraints with
+/// branches chosen at x (the thesis' rule, Sec. 3.4), and over the bounds.
+double max_violation(const Case& c, const Vec& x);
+
+/// The case's constraints violated at x (g_j(x) > 0, branches chosen at x), one "name (g = value)"
+/// each; empty when x is feasible or there are no constraints.
+std::vector<std::string> violated_constraints(const Case& c, const Vec& x);
+
+/// Throws Error naming every constraint x violates with its value (and how to fix it): a start
+/// point must be feasible (Sec. 3.5 step 2). `what` names the point, e.g. "start point".
+void require_feasible(const Case& c, const Vec& x, const std::string& what);
 
 /// Everything one evaluation produced.
 struct PipelineResult {
@@ -64,6 +83,7 @@ public:
     int dimension() const override { return static_cast<int>(case_.x0.size()); }
     Bounds bounds() const override { return case_.bounds; }
     std::vector<std::string> variable_names() const override { return case_.variables; }
+    const ConstraintSet* constraints() const override { return case_.constraints.get(); }
     ObjectiveValue evaluate(const Vec& x, bool gradient) override;
     void report(const IterationRecord& record) override;
     int f_evals() const override { return f_evals_; }

@@ -127,13 +127,24 @@ Layout read_layout(const ConstraintSetup& setup, bool need_patch_size) {
         if (!common_elements.empty()) el = common_elements;
         if (p < setup.structure.pairs.size()) {
             const ParameterSet& pair = setup.structure.pairs[p];
+            // A point pair (beam_fe/plate_fe `type = "point"`) has no extent, whatever its
+            // (defaulted) patch keys say.
+            const auto type = pair.values().find("type");
+            const bool point = type != pair.values().end() && std::holds_alternative<std::string>(type->second) &&
+                               std::get<std::string>(type->second) == "point";
+            if (!sz && point) sz = std::vector<double>{0.0, 0.0};
             if (!sz) sz = numbers(pair, {"size", "dimensions"});
-            if (!sz) {
-                auto len = numbers(pair, {"length"});
-                auto wid = numbers(pair, {"width"});
+            if (!sz) {  // beam_fe: patch_length; plate_fe: patch_length_x, patch_length_y
+                auto len = numbers(pair, {"length", "patch_length", "patch_length_x"});
+                auto wid = numbers(pair, {"width", "patch_length_y"});
                 if (len) sz = std::vector<double>{len->front(), wid ? wid->front() : len->front()};
             }
             if (!el) el = numbers(pair, {"elements"});
+            if (!el) {  // beam_fe: patch_elements; plate_fe: patch_elements_x, patch_elements_y
+                auto ex = numbers(pair, {"patch_elements", "patch_elements_x"});
+                auto ey = numbers(pair, {"patch_elements_y"});
+                if (ex) el = std::vector<double>{ex->front(), ey ? ey->front() : ex->front()};
+            }
         }
         if (sz && static_cast<int>(sz->size()) == 1 && layout.dims == 2) sz->push_back(sz->front());
         if (need_patch_size && (!sz || static_cast<int>(sz->size()) < layout.dims))

@@ -83,25 +83,6 @@ private:
     Vec b_;
 };
 
-/// Several constraint sets seen as one (rows stacked in order; element counts concatenated;
-/// aligned steps merged). Forwards every branch-aware call.
-class ConstraintUnion : public ConstraintSet {
-public:
-    explicit ConstraintUnion(std::vector<std::shared_ptr<const ConstraintSet>> parts) : parts_(std::move(parts)) {}
-    int size() const override;
-    std::vector<std::string> names() const override;
-    Vec values(const Vec& x) const override;
-    Mat jacobian(const Vec& x) const override;
-    Vec values_on_branch(const Vec& x, const Vec& branch_point) const override;
-    Mat jacobian_on_branch(const Vec& x, const Vec& branch_point) const override;
-    std::string describe_branches(const Vec& branch_point) const override;
-    std::vector<int> element_counts(const Vec& x) const override;
-    std::vector<double> aligned_steps(const Vec& x, const Vec& s, double t_max) const override;
-
-private:
-    std::vector<std::shared_ptr<const ConstraintSet>> parts_;
-};
-
 /// Adds element counts to a layout-based set.
 template <class Base>
 class WithElementCounts : public Base {

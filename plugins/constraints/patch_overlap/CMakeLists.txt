@@ -1,2 +1,2 @@
 flexloc_add_plugin(patch_overlap SOURCES factory.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_constraints_common)
-flexloc_add_test(patch_overlap_tests SOURCES tests/test_patch_overlap.cpp LIBS patch_overlap_impl)
+flexloc_add_test(patch_overlap_tests SOURCES tests/test_patch_overlap.cpp LIBS patch_overlap_impl flexloc_engine)

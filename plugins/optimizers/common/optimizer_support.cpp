@@ -46,6 +46,19 @@ void RunBook::finish(OptimizationResult& result, const Vec& x, double J, int ite
     result.converged = converged;
 }
 
+ParameterSpec optimizer_parameter(std::string name, ParamType type, ParameterValue def, std::string unit,
+                                  std::string text, std::optional<double> min, bool min_exclusive) {
+    return ParameterSpec{std::move(name), type, std::move(def), std::move(unit), std::move(text), min, {}, min_exclusive, {}};
+}
+
+const ConstraintSet* check_start(const Problem& problem, const Vec& x0, const std::string& who) {
+    require_inside_bounds(problem, x0, who);
+    const ConstraintSet* constraints = problem.constraints();
+    if (constraints && constraints->size() == 0) return nullptr;
+    if (constraints) require_feasible_start(problem, x0, 0.0, who);
+    return constraints;
+}
+
 double bound_scale(const Bounds& bounds, int n) {
     double scale = std::numeric_limits<double>::infinity();
     for (int i = 0; i < n; ++i) {
@@ -100,6 +113,26 @@ void require_feasible_start(const Problem& problem, const Vec& x, double toleran
     if (!violated.empty())
         throw Error(fmt::format("{}: the start point {} violates constraints:{} (fix: choose a feasible start point)",
                                 who, format_vector(x), violated));
+}
+
+void finish_smooth_run(RunBook& book, OptimizationResult& result, const Problem& problem, const Vec& x0, const Vec& x,
+                       double J, std::string reason, bool converged, double tolerance) {
+    const double violation = max_violation(problem, x);
+    if (violation > tolerance) {
+        reason += fmt::format("; final point violates the constraints by {:.3g}", violation);
+        converged = false;
+    }
+    if (const ConstraintSet* constraints = problem.constraints(); constraints && constraints->size() > 0) {
+        const auto counts0 = constraints->element_counts(x0);
+        if (!counts0.empty() && constraints->element_counts(x) != counts0) {
+            reason += "; a patch's finite-element count differs from the start";
+            converged = false;
+        }
+        if (!constraints->describe_branches(x0).empty()) reason += "; conditional constraints kept the start point's branches";
+    }
+    if (result.history.back().x != x)
+        book.record(result, result.history.back().iteration + 1, x, J, 0.0, (x - result.history.back().x).norm());
+    book.finish(result, x, J, static_cast<int>(result.history.size()) - 1, std::move(reason), converged);
 }
 
 std::string format_vector(const Vec& x) {

@@ -3,8 +3,10 @@
 #pragma once
 
 #include "flexloc/optimizer.hpp"
+#include "flexloc/parameters.hpp"
 
 #include <chrono>
+#include <optional>
 #include <string>
 
 namespace flexloc::optim {
@@ -36,6 +38,15 @@ private:
 /// the length scale that relative step parameters refer to.
 double bound_scale(const Bounds& bounds, int n);
 
+/// A declared optimizer parameter (the plugins' parameter lists).
+ParameterSpec optimizer_parameter(std::string name, ParamType type, ParameterValue def, std::string unit,
+                                  std::string text, std::optional<double> min = {}, bool min_exclusive = false);
+
+/// The checks every optimizer makes before its first evaluation: x0 inside the bounds, and
+/// feasible for the problem's constraints (Sec. 3.5 step 2; branches chosen at x0). Returns the
+/// constraints, nullptr when there are none.
+const ConstraintSet* check_start(const Problem& problem, const Vec& x0, const std::string& who);
+
 /// Throws flexloc::Error naming the variable when x lies outside the bounds or has the wrong size.
 void require_inside_bounds(const Problem& problem, const Vec& x, const std::string& who);
 
@@ -45,6 +56,14 @@ double max_violation(const Problem& problem, const Vec& x);
 /// Throws flexloc::Error listing every violated constraint (name and value) when the problem's
 /// ConstraintSet is violated at x by more than `tolerance`.
 void require_feasible_start(const Problem& problem, const Vec& x, double tolerance, const std::string& who);
+
+/// The end of a run of a smooth method that kept the start point's constraint branches (ipopt,
+/// nlopt): the final point x is checked against the bounds and constraints (branches chosen at x)
+/// within `tolerance` and the patches' element counts against x0; each failure is appended to
+/// `reason` and makes the run not converged. Records x as the last history entry unless it is
+/// already, then fills the result (iterations = history entries after the start).
+void finish_smooth_run(RunBook& book, OptimizationResult& result, const Problem& problem, const Vec& x0, const Vec& x,
+                       double J, std::string reason, bool converged, double tolerance);
 
 /// "[0.25, 0.65]" with 6 significant digits.
 std::string format_vector(const Vec& x);

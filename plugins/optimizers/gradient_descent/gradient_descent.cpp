@@ -16,15 +16,9 @@ std::vector<ParameterSpec> gradient_descent_parameters() {
     std::vector<ParameterSpec> p;
     auto add = [&](std::string name, ParamType type, ParameterValue def, std::string unit, std::string text,
                    std::optional<double> min, std::optional<double> max, bool min_exclusive) {
-        ParameterSpec s;
-        s.name = std::move(name);
-        s.type = type;
-        s.default_value = std::move(def);
-        s.unit = std::move(unit);
-        s.description = std::move(text);
-        s.min = min;
+        ParameterSpec s = optimizer_parameter(std::move(name), type, std::move(def), std::move(unit), std::move(text), min,
+                                              min_exclusive);
         s.max = max;
-        s.min_exclusive = min_exclusive;
         p.push_back(std::move(s));
     };
     add("alpha_hat", ParamType::real, 0.3, "", "Armijo sufficient-decrease fraction alpha_hat in (0, 0.5)", 0.0, 0.5,
@@ -70,10 +64,7 @@ OptimizationResult GradientDescent::minimize(Problem& problem, const Vec& x0) {
     RunBook book(problem);
     OptimizationResult result;
 
-    require_inside_bounds(problem, x0, who);
-    const ConstraintSet* constraints = problem.constraints();
-    if (constraints && constraints->size() == 0) constraints = nullptr;
-    if (constraints) require_feasible_start(problem, x0, 0.0, who);
+    const ConstraintSet* constraints = check_start(problem, x0, who);
 
     const int n = problem.dimension();
     const Bounds box = problem.bounds();

@@ -17,19 +17,6 @@ namespace flexloc::optim {
 
 namespace {
 
-ParameterSpec make_spec(std::string name, ParamType type, ParameterValue def, std::string unit, std::string text,
-                        std::optional<double> min = {}, bool min_exclusive = false) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = type;
-    s.default_value = std::move(def);
-    s.unit = std::move(unit);
-    s.description = std::move(text);
-    s.min = min;
-    s.min_exclusive = min_exclusive;
-    return s;
-}
-
 // The TNLP view of a flexloc Problem. Conditional constraints keep the branches of the start
 // point. Exceptions other than NumericalError are caught, kept and re-raised after the solve
 // (Ipopt cannot carry C++ exceptions through its Fortran/C layers); a NumericalError at a trial
@@ -206,21 +193,21 @@ private:
 
 std::vector<ParameterSpec> ipopt_parameters() {
     std::vector<ParameterSpec> p;
-    p.push_back(make_spec("tolerance", ParamType::real, 1e-8, "", "Ipopt tol (scaled NLP error)", 0.0, true));
-    p.push_back(make_spec("acceptable_tolerance", ParamType::real, 1e-6, "", "Ipopt acceptable_tol", 0.0, true));
-    p.push_back(make_spec("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
+    p.push_back(optimizer_parameter("tolerance", ParamType::real, 1e-8, "", "Ipopt tol (scaled NLP error)", 0.0, true));
+    p.push_back(optimizer_parameter("acceptable_tolerance", ParamType::real, 1e-6, "", "Ipopt acceptable_tol", 0.0, true));
+    p.push_back(optimizer_parameter("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
                           "Ipopt constr_viol_tol; the final point is also checked against it", 0.0, true));
-    p.push_back(make_spec("max_iterations", ParamType::integer, 500LL, "", "Ipopt max_iter", 1.0));
-    p.push_back(make_spec("limited_memory_history", ParamType::integer, 6LL, "",
+    p.push_back(optimizer_parameter("max_iterations", ParamType::integer, 500LL, "", "Ipopt max_iter", 1.0));
+    p.push_back(optimizer_parameter("limited_memory_history", ParamType::integer, 6LL, "",
                           "Ipopt limited_memory_max_history (L-BFGS pairs)", 1.0));
-    ParameterSpec mu = make_spec("mu_strategy", ParamType::string, std::string("monotone"), "",
+    ParameterSpec mu = optimizer_parameter("mu_strategy", ParamType::string, std::string("monotone"), "",
                                  "Ipopt mu_strategy (barrier parameter update)");
     mu.choices = {"monotone", "adaptive"};
     p.push_back(mu);
-    p.push_back(make_spec("scale_objective", ParamType::boolean, true, "",
+    p.push_back(optimizer_parameter("scale_objective", ParamType::boolean, true, "",
                           "scale J by 1/|J(x0)| inside Ipopt so its tolerances are relative"));
-    p.push_back(make_spec("print_level", ParamType::integer, 0LL, "", "Ipopt print_level (0: silent, 5: verbose)", 0.0));
-    p.push_back(make_spec("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0));
+    p.push_back(optimizer_parameter("print_level", ParamType::integer, 0LL, "", "Ipopt print_level (0: silent, 5: verbose)", 0.0));
+    p.push_back(optimizer_parameter("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0));
     return p;
 }
 
@@ -268,10 +255,7 @@ OptimizationResult IpoptOptimizer::minimize(Problem& problem, const Vec& x0) {
     const std::string who = "ipopt";
     RunBook book(problem);
     OptimizationResult result;
-    require_inside_bounds(problem, x0, who);
-    const ConstraintSet* constraints = problem.constraints();
-    if (constraints && constraints->size() == 0) constraints = nullptr;
-    if (constraints) require_feasible_start(problem, x0, 0.0, who);
+    check_start(problem, x0, who);  // the TNLP takes the constraints from the problem
 
     // The start point is evaluated here so that a NumericalError there propagates as such.
     const ObjectiveValue start = problem.evaluate(x0, true);
@@ -306,24 +290,7 @@ OptimizationResult IpoptOptimizer::minimize(Problem& problem, const Vec& x0) {
     if (!tnlp->last_numerical_error.empty())
         reason += fmt::format("; trial points it could not evaluate were rejected (last: {})", tnlp->last_numerical_error);
     // Interior-point iterates may end slightly infeasible or (on failure) anywhere: check.
-    const double violation = max_violation(problem, x);
-    bool ok = solved;
-    if (violation > options_.constraint_tolerance) {
-        reason += fmt::format("; final point violates the constraints by {:.3g}", violation);
-        ok = false;
-    }
-    if (constraints) {
-        const auto counts0 = constraints->element_counts(x0);
-        if (!counts0.empty() && constraints->element_counts(x) != counts0) {
-            reason += "; a patch's finite-element count differs from the start";
-            ok = false;
-        }
-        const std::string branches = constraints->describe_branches(x0);
-        if (!branches.empty()) reason += "; conditional constraints kept the start point's branches";
-    }
-    if (result.history.back().x != x) book.record(result, result.history.back().iteration + 1, x, J, 0.0,
-                                                  (x - result.history.back().x).norm());
-    book.finish(result, x, J, static_cast<int>(result.history.size()) - 1, reason, ok);
+    finish_smooth_run(book, result, problem, x0, x, J, reason, solved, options_.constraint_tolerance);
     return result;
 }
 

@@ -154,10 +154,7 @@ OptimizationResult Mfd::minimize(Problem& problem, const Vec& x0) {
     const std::string who = "mfd";
     RunBook book(problem);
     OptimizationResult result;
-    require_inside_bounds(problem, x0, who);
-    const ConstraintSet* constraints = problem.constraints();
-    if (constraints && constraints->size() == 0) constraints = nullptr;
-    if (constraints) require_feasible_start(problem, x0, 0.0, who);  // step 2
+    const ConstraintSet* constraints = check_start(problem, x0, who);  // step 2
 
     const int n = problem.dimension();
     const Bounds box = problem.bounds();

@@ -42,6 +42,8 @@ class Mfd : public Optimizer {
 public:
     explicit Mfd(MfdOptions options);
     OptimizationResult minimize(Problem& problem, const Vec& x0) override;
+    /// Branches of conditional constraints are chosen anew at every trial point (values(x)).
+    bool keeps_start_branches() const override { return false; }
 
 private:
     MfdOptions options_;

@@ -9,5 +9,5 @@ flexloc_add_test(nlopt_tests SOURCES tests/test_nlopt.cpp LIBS nlopt_impl)
 # alphabetical plugin order, so the other targets exist here).
 if(TARGET ipopt_impl AND TARGET mfd_impl AND TARGET gradient_descent_impl)
   flexloc_add_test(optimizers_compare_tests SOURCES tests/test_compare_on_patches.cpp
-                   LIBS nlopt_impl ipopt_impl mfd_impl gradient_descent_impl flexloc_constraints_common)
+                   LIBS nlopt_impl ipopt_impl mfd_impl gradient_descent_impl flexloc_constraints_common flexloc_engine)
 endif()

@@ -26,19 +26,6 @@ const std::map<std::string, nlopt_algorithm>& algorithms() {
     return table;
 }
 
-ParameterSpec make_spec(std::string name, ParamType type, ParameterValue def, std::string unit, std::string text,
-                        std::optional<double> min = {}, bool min_exclusive = false) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = type;
-    s.default_value = std::move(def);
-    s.unit = std::move(unit);
-    s.description = std::move(text);
-    s.min = min;
-    s.min_exclusive = min_exclusive;
-    return s;
-}
-
 // State shared with the C callbacks. NLopt's C layer cannot carry C++ exceptions: callbacks
 // catch everything, keep the first exception, and force NLopt to stop.
 struct Callbacks {
@@ -135,21 +122,21 @@ using OptPtr = std::unique_ptr<std::remove_pointer_t<nlopt_opt>, decltype(&nlopt
 
 std::vector<ParameterSpec> nlopt_parameters() {
     std::vector<ParameterSpec> p;
-    ParameterSpec alg = make_spec("algorithm", ParamType::string, std::string("LD_SLSQP"), "",
+    ParameterSpec alg = optimizer_parameter("algorithm", ParamType::string, std::string("LD_SLSQP"), "",
                                   "NLopt algorithm (LD_* gradient-based, LN_* derivative-free, G* global)");
     alg.choices = {"LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LN_COBYLA", "GN_ISRES", "G_MLSL_LDS"};
     p.push_back(alg);
-    ParameterSpec local = make_spec("local_algorithm", ParamType::string, std::string("LD_MMA"), "",
+    ParameterSpec local = optimizer_parameter("local_algorithm", ParamType::string, std::string("LD_MMA"), "",
                                     "local optimizer of G_MLSL_LDS");
     local.choices = {"LD_MMA", "LD_SLSQP", "LD_CCSAQ", "LD_LBFGS", "LN_COBYLA", "LN_BOBYQA"};
     p.push_back(local);
-    p.push_back(make_spec("xtol_rel", ParamType::real, 1e-8, "", "stop on relative change of x", 0.0, true));
-    p.push_back(make_spec("ftol_rel", ParamType::real, 1e-12, "", "stop on relative change of J", 0.0, true));
-    p.push_back(make_spec("max_evaluations", ParamType::integer, 2000LL, "", "objective evaluation budget", 1.0));
-    p.push_back(make_spec("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
+    p.push_back(optimizer_parameter("xtol_rel", ParamType::real, 1e-8, "", "stop on relative change of x", 0.0, true));
+    p.push_back(optimizer_parameter("ftol_rel", ParamType::real, 1e-12, "", "stop on relative change of J", 0.0, true));
+    p.push_back(optimizer_parameter("max_evaluations", ParamType::integer, 2000LL, "", "objective evaluation budget", 1.0));
+    p.push_back(optimizer_parameter("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
                           "NLopt constraint tolerance and the final feasibility check", 0.0, true));
-    p.push_back(make_spec("seed", ParamType::integer, 1LL, "", "random seed of the global algorithms", 0.0));
-    p.push_back(make_spec("population", ParamType::integer, 0LL, "", "GN_ISRES/MLSL population, 0: NLopt default",
+    p.push_back(optimizer_parameter("seed", ParamType::integer, 1LL, "", "random seed of the global algorithms", 0.0));
+    p.push_back(optimizer_parameter("population", ParamType::integer, 0LL, "", "GN_ISRES/MLSL population, 0: NLopt default",
                           0.0));
     return p;
 }
@@ -183,10 +170,7 @@ OptimizationResult NloptOptimizer::minimize(Problem& problem, const Vec& x0) {
     const std::string who = "nlopt:" + options_.algorithm;
     RunBook book(problem);
     OptimizationResult result;
-    require_inside_bounds(problem, x0, who);
-    const ConstraintSet* constraints = problem.constraints();
-    if (constraints && constraints->size() == 0) constraints = nullptr;
-    if (constraints) require_feasible_start(problem, x0, 0.0, who);
+    const ConstraintSet* constraints = check_start(problem, x0, who);
     const int n = problem.dimension();
     const Bounds box = problem.bounds();
     const bool global = options_.algorithm[0] == 'G';
@@ -279,22 +263,7 @@ OptimizationResult NloptOptimizer::minimize(Problem& problem, const Vec& x0) {
     }
     bool ok = rc > 0 && rc != NLOPT_MAXEVAL_REACHED && rc != NLOPT_MAXTIME_REACHED;
     if (global) ok = rc > 0;  // global methods stop on their evaluation budget by design
-    if (max_violation(problem, x_end) > cb.tolerance) {
-        reason += fmt::format("; final point violates the constraints by {:.3g}", max_violation(problem, x_end));
-        ok = false;
-    }
-    if (constraints) {
-        const auto counts0 = constraints->element_counts(x0);
-        if (!counts0.empty() && constraints->element_counts(x_end) != counts0) {
-            reason += "; a patch's finite-element count differs from the start";
-            ok = false;
-        }
-        if (!constraints->describe_branches(x0).empty())
-            reason += "; conditional constraints kept the start point's branches";
-    }
-    if (result.history.back().x != x_end)
-        book.record(result, static_cast<int>(result.history.size()), x_end, J, 0.0, (x_end - result.history.back().x).norm());
-    book.finish(result, x_end, J, static_cast<int>(result.history.size()) - 1, reason, ok);
+    finish_smooth_run(book, result, problem, x0, x_end, J, reason, ok, cb.tolerance);
     return result;
 }
 

@@ -1,5 +1,6 @@
 // Def. 3.4.4 on hand-computed layouts: patches 0.24 x 0.24, n = 3 (gap l/n = 0.08).
 #include "factory.hpp"
+#include "engine/constraint_union.hpp"
 #include "pzt_constraints.hpp"
 #include "test_setups.hpp"
 
@@ -66,7 +67,7 @@ TEST(ConstraintUnion, StacksRowsAndForwardsBranches) {
     auto s = flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {});
     flexloc::testing::apply_defaults(s, patch_overlap_parameters());
     const Layout layout = read_layout(s, true);
-    ConstraintUnion both({std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),
+    flexloc::engine::ConstraintUnion both({std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),
                           std::make_shared<WithElementCounts<PatchOverlap>>(layout, 3.0, 3.0)});
     ASSERT_EQ(both.size(), 7);
     EXPECT_EQ(both.names()[6], "no overlap(pair1, pair2)");

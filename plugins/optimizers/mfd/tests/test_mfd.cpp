@@ -3,6 +3,7 @@
 #include "mfd.hpp"
 #include "test_problems.hpp"
 
+#include "engine/constraint_union.hpp"
 #include "pzt_constraints.hpp"
 #include "test_setups.hpp"
 
@@ -145,7 +146,7 @@ TEST(Mfd, TwoBeamPatchesPulledTogetherStopAtTheSpacingConstraint) {
     // can jump over the forbidden band straight onto the other patch (an aligned, element-count
     // preserving overlap) where the spacing row is off; the overlap row forbids that.
     using namespace flexloc::constraints;
-    p.extra = std::make_unique<ConstraintUnion>(std::vector<std::shared_ptr<const flexloc::ConstraintSet>>{
+    p.extra = std::make_unique<flexloc::engine::ConstraintUnion>(std::vector<std::shared_ptr<const flexloc::ConstraintSet>>{
         std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),
         std::make_shared<WithElementCounts<PatchOverlap>>(layout, 3.0, 3.0)});
     MfdOptions o;

@@ -7,6 +7,7 @@
 #include "ipopt_optimizer.hpp"
 #include "mfd.hpp"
 #include "nlopt_optimizer.hpp"
+#include "engine/constraint_union.hpp"
 #include "pzt_constraints.hpp"
 #include "test_problems.hpp"
 #include "test_setups.hpp"
@@ -28,7 +29,7 @@ std::unique_ptr<flexloc::testing::AnalyticProblem> make_problem() {
         [](const Vec& x) { return Vec(2 * (x.array() - 0.5)); });
     p->box.lower = Vec::Zero(4);
     p->box.upper = Vec::Constant(4, 2.4 - 0.24);
-    p->extra = std::make_unique<ConstraintUnion>(std::vector<std::shared_ptr<const flexloc::ConstraintSet>>{
+    p->extra = std::make_unique<flexloc::engine::ConstraintUnion>(std::vector<std::shared_ptr<const flexloc::ConstraintSet>>{
         std::make_shared<WithElementCounts<PatchBounds>>(layout, 0.01),
         std::make_shared<WithElementCounts<DisturbanceClearance>>(layout, 3.0, 3.0),
         std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),

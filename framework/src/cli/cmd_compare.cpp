@@ -1,0 +1,253 @@
+// flexloc compare CONFIG --optimizers mfd,ipopt,nlopt:LD_SLSQP,...: every optimizer on one case
+// from the same start point(s). Each run is a `flexloc run` in a child process (as for
+// multi-starts: an optimizer's state never crosses runs, and DIR/runs/<optimizer>/<k>/ holds the
+// same files a single run writes); the runs go one after another so that their wall times compare.
+#include "cli/child_run.hpp"
+#include "cli/commands.hpp"
+#include "cli/start_points.hpp"
+
+#include "engine/config.hpp"
+#include "engine/pipeline.hpp"
+#include "engine/plugin_host.hpp"
+#include "engine/sweep.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+namespace flexloc::cli {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// One entry of --optimizers: a plugin, and for nlopt optionally its algorithm ("nlopt:LD_SLSQP").
+struct OptimizerChoice {
+    std::string label;      ///< as given, e.g. "nlopt:LD_SLSQP"
+    std::string plugin;
+    std::string algorithm;  ///< "" unless given after ':'
+    std::vector<std::string> overrides;  ///< --set assignments that select it in the child run
+};
+
+std::vector<std::string> split(const std::string& text, char sep) {
+    std::vector<std::string> parts;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, sep)) {
+        const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
+        parts.push_back(b == std::string::npos ? "" : item.substr(b, e - b + 1));
+    }
+    return parts;
+}
+
+bool declares(const PluginDescriptor& d, const std::string& parameter) {
+    return std::any_of(d.info.parameters.begin(), d.info.parameters.end(),
+                       [&](const ParameterSpec& s) { return s.name == parameter; });
+}
+
+// Parses --optimizers and checks every choice by loading the case with it (a bad plugin or
+// algorithm is reported before any run). The config's own [optimizer] settings are kept for its
+// plugin; another plugin gets its defaults. --seed goes to every optimizer that declares `seed`.
+std::vector<OptimizerChoice> parse_optimizers(const std::string& list, const engine::Config& config,
+                                              const engine::PluginHost& host, unsigned seed) {
+    const std::string configured = config.has("optimizer") ? config.plugin_name("optimizer", "gradient_descent") : "";
+    std::vector<OptimizerChoice> out;
+    for (const std::string& item : split(list, ',')) {
+        const std::string usage = "give --optimizers as a comma-separated list such as mfd,ipopt,nlopt:LD_SLSQP "
+                                  "(`flexloc plugins` lists the optimizers)";
+        if (item.empty()) throw Error(fmt::format("--optimizers '{}': an empty entry ({})", list, usage));
+        OptimizerChoice choice;
+        choice.label = item;
+        const auto colon = item.find(':');
+        choice.plugin = item.substr(0, colon);
+        if (colon != std::string::npos) choice.algorithm = item.substr(colon + 1);
+        for (const OptimizerChoice& other : out)
+            if (other.label == item) throw Error(fmt::format("--optimizers: '{}' is listed twice", item));
+        const PluginDescriptor& d = host.find(choice.plugin, PluginKind::optimizer);
+        if (!choice.algorithm.empty() && !declares(d, "algorithm"))
+            throw Error(fmt::format("--optimizers: '{}': optimizer '{}' has no algorithm parameter ({})", item,
+                                    choice.plugin, usage));
+        std::map<std::string, std::string> settings;
+        if (!choice.algorithm.empty()) settings["algorithm"] = fmt::format("\"{}\"", choice.algorithm);
+        if (declares(d, "seed")) settings["seed"] = fmt::format("{}", seed);
+        if (choice.plugin == configured) {
+            for (const auto& [key, value] : settings) choice.overrides.push_back(fmt::format("optimizer.{}={}", key, value));
+        } else {
+            std::string table = fmt::format("optimizer={{plugin = \"{}\"", choice.plugin);
+            for (const auto& [key, value] : settings) table += fmt::format(", {} = {}", key, value);
+            choice.overrides.push_back(table + "}");
+        }
+        engine::Config check = config;
+        for (const std::string& o : choice.overrides) check.apply_override(o);
+        (void)engine::load_case(check, host, true);
+        out.push_back(std::move(choice));
+    }
+    if (out.empty()) throw Error("--optimizers: no optimizer given");
+    return out;
+}
+
+std::string number_or_dash(const json& v, const char* format_spec) {
+    return v.is_number() ? fmt::format(fmt::runtime(format_spec), v.get<double>()) : std::string("-");
+}
+
+std::string yes_no(const json& v) { return v.is_boolean() ? (v.get<bool>() ? "yes" : "NO") : "-"; }
+
+std::string csv_field(const std::string& text) {
+    std::string q = "\"";
+    for (char ch : text) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+}
+
+std::string join_numbers(const json& list, const char* sep) {
+    std::vector<std::string> parts;
+    if (list.is_array())
+        for (const json& v : list) parts.push_back(engine::format_number(v.get<double>()));
+    return fmt::format("{}", fmt::join(parts, sep));
+}
+
+}  // namespace
+
+int cmd_compare(const Options& opt, const CompareOptions& copt) {
+    const engine::PluginHost host(engine::PluginHost::default_directories(opt.executable));
+    engine::Config config = engine::Config::load(opt.config);
+    for (const std::string& o : opt.overrides) config.apply_override(o);
+    const engine::Case c = engine::load_case(config, host, false);
+    const std::vector<OptimizerChoice> choices = parse_optimizers(copt.optimizers, config, host, opt.seed);
+
+    // The same start points for every optimizer; without --start-search each must be feasible.
+    const Vec first = opt.x.empty() ? c.x0 : c.parse_design(opt.x);
+    const std::vector<Vec> starts = choose_starts(c, first, opt.seed, copt.starts, opt.start_search);
+    for (std::size_t k = 0; k < starts.size(); ++k)
+        engine::require_feasible(c, starts[k], starts.size() == 1 ? "start point" : fmt::format("start point {}", k + 1));
+
+    const fs::path dir = opt.output.empty() ? fs::path("out") / (fs::path(opt.config).stem().string() + "-compare")
+                                            : fs::path(opt.output);
+    fs::create_directories(dir / "runs");
+    engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
+    const std::string config_copy = (dir / "config.toml").string();
+
+    std::FILE* log = stderr;
+    if (!copt.quiet) {
+        fmt::print(log, "compare: {} optimizer{} x {} start point{} on {}\n", choices.size(), choices.size() == 1 ? "" : "s",
+                   starts.size(), starts.size() == 1 ? "" : "s", opt.config);
+        if (c.constraints) {
+            fmt::print(log, "constraints: {} rows from {}\n", c.constraints->size(), fmt::join(c.constraint_plugins, ", "));
+            for (std::size_t k = 0; k < starts.size(); ++k) {
+                const std::string branches = c.constraints->describe_branches(starts[k]);
+                if (!branches.empty())
+                    fmt::print(log, "start {}: conditional constraints (kept for the whole run by the smooth optimizers; "
+                                    "mfd re-chooses them at every point):\n{}\n", k + 1, branches);
+            }
+        }
+    }
+
+    json runs = json::array();
+    for (std::size_t k = 0; k < starts.size(); ++k) {
+        const Vec& x0 = starts[k];
+        std::vector<std::string> x0_text;
+        for (int i = 0; i < x0.size(); ++i) x0_text.push_back(engine::format_number(x0[i]));
+        for (const OptimizerChoice& choice : choices) {
+            std::vector<std::string> args;
+            for (const std::string& o : choice.overrides) args.insert(args.end(), {"--set", o});
+            args.insert(args.end(), {"--x", fmt::format("{}", fmt::join(x0_text, ","))});
+            std::string folder = choice.label;
+            std::replace(folder.begin(), folder.end(), ':', '_');
+            const fs::path run_dir = dir / "runs" / folder / fmt::format("{}", k + 1);
+            json row = run_in_child(opt.executable, config_copy, args, run_dir.string(), false);
+            row["optimizer"] = choice.label;
+            row["start"] = k + 1;
+            row["x0"] = std::vector<double>(x0.data(), x0.data() + x0.size());
+            row["run_dir"] = run_dir.string();
+            if (!copt.quiet) {
+                if (row["status"] == "ok")
+                    fmt::print(log, "  {:<18} start {}: J = {:.9g}, {} evaluations, {:.2f} s\n", choice.label, k + 1,
+                               row["J"].get<double>(), row["f_evals"].get<int>(), row["wall_s"].get<double>());
+                else
+                    fmt::print(log, "  {:<18} start {}: failed: {}\n", choice.label, k + 1, row.value("message", std::string()));
+            }
+            runs.push_back(std::move(row));
+        }
+    }
+
+    // J relative to the best feasible, stable result from the same start point.
+    std::map<int, double> best;
+    for (const json& r : runs)
+        if (r["status"] == "ok" && r["feasible"] == true && r["closed_loop_stable"] == true) {
+            const int k = r["start"].get<int>();
+            const double J = r["J"].get<double>();
+            if (!best.count(k) || J < best[k]) best[k] = J;
+        }
+    int failures = 0;
+    for (json& r : runs) {
+        const int k = r["start"].get<int>();
+        if (r["status"] != "ok") {
+            ++failures;
+            for (const char* key : {"J", "x", "max_violation", "iterations", "f_evals", "g_evals", "wall_s", "stop_reason",
+                                    "feasible", "element_counts_unchanged", "converged", "closed_loop_stable"})
+                r[key] = nullptr;
+        }
+        r["J_vs_best"] = r["J"].is_number() && best.count(k) ? json((r["J"].get<double>() - best[k]) / std::abs(best[k]))
+                                                              : json(nullptr);
+    }
+
+    std::string csv = "optimizer,start";
+    for (const std::string& v : c.variables) csv += ",x0_" + v;
+    for (const std::string& v : c.variables) csv += "," + v;
+    csv += ",J,J_vs_best,max_violation,feasible,element_counts_unchanged,iterations,f_evals,g_evals,wall_s,converged,"
+           "closed_loop_stable,status,stop_reason\n";
+    auto csv_value = [](const json& v) -> std::string {
+        if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
+        if (v.is_number_integer()) return fmt::format("{}", v.get<long long>());
+        if (v.is_number()) return engine::format_number(v.get<double>());
+        return "";
+    };
+    for (const json& r : runs) {
+        csv += fmt::format("{},{},{}", r["optimizer"].get<std::string>(), r["start"].get<int>(), join_numbers(r["x0"], ","));
+        csv += r["x"].is_array() ? "," + join_numbers(r["x"], ",") : std::string(c.variables.size(), ',');
+        for (const char* key : {"J", "J_vs_best", "max_violation", "feasible", "element_counts_unchanged", "iterations",
+                                "f_evals", "g_evals", "wall_s", "converged", "closed_loop_stable"})
+            csv += "," + csv_value(r[key]);
+        const std::string reason = r["stop_reason"].is_string() ? r["stop_reason"].get<std::string>() : r.value("message", std::string());
+        csv += fmt::format(",{},{}\n", r["status"].get<std::string>(), csv_field(reason));
+    }
+    engine::write_text_atomic(dir / "compare.csv", csv);
+    engine::write_text_atomic(dir / "compare.json", runs.dump(2) + "\n");
+
+    if (opt.json) {
+        std::cout << runs.dump(2) << "\n";
+    } else {
+        fmt::print("{:<18} {:>5} {:>14} {:>9} {:<30} {:>9} {:>8} {:>6} {:>5} {:>6} {:>6} {:>8}  {}\n", "optimizer", "start",
+                   "J", "vs best", "x", "max viol", "feasible", "counts", "iter", "f", "g", "wall [s]", "stop reason");
+        for (const json& r : runs) {
+            std::string x = r["x"].is_array() ? join_numbers(r["x"], " ") : "-";
+            std::string reason = r["stop_reason"].is_string() ? r["stop_reason"].get<std::string>()
+                                                              : "FAILED: " + r.value("message", std::string());
+            if (reason.size() > 90) reason = reason.substr(0, 87) + "...";
+            const std::string vs = r["J_vs_best"].is_number() ? fmt::format("{:+.2f}%", 100 * r["J_vs_best"].get<double>()) : "-";
+            fmt::print("{:<18} {:>5} {:>14} {:>9} {:<30} {:>9} {:>8} {:>6} {:>5} {:>6} {:>6} {:>8}  {}\n",
+                       r["optimizer"].get<std::string>(), r["start"].get<int>(), number_or_dash(r["J"], "{:.9g}"), vs, x,
+                       number_or_dash(r["max_violation"], "{:.2g}"), yes_no(r["feasible"]),
+                       r["element_counts_unchanged"].is_boolean() ? (r["element_counts_unchanged"].get<bool>() ? "same" : "CHANGED") : "-",
+                       number_or_dash(r["iterations"], "{:.0f}"), number_or_dash(r["f_evals"], "{:.0f}"),
+                       number_or_dash(r["g_evals"], "{:.0f}"), number_or_dash(r["wall_s"], "{:.3f}"), reason);
+        }
+        fmt::print("results in {} (compare.csv, compare.json, runs/<optimizer>/<start>/)\n", dir.string());
+    }
+    if (failures > 0) {
+        fmt::print(stderr, "flexloc: {} of {} runs failed (see {}/runs/*/*/run.log)\n", failures, runs.size(), dir.string());
+        return kExitNumerical;
+    }
+    return 0;
+}
+
+}  // namespace flexloc::cli

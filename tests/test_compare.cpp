@@ -1,0 +1,129 @@
+// End-to-end: [[constraints]] in run/validate, infeasible start points, --start-search, and
+// `flexloc compare` on the constrained plates of Secs. 6.4-6.5.
+#include "cli_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+
+namespace fs = std::filesystem;
+using flexloc::e2e::run_cli;
+using nlohmann::json;
+
+namespace {
+
+const std::string kPlate = "configs/thesis/plate_pzt_6_4.toml";
+const std::string kTwoPatches = "configs/thesis/plate_2pzt_6_5.toml";
+
+fs::path out_dir(const std::string& name) { return flexloc::e2e::fresh_dir("compare", name); }
+
+std::string read(const fs::path& p) { return flexloc::e2e::read_text(p); }
+
+// Issue 5's acceptance test for one comparison: every run ends ok, feasible (no overlap, no bad
+// element: all constraints hold with branches chosen at the end point), with the patches' element
+// counts unchanged and J within 1 % of the best run from the same start.
+void expect_all_feasible_within_one_percent(const json& runs, size_t expected_runs) {
+    ASSERT_TRUE(runs.is_array());
+    ASSERT_EQ(runs.size(), expected_runs);
+    for (const json& r : runs) {
+        const std::string who = r["optimizer"].get<std::string>() + ": " + r.dump();
+        ASSERT_EQ(r["status"], "ok") << who;
+        for (const char* key : {"optimizer", "J", "x", "max_violation", "iterations", "f_evals", "g_evals", "wall_s", "stop_reason"})
+            EXPECT_TRUE(r.contains(key)) << key;
+        EXPECT_TRUE(r["feasible"].get<bool>()) << who;
+        EXPECT_LE(r["max_violation"].get<double>(), 1e-8) << who;
+        EXPECT_TRUE(r["element_counts_unchanged"].get<bool>()) << who;
+        EXPECT_TRUE(r["closed_loop_stable"].get<bool>()) << who;
+        EXPECT_LE(r["J_vs_best"].get<double>(), 0.01) << who;
+        EXPECT_GT(r["f_evals"].get<int>(), 0) << who;
+        EXPECT_GT(r["g_evals"].get<int>(), 0) << who;
+    }
+}
+
+}  // namespace
+
+TEST(Constraints, ValidateListsTheConstraintEntries) {
+    const auto r = run_cli("validate " + kTwoPatches + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json j = r.json();
+    // 8 bound rows, 2 clearance rows per (patch, disturbance, direction), 2 + 2 spacing rows per
+    // direction for the one pair of patches, 1 overlap row.
+    EXPECT_EQ(j["constraints"].size(), 8u + 8u + 8u + 1u) << j["constraints"].dump();
+    EXPECT_TRUE(j["start_violations"].empty());
+}
+
+TEST(Constraints, ConfigErrorsNameTheEntry) {
+    auto r = run_cli("validate " + kPlate + " --set constraints[2].plugin=disturbance_clearence");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("constraints[2].plugin"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("disturbance_clearance"), std::string::npos) << r.err;  // the available ones
+    r = run_cli("validate " + kPlate + " --set constraints[2].p_z=3");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("constraints[2].p_z"), std::string::npos) << r.err;
+    r = run_cli("validate " + kPlate + " --set constraints[3].margin=0.1");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("constraints[3]"), std::string::npos) << r.err;
+}
+
+TEST(Constraints, InfeasibleStartIsRefusedNamingEveryViolatedConstraint) {
+    // Patch corner (1, 1): it ends at 1.24, so the disturbance at (1.2, 1.2) is 0.04 from its far
+    // edges, closer than 2a/3 = 0.08: the corrected (3.34) row is violated by 0.04 in x and in y.
+    for (const std::string cmd : {"run " + kPlate + " --no-plots -q -o " + out_dir("infeasible").string(),
+                                  "compare " + kPlate + " --optimizers mfd -q -o " + out_dir("infeasible_cmp").string()}) {
+        const auto r = run_cli(cmd + " --x 1.0,1.0");
+        EXPECT_EQ(r.exit_code, 1) << cmd;
+        EXPECT_NE(r.err.find("violates 2 constraints"), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("g = 0.04"), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("--start-search"), std::string::npos) << r.err;
+    }
+}
+
+TEST(Constraints, StartSearchDrawsTheSameFeasibleStartForASeed) {
+    // One mfd iteration is enough to see the start point in result.json (run refuses an
+    // infeasible start, so a drawn start that got this far is feasible).
+    std::vector<double> first;
+    for (int repeat = 0; repeat < 2; ++repeat) {
+        const fs::path dir = out_dir("search" + std::to_string(repeat));
+        const auto r = run_cli("run " + kPlate + " --x 1.0,1.0 --start-search 20 --seed 4 --set optimizer.max_iterations=1 "
+                               "--no-plots -q --json -o " + dir.string());
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        const auto x0 = r.json()["x0"].get<std::vector<double>>();
+        ASSERT_EQ(x0.size(), 2u);
+        EXPECT_FALSE(x0[0] == 1.0 && x0[1] == 1.0);
+        if (repeat == 0) first = x0;
+        else EXPECT_EQ(x0, first);  // deterministic for a seed
+    }
+    // No candidate can satisfy x1 <= -1: say so.
+    const auto r = run_cli("run " + kPlate + " --start-search 5 --no-plots -q -o " + out_dir("search_none").string() +
+                           " --set 'constraints[3]={plugin = \"linear\", A = [1.0, 0.0], b = [-1.0]}'");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find("--start-search 5: 0 of"), std::string::npos) << r.err;
+}
+
+TEST(Compare, RejectsABadOptimizerList) {
+    auto r = run_cli("compare " + kPlate + " --optimizers mfd,ipopt:LD_SLSQP -q -o " + out_dir("bad1").string());
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find("no algorithm parameter"), std::string::npos) << r.err;
+    r = run_cli("compare " + kPlate + " --optimizers mfd,nlopt:LD_SLSQPP -q -o " + out_dir("bad2").string());
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("LD_SLSQPP"), std::string::npos) << r.err;
+    r = run_cli("compare " + kPlate + " --optimizers mfd,simplex -q -o " + out_dir("bad3").string());
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("simplex"), std::string::npos) << r.err;
+}
+
+TEST(Compare, Plate64EveryOptimizerEndsFeasibleWithinOnePercentOfTheBest) {
+    const fs::path dir = out_dir("plate64");
+    const auto r = run_cli("compare " + kPlate + " --optimizers mfd,ipopt,nlopt:LD_SLSQP,nlopt:LD_MMA --json -q -o " +
+                           dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+    const json runs = r.json();
+    expect_all_feasible_within_one_percent(runs, 4);
+    // The files: compare.json is the printed array, compare.csv one row per run.
+    EXPECT_EQ(json::parse(read(dir / "compare.json")), runs);
+    const std::string csv = read(dir / "compare.csv");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
+    EXPECT_EQ(csv.rfind("optimizer,start,x0_pair1.x,x0_pair1.y,pair1.x,pair1.y,J,", 0), 0u) << csv;
+    EXPECT_TRUE(fs::exists(dir / "runs" / "nlopt_LD_SLSQP" / "1" / "history.csv"));
+}
