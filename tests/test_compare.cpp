@@ -47,9 +47,9 @@ TEST(Constraints, ValidateListsTheConstraintEntries) {
     const auto r = run_cli("validate " + kTwoPatches + " --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const json j = r.json();
-    // 8 bound rows, 2 clearance rows per (patch, disturbance, direction), 2 + 2 spacing rows per
-    // direction for the one pair of patches, 1 overlap row.
-    EXPECT_EQ(j["constraints"].size(), 8u + 8u + 8u + 1u) << j["constraints"].dump();
+    // 8 bound rows, 2 clearance rows per (patch, disturbance, direction), per direction one
+    // spacing row and two offset-kept rows for the one pair of patches, 1 overlap row.
+    EXPECT_EQ(j["constraints"].size(), 8u + 8u + 6u + 1u) << j["constraints"].dump();
     EXPECT_TRUE(j["start_violations"].empty());
 }
 
@@ -69,7 +69,7 @@ TEST(Constraints, ConfigErrorsNameTheEntry) {
 TEST(Constraints, InfeasibleStartIsRefusedNamingEveryViolatedConstraint) {
     // Patch corner (1, 1): it ends at 1.24, so the disturbance at (1.2, 1.2) is 0.04 from its far
     // edges, closer than 2a/3 = 0.08: the corrected (3.34) row is violated by 0.04 in x and in y.
-    for (const std::string cmd : {"run " + kPlate + " --no-plots -q -o " + out_dir("infeasible").string(),
+    for (const std::string& cmd : {"run " + kPlate + " --no-plots -q -o " + out_dir("infeasible").string(),
                                   "compare " + kPlate + " --optimizers mfd -q -o " + out_dir("infeasible_cmp").string()}) {
         const auto r = run_cli(cmd + " --x 1.0,1.0");
         EXPECT_EQ(r.exit_code, 1) << cmd;
@@ -126,4 +126,32 @@ TEST(Compare, Plate64EveryOptimizerEndsFeasibleWithinOnePercentOfTheBest) {
     EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
     EXPECT_EQ(csv.rfind("optimizer,start,x0_pair1.x,x0_pair1.y,pair1.x,pair1.y,J,", 0), 0u) << csv;
     EXPECT_TRUE(fs::exists(dir / "runs" / "nlopt_LD_SLSQP" / "1" / "history.csv"));
+}
+
+TEST(Compare, Plate65EveryOptimizerEndsFeasibleWithinOnePercentOfTheBest) {
+    // Two patches, all three conditional types (Sec. 6.5). From the config's start all four end
+    // at the same corners, (0.01 L, 0.01 L) and (0.89 L, 0.89 L): J = 3.5911 (SLSQP, ipopt, MMA
+    // agree to 1e-8 relative), mfd stops 0.03 % above it (its eps1 test on the LP's alpha*).
+    const fs::path dir = out_dir("plate65");
+    const auto r = run_cli("compare " + kTwoPatches + " --optimizers mfd,ipopt,nlopt:LD_SLSQP,nlopt:LD_MMA --json -q -o " +
+                           dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+    expect_all_feasible_within_one_percent(r.json(), 4);
+}
+
+TEST(Compare, GradientDescentOnAConstrainedCaseIsReportedNotFaked) {
+    // gradient_descent refuses trial steps that violate a constraint (no projection onto the
+    // constraints): it stops where the first constraint blocks its steepest-descent path and says
+    // so. compare reports that run as it is (feasible, not converged, J above the best).
+    const auto r = run_cli("compare " + kTwoPatches + " --optimizers nlopt:LD_SLSQP,gradient_descent --json -q -o " +
+                           out_dir("plate65_gd").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+    const json runs = r.json();
+    ASSERT_EQ(runs.size(), 2u);
+    const json& gd = runs[1];
+    EXPECT_EQ(gd["optimizer"], "gradient_descent");
+    EXPECT_TRUE(gd["feasible"].get<bool>()) << gd.dump();
+    EXPECT_FALSE(gd["converged"].get<bool>()) << gd.dump();
+    EXPECT_GE(gd["J_vs_best"].get<double>(), 0.0);
+    EXPECT_NE(gd["stop_reason"].get<std::string>().find("rejected"), std::string::npos) << gd.dump();
 }

@@ -229,7 +229,8 @@ int cmd_compare(const Options& opt, const CompareOptions& copt) {
         fmt::print("{:<18} {:>5} {:>14} {:>9} {:<30} {:>9} {:>8} {:>6} {:>5} {:>6} {:>6} {:>8}  {}\n", "optimizer", "start",
                    "J", "vs best", "x", "max viol", "feasible", "counts", "iter", "f", "g", "wall [s]", "stop reason");
         for (const json& r : runs) {
-            std::string x = r["x"].is_array() ? join_numbers(r["x"], " ") : "-";
+            std::string x = "-";  // 6 significant digits here; full precision in the files
+            if (r["x"].is_array()) x = fmt::format("{:.6g}", fmt::join(r["x"].get<std::vector<double>>(), " "));
             std::string reason = r["stop_reason"].is_string() ? r["stop_reason"].get<std::string>()
                                                               : "FAILED: " + r.value("message", std::string());
             if (reason.size() > 90) reason = reason.substr(0, 87) + "...";
