@@ -16,17 +16,11 @@ namespace flexloc::optim {
 
 namespace {
 
+// A real parameter with an exclusive lower bound (most of Sec. 3.5's tolerances and factors).
 ParameterSpec real_spec(std::string name, double def, std::string unit, std::string text, double min,
                         std::optional<double> max = {}) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = ParamType::real;
-    s.default_value = def;
-    s.unit = std::move(unit);
-    s.description = std::move(text);
-    s.min = min;
+    ParameterSpec s = optimizer_parameter(std::move(name), ParamType::real, def, std::move(unit), std::move(text), min, true);
     s.max = max;
-    s.min_exclusive = true;
     return s;
 }
 
@@ -46,25 +40,13 @@ std::vector<ParameterSpec> mfd_parameters() {
     p.push_back(real_spec("eps2", 1e-8, "", "stop when |f_{k+1} - f_k| / |f_k| <= eps2 and the step <= eps3", 0.0));
     p.push_back(real_spec("eps3", 1e-6, "bound scale", "step-length part of the eps2 stop", 0.0));
     p.push_back(real_spec("min_step", 1e-8, "bound scale", "stop when the accepted step size t <= min_step", 0.0));
-    ParameterSpec it;
-    it.name = "max_iterations";
-    it.type = ParamType::integer;
-    it.default_value = 200LL;
-    it.description = "maximum number of iterations";
-    it.min = 1;
-    p.push_back(it);
-    ParameterSpec keep;
-    keep.name = "keep_element_counts";
-    keep.type = ParamType::boolean;
-    keep.default_value = true;
-    keep.description = "reject steps that change the finite-element count of a patch (Sec. 3.5 step 6)";
-    p.push_back(keep);
-    ParameterSpec seed = it;
-    seed.name = "seed";
-    seed.default_value = 1LL;
-    seed.min = 0;
-    seed.description = "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic";
-    p.push_back(seed);
+    p.push_back(optimizer_parameter("max_iterations", ParamType::integer, 200LL, "", "maximum number of iterations", 1.0));
+    p.push_back(optimizer_parameter("keep_element_counts", ParamType::boolean, true, "",
+                                    "reject steps that change the finite-element count of a patch (Sec. 3.5 step 6)"));
+    p.push_back(optimizer_parameter("seed", ParamType::integer, 1LL, "",
+                                    "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the "
+                                    "method is deterministic",
+                                    0.0));
     return p;
 }
 
