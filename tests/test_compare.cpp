@@ -155,3 +155,49 @@ TEST(Compare, GradientDescentOnAConstrainedCaseIsReportedNotFaked) {
     EXPECT_GE(gd["J_vs_best"].get<double>(), 0.0);
     EXPECT_NE(gd["stop_reason"].get<std::string>().find("rejected"), std::string::npos) << gd.dump();
 }
+
+TEST(Constraints, RunLogSaysWhichBranchesTheOptimizerUses) {
+    // Smooth optimizers keep the start point's branches and the log lists them; mfd re-chooses.
+    auto r = run_cli("run " + kTwoPatches + " --set 'optimizer={plugin = \"ipopt\", max_iterations = 1}' --no-plots -o " +
+                     out_dir("log_ipopt").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::string log = r.out + r.err;
+    EXPECT_NE(log.find("ipopt keeps the branches of the start point for the whole run"), std::string::npos) << log;
+    EXPECT_NE(log.find("spacing(pair1, pair2, x): pair1 before pair2 in x"), std::string::npos) << log;
+    EXPECT_NE(log.find("no overlap(pair1, pair2): separated in x (pair1 first)"), std::string::npos) << log;
+    EXPECT_NE(log.find("conditional constraints kept the start point's branches"), std::string::npos) << log;
+    r = run_cli("run " + kTwoPatches + " --set optimizer.max_iterations=1 --no-plots -o " + out_dir("log_mfd").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    log = r.out + r.err;
+    EXPECT_NE(log.find("mfd re-chooses the branches at every point"), std::string::npos) << log;
+}
+
+TEST(Compare, EveryOptimizerGetsTheSameFeasibleStartPoints) {
+    // --starts 3 --start-search 40: the config's start, then the first two feasible draws; the
+    // same three for both optimizers, and the same again for the same seed.
+    std::vector<std::vector<double>> first;
+    for (int repeat = 0; repeat < 2; ++repeat) {
+        const auto r = run_cli("compare " + kPlate + " --optimizers nlopt:LD_SLSQP,ipopt --starts 3 --start-search 40 --seed 7 "
+                               "--json -q -o " + out_dir("starts" + std::to_string(repeat)).string());
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        const json runs = r.json();
+        ASSERT_EQ(runs.size(), 6u);
+        std::vector<std::vector<double>> x0;
+        for (const json& run : runs) {
+            x0.push_back(run["x0"].get<std::vector<double>>());
+            EXPECT_TRUE(run["feasible"].get<bool>()) << run.dump();
+        }
+        EXPECT_EQ(x0[0], (std::vector<double>{0.6, 0.6}));  // the config's start comes first
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(x0[2 * k], x0[2 * k + 1]) << k;  // same start for both
+        EXPECT_NE(x0[2], x0[0]);
+        EXPECT_NE(x0[4], x0[2]);
+        EXPECT_EQ(runs[2]["start"], 2);
+        if (repeat == 0) first = x0;
+        else EXPECT_EQ(x0, first);
+    }
+    // Without --start-search an infeasible draw is refused before any run, naming the start.
+    const auto r = run_cli("compare " + kPlate + " --optimizers ipopt --starts 30 --seed 7 -q -o " + out_dir("starts_bad").string());
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find("the start point "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("violates"), std::string::npos) << r.err;
+}
