@@ -3,6 +3,7 @@
 #pragma once
 
 #include "fe_common/modal_analysis.hpp"
+#include "fe_common/support.hpp"
 #include "flexloc/structure.hpp"
 
 #include <string>
@@ -10,7 +11,7 @@
 
 namespace flexloc::fe {
 
-enum class EndSupport { free, simply_supported, clamped };
+using EndSupport = Support;
 
 /// A collocated PZT pair: an actuator patch on the top face and an identical sensor patch on the
 /// bottom face, both bonded over [position, position + length].

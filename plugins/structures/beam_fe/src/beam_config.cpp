@@ -12,13 +12,6 @@ namespace {
 using spec::choice;
 using spec::integer;
 using spec::real;
-const std::vector<std::string> kSupports = {"simply_supported", "clamped", "free"};
-
-EndSupport support(const std::string& s) {
-    if (s == "clamped") return EndSupport::clamped;
-    if (s == "free") return EndSupport::free;
-    return EndSupport::simply_supported;
-}
 }  // namespace
 
 std::vector<ParameterSpec> beam_parameters() {
@@ -33,8 +26,8 @@ std::vector<ParameterSpec> beam_parameters() {
         integer("modes", 10, "number of modes N kept in the modal plant", 1),
         real("damping", 0.001, "", "modal damping ratio zeta of every mode", 0.0, true),
         integer("elements", 10, "base mesh: elements are at most length / elements long (Sec. 5.2)", 1),
-        choice("left", "simply_supported", "support at x = 0", kSupports),
-        choice("right", "simply_supported", "support at x = L", kSupports),
+        spec::support("left", "support at x = 0"),
+        spec::support("right", "support at x = L"),
         choice("eigen_solver", "auto", "auto: dense up to dense_limit DOFs, else sparse shift-invert (Spectra)",
                {"auto", "dense", "sparse"}),
         integer("dense_limit", 100, "largest model (free DOFs) the auto eigen solver treats densely", 1),
@@ -76,8 +69,8 @@ BeamConfig beam_config_from(const StructureSetup& setup) {
     c.modes = static_cast<int>(s.integer("modes"));
     c.damping = s.real("damping");
     c.elements = static_cast<int>(s.integer("elements"));
-    c.left = support(s.string("left"));
-    c.right = support(s.string("right"));
+    c.left = support_from(s.string("left"));
+    c.right = support_from(s.string("right"));
     const std::string& solver = s.string("eigen_solver");
     c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
     c.modal.dense_limit = static_cast<int>(s.integer("dense_limit"));

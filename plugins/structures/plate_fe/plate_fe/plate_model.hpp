@@ -3,6 +3,7 @@
 #pragma once
 
 #include "fe_common/modal_analysis.hpp"
+#include "fe_common/support.hpp"
 #include "flexloc/structure.hpp"
 
 #include <string>
@@ -10,7 +11,7 @@
 
 namespace flexloc::fe {
 
-enum class EdgeSupport { free, simply_supported, clamped };
+using EdgeSupport = Support;
 
 /// A collocated PZT pair: actuator patch on top, identical sensor patch below, over
 /// [x, x + length_x] x [y, y + length_y] (Table 6.10 defaults).

@@ -12,12 +12,6 @@ namespace {
 using spec::choice;
 using spec::integer;
 using spec::real;
-const std::vector<std::string> kSupports = {"simply_supported", "clamped", "free"};
-EdgeSupport support(const std::string& s) {
-    if (s == "clamped") return EdgeSupport::clamped;
-    if (s == "free") return EdgeSupport::free;
-    return EdgeSupport::simply_supported;
-}
 }  // namespace
 
 std::vector<ParameterSpec> plate_parameters() {
@@ -32,10 +26,10 @@ std::vector<ParameterSpec> plate_parameters() {
         real("damping", 0.001, "", "modal damping ratio zeta of every mode", 0.0, true),
         integer("elements_x", 8, "base mesh: element sides along x at most length_x / elements_x", 1),
         integer("elements_y", 8, "base mesh: element sides along y at most length_y / elements_y", 1),
-        choice("left", "simply_supported", "support of the edge x = 0", kSupports),
-        choice("right", "simply_supported", "support of the edge x = L_x", kSupports),
-        choice("bottom", "simply_supported", "support of the edge y = 0", kSupports),
-        choice("top", "simply_supported", "support of the edge y = L_y", kSupports),
+        spec::support("left", "support of the edge x = 0"),
+        spec::support("right", "support of the edge x = L_x"),
+        spec::support("bottom", "support of the edge y = 0"),
+        spec::support("top", "support of the edge y = L_y"),
         choice("eigen_solver", "auto", "auto: dense up to dense_limit DOFs, else sparse shift-invert (Spectra)",
                {"auto", "dense", "sparse"}),
         integer("dense_limit", 100, "largest model (free DOFs) the auto eigen solver treats densely", 1),
@@ -92,10 +86,10 @@ PlateConfig plate_config_from(const StructureSetup& setup) {
     c.damping = s.real("damping");
     c.elements_x = static_cast<int>(s.integer("elements_x"));
     c.elements_y = static_cast<int>(s.integer("elements_y"));
-    c.left = support(s.string("left"));
-    c.right = support(s.string("right"));
-    c.bottom = support(s.string("bottom"));
-    c.top = support(s.string("top"));
+    c.left = support_from(s.string("left"));
+    c.right = support_from(s.string("right"));
+    c.bottom = support_from(s.string("bottom"));
+    c.top = support_from(s.string("top"));
     const std::string& solver = s.string("eigen_solver");
     c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
     c.modal.dense_limit = static_cast<int>(s.integer("dense_limit"));
