@@ -1,8 +1,7 @@
 // One evaluation with gradient of a thesis case per controller, through the same pipeline as
 // `flexloc eval` (structure -> weights -> block diagonalization -> controller -> H2^2 + gradient).
 // low_authority_hinf should be >= 3x faster than hinf_exact (the point of the diagonal AREs);
-// hinf_exact runs with sensor noise 1e-4 (at Table 6.2's 1e-5 its Y-Riccati closed loop is
-// rejected, see plugins/controllers/hinf_exact/README.md).
+// on the beam hinf_exact also runs with sensor noise 1e-4, as in the earlier figures.
 #include "engine/config.hpp"
 #include "engine/pipeline.hpp"
 #include "engine/plugin_host.hpp"
@@ -44,6 +43,7 @@ BENCHMARK_CAPTURE(evaluate_case, beam_6_1_coprime_hiramoto, "configs/thesis/beam
 BENCHMARK_CAPTURE(evaluate_case, beam_6_1_low_authority_hinf, "configs/thesis/beam_6_1_lowauth.toml", "")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(evaluate_case, beam_6_1_low_authority_hinf_noise_1e-4, "configs/thesis/beam_6_1_lowauth.toml", "weights.sensor_noise=1e-4")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(evaluate_case, beam_6_1_hinf_exact_noise_1e-4, "configs/thesis/beam_6_1_hinf.toml", "weights.sensor_noise=1e-4")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(evaluate_case, beam_6_1_hinf_exact, "configs/thesis/beam_6_1_hinf.toml", "")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(evaluate_case, beam_6_1_mnrd_h2, "configs/thesis/beam_6_1_mnrd.toml", "")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(evaluate_case, beam_6_1_mnrd_hinf, "configs/thesis/beam_6_1_mnrd.toml", "controller.objective=hinf")->Unit(benchmark::kMicrosecond);
 

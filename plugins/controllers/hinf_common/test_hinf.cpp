@@ -146,9 +146,9 @@ INSTANTIATE_TEST_SUITE_P(DiagonalAndExact, HinfMethods, ::testing::Values(hinf::
                          [](const auto& info) { return info.param == hinf::Method::diagonal ? "diagonal" : "exact"; });
 
 TEST(HinfExact, SolvesBothRiccatiEquationsAndTheNormIsBelowGamma) {
-    // Small sensor noise makes the Y-ARE badly scaled (D21 D21' = noise^2). 1e-5 (Table 6.2) is
-    // left out: the closed loop then has a pole near 0 that the stability check cannot resolve
-    // (open issue, see hinf_exact/README.md).
+    // Small sensor noise makes the Y-ARE badly scaled (D21 D21' = noise^2). Table 6.2's 1e-5 passes
+    // on the thesis beam and plate (tests/test_hinf_cases.cpp) but not on this synthetic plant: its
+    // closed loop's slow pole still comes out at +2.5e-6 after balancing (open, hinf_exact/README.md).
     for (double noise : {1e-2, 1e-3}) {
         const GeneralizedPlant g = plant_at(x0, false, 0.01, weights(0.4, noise));
         const hinf::ScaledPlant s = hinf::scale(g);
@@ -257,7 +257,9 @@ TEST(HinfExact, GammaMinAgreesWithSb10fdAdmissibility) {
             }
             std::cout << "noise " << noise << ": gamma_min " << gm.value << " (" << gm.active << "), SB10FD " << hi << "\n";
             EXPECT_NEAR(gm.value, hi, (gm.active == "coupling" ? 5e-4 : 1e-4) * hi) << "noise " << noise << ", active " << gm.active;
-            if (gm.active == "coupling") EXPECT_GE(gm.value, hi * (1 - 1e-9)) << "ours must not accept what SB10FD rejects";
+            if (gm.active == "coupling") {
+                EXPECT_GE(gm.value, hi * (1 - 1e-9)) << "ours must not accept what SB10FD rejects";
+            }
         }
 }
 
