@@ -94,6 +94,14 @@ TEST(HinfCases, CheckGradientOnPlateFe) {
 
 TEST(HinfCases, CheckGradientOnBeamFe) {
     check_gradient(fem_variant("mnrd"), "", 1e-4);
+    // Sensor noise 1e-3: the derivative terms are complete (3e-7). At Table 6.2's 1e-5 the beam
+    // reaches only 2.7e-4 (conditioning, see low_authority_hinf/README.md; open).
+    check_gradient(fem_variant("low_authority_hinf") + " --set weights.sensor_noise=1e-3", "", 1e-5);
+}
+
+TEST(HinfCases, CheckGradientOnBeamModalAtNoise1e3) {
+    // 3e-8 at noise 1e-3 (7e-5 at 1e-5, open).
+    check_gradient("configs/thesis/beam_6_1_lowauth.toml --set weights.sensor_noise=1e-3", "", 1e-5);
 }
 
 TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {
