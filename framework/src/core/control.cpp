@@ -490,6 +490,44 @@ struct GramianWork {
 
 }  // namespace
 
+namespace {
+
+using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
+// Mixed-precision iterative refinement of a Gramian: A L + L A' + Q = 0 (transposed: A' L + L A
+// + Q = 0), A = U S U' the real Schur form already factored. The residual is formed in long
+// double, the correction A E + E A' = -R solved on S in double and accumulated in long double.
+// Bartels-Stewart is backward stable, but for a closed loop with ||A|| ~ 5e9 (low-rank observer
+// gains at sensor noise 1e-5) and a pole at -5e-5 its forward error in J reached several percent
+// and varied from point to point; each step shrinks the error by about that factor.
+LongMat refine_gramian(const Mat& A, const LongMat& Q, const SchurFactor& f, bool transposed, const Mat& first,
+                       Mat& row) {
+    const LongMat a = A.cast<long double>();
+    LongMat L = first.cast<long double>();
+    long double previous = std::numeric_limits<long double>::infinity();
+    for (int step = 0; step < 4; ++step) {
+        const LongMat R = transposed ? LongMat(a.transpose() * L + L * a + Q) : LongMat(a * L + L * a.transpose() + Q);
+        const long double norm = R.norm();
+        if (!(norm < 0.5L * previous)) break;
+        previous = norm;
+        Mat rhs = -(f.vectors.transpose() * R.cast<double>() * f.vectors);
+        rhs = 0.5 * (rhs + rhs.transpose()).eval();
+        if (transposed) {
+            Mat reversed = rhs.reverse();
+            solve_quasi_triangular_lyapunov(f.reversed_schur, f.reversed_blocks, reversed, row);
+            rhs = reversed.reverse();
+        } else {
+            solve_quasi_triangular_lyapunov(f.schur, f.blocks, rhs, row);
+        }
+        if (!rhs.allFinite()) break;
+        L += (f.vectors * rhs * f.vectors.transpose()).cast<long double>();
+        L = (0.5L * (L + L.transpose())).eval();
+    }
+    return L;
+}
+
+}  // namespace
+
 H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<Mat>& dA, const std::vector<Mat>& dB,
                     const std::vector<Mat>& dC) {
     constexpr const char* function = "h2_squared";
@@ -569,7 +607,7 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     work.product.noalias() = work.C_schur * work.Xc;
     result.J = work.product.cwiseProduct(work.C_schur).sum();
 
-    // The Gramians in the original coordinates (returned, and used by the gradient).
+    // The Gramians in the (balanced) original coordinates (returned, and used by the gradient).
     work.product.resize(n, n);
     result.Lc.resize(n, n);
     work.product.noalias() = work.factor.vectors * work.Xc;
@@ -579,6 +617,16 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     work.product.noalias() = work.factor.vectors * work.Xo;
     result.Lo.noalias() = work.product * work.factor.vectors.transpose();
     symmetrize(result.Lo);
+    // Badly conditioned Lyapunov equations (||A_b|| / |max Re lambda| > 1e8, e.g. an H-infinity
+    // closed loop at sensor noise 1e-5: 1e14): refine both Gramians (refine_gramian).
+    if (balanced_A.norm() > 1e8 * std::abs(abscissa)) {
+        const LongMat Bl = balanced_B.cast<long double>(), Cl = balanced_C.cast<long double>();
+        const LongMat Lc = refine_gramian(balanced_A, Bl * Bl.transpose(), work.factor, false, result.Lc, work.row);
+        const LongMat Lo = refine_gramian(balanced_A, Cl.transpose() * Cl, work.factor, true, result.Lo, work.row);
+        result.J = static_cast<double>((Cl * Lc * Cl.transpose()).trace());
+        result.Lc = Lc.cast<double>();
+        result.Lo = Lo.cast<double>();
+    }
     if (!balance.isOnes(0.0)) {
         result.Lc = balance.asDiagonal() * result.Lc * balance.asDiagonal();
         result.Lo = balance.cwiseInverse().asDiagonal() * result.Lo * balance.cwiseInverse().asDiagonal();
