@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -94,14 +95,36 @@ TEST(HinfCases, CheckGradientOnPlateFe) {
 
 TEST(HinfCases, CheckGradientOnBeamFe) {
     check_gradient(fem_variant("mnrd"), "", 1e-4);
-    // Sensor noise 1e-3: the derivative terms are complete (3e-7). At Table 6.2's 1e-5 the beam
-    // reaches only 2.7e-4 (conditioning, see low_authority_hinf/README.md; open).
+    // Table 6.2's sensor noise 1e-5: 8.6e-8 measured (2.7e-4 before control::h2_squared refined
+    // its badly conditioned Gramians, ||A_c|| / |max Re lambda| ~ 1e14), and 3e-7 at noise 1e-3.
+    check_gradient(fem_variant("low_authority_hinf"), "", 1e-5);
     check_gradient(fem_variant("low_authority_hinf") + " --set weights.sensor_noise=1e-3", "", 1e-5);
 }
 
-TEST(HinfCases, CheckGradientOnBeamModalAtNoise1e3) {
-    // 3e-8 at noise 1e-3 (7e-5 at 1e-5, open).
+TEST(HinfCases, CheckGradientOnBeamModalLowAuthority) {
+    // Noise 1e-5: 2e-8 measured (7e-5 before the Gramian refinement); 1e-3: 3e-8.
+    check_gradient("configs/thesis/beam_6_1_lowauth.toml", "", 1e-5);
     check_gradient("configs/thesis/beam_6_1_lowauth.toml --set weights.sensor_noise=1e-3", "", 1e-5);
+}
+
+TEST(HinfCases, BeamExactJIsSmoothAtTableNoise) {
+    // hinf_exact on the Sec. 6.1 beam at sensor noise 1e-5: J jumped by up to 4 % between points
+    // 1e-4 apart, because the double Bartels-Stewart H2 solve of the closed loop
+    // (||A_c||_F ~ 5e9 from the filter gains, slow pole ~ -5e-5) had percent-level forward error.
+    // With the long-double refinement in control::h2_squared J agrees with a long-double
+    // Kronecker solve of the same closed loop to 3e-10 (measured at (0.25, 0.65)), and
+    // neighbouring J differ by the slope, |dJ/dx1| ~ 9.3, i.e. about 4.5e-5 J per 1e-4 step. Bound
+    // 1e-4 J per step: a quarter of the old jumps would break it, the slope does not.
+    std::vector<double> J;
+    for (const std::string x : {"0.25", "0.2501", "0.2502", "0.2503", "0.2504"}) {
+        const auto h = eval("configs/thesis/beam_6_1_hinf.toml", x + ",0.65");
+        ASSERT_TRUE(h.contains("J")) << x;
+        J.push_back(h["J"].get<double>());
+    }
+    for (size_t k = 1; k < J.size(); ++k) {
+        EXPECT_LT(std::abs(J[k] - J[k - 1]), 1e-4 * J[0]) << "step " << k;
+        EXPECT_LT(J[k], J[k - 1]) << "J decreases along x1 here (dJ/dx1 ~ -9.3), step " << k;
+    }
 }
 
 TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {

@@ -503,13 +503,13 @@ using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 LongMat refine_gramian(const Mat& A, const LongMat& Q, const SchurFactor& f, bool transposed, const Mat& first,
                        Mat& row) {
     const LongMat a = A.cast<long double>();
-    LongMat L = first.cast<long double>();
-    long double previous = std::numeric_limits<long double>::infinity();
-    for (int step = 0; step < 4; ++step) {
-        const LongMat R = transposed ? LongMat(a.transpose() * L + L * a + Q) : LongMat(a * L + L * a.transpose() + Q);
-        const long double norm = R.norm();
-        if (!(norm < 0.5L * previous)) break;
-        previous = norm;
+    auto residual = [&](const LongMat& L) {
+        return transposed ? LongMat(a.transpose() * L + L * a + Q) : LongMat(a * L + L * a.transpose() + Q);
+    };
+    LongMat L = first.cast<long double>(), R = residual(L);
+    long double norm = R.norm();
+    // A step is kept only when it at least halves the residual; at most 4 steps.
+    for (int step = 0; step < 4 && norm > 0.0L; ++step) {
         Mat rhs = -(f.vectors.transpose() * R.cast<double>() * f.vectors);
         rhs = 0.5 * (rhs + rhs.transpose()).eval();
         if (transposed) {
@@ -520,8 +520,14 @@ LongMat refine_gramian(const Mat& A, const LongMat& Q, const SchurFactor& f, boo
             solve_quasi_triangular_lyapunov(f.schur, f.blocks, rhs, row);
         }
         if (!rhs.allFinite()) break;
-        L += (f.vectors * rhs * f.vectors.transpose()).cast<long double>();
-        L = (0.5L * (L + L.transpose())).eval();
+        LongMat next = L + (f.vectors * rhs * f.vectors.transpose()).cast<long double>();
+        next = (0.5L * (next + next.transpose())).eval();
+        LongMat next_R = residual(next);
+        const long double next_norm = next_R.norm();
+        if (!(next_norm < 0.5L * norm)) break;
+        L = std::move(next);
+        R = std::move(next_R);
+        norm = next_norm;
     }
     return L;
 }
@@ -617,9 +623,11 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     work.product.noalias() = work.factor.vectors * work.Xo;
     result.Lo.noalias() = work.product * work.factor.vectors.transpose();
     symmetrize(result.Lo);
-    // Badly conditioned Lyapunov equations (||A_b|| / |max Re lambda| > 1e8, e.g. an H-infinity
-    // closed loop at sensor noise 1e-5: 1e14): refine both Gramians (refine_gramian).
-    if (balanced_A.norm() > 1e8 * std::abs(abscissa)) {
+    // Mixed-precision refinement of both Gramians (refine_gramian), always: on an H-infinity
+    // closed loop at sensor noise 1e-5 (||A_b|| / |max Re lambda| ~ 1e14) the double solve was off
+    // by percents in J; refining only above a conditioning threshold made J switch method inside a
+    // finite-difference stencil (plate_pzt_6_4_hinf at (1.0, 0.4): 4e-5 against 7e-7 always).
+    {
         const LongMat Bl = balanced_B.cast<long double>(), Cl = balanced_C.cast<long double>();
         const LongMat Lc = refine_gramian(balanced_A, Bl * Bl.transpose(), work.factor, false, result.Lc, work.row);
         const LongMat Lo = refine_gramian(balanced_A, Cl.transpose() * Cl, work.factor, true, result.Lo, work.row);

@@ -10,8 +10,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <cstdlib>
-#include <iostream>
 #include <limits>
 
 namespace flexloc::hinf {
@@ -131,12 +129,13 @@ Threshold diagonal_threshold(double a, double b, double c) {
 
 // Newton refinement of A'X + XA - X G X + Q = 0 from X0 in defect-correction form: with
 // A0 = A - G X0 and the residual R0 = A'X0 + X0 A - X0 G X0 + Q, the Newton correction E solves
-// A0'E + E A0 + R0 = 0 and X1 = X0 + E (the quadratic error term E G E is dropped). Solving for the
+// A0'E + E A0 + R0 = 0 and X1 = X0 + E (the quadratic term E G E is dropped). Solving for the
 // small correction rather than for X1 itself (Kleinman's A0'X1 + X1 A0 + X0 G X0 + Q = 0) keeps
-// the Lyapunov solver's error relative to ||R0||, not to ||X0 G X0||: SB02OD's solution of the
-// filter ARE at sensor noise 1e-5 (G ~ 1e10) has residuals 1e-9..1e-6 relative that vary from
-// point to point, which moved the filter's slow pole (-5e-5 .. -9e-3) and made J jump by 4 %
-// between design points 1e-4 apart. Steps are taken while they lower the residual (at most 6).
+// the Lyapunov solver's error relative to ||R0||, not to ||X0 G X0||. Measured on the Sec. 6.1
+// beam at sensor noise 1e-5: the X-ARE residual drops from ~1e-13 to ~2e-15 relative to its
+// terms; the filter ARE (G ~ 1e10) stays at 1e-9..1e-6 (the correction's Lyapunov equation on
+// A0 with huge low-rank gains is as badly conditioned as the closed loop). Steps are taken while
+// they lower the residual (at most 6, stopping when a step gains less than a factor 2).
 Mat newton_refine(const Mat& A, const Mat& G, const Mat& Q, const Mat& X0) {
     auto residual = [&](const Mat& X) { return symmetric(A.transpose() * X + X * A - X * G * X + Q); };
     Mat X = X0, R = residual(X);
@@ -575,35 +574,6 @@ void fill_tables(const GeneralizedPlant& plant, const ScaledPlant& s, const Ricc
 
 }  // namespace
 
-
-namespace {
-// DEBUG (temporary): J of a closed loop by a long double Kronecker solve.
-using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-long double h2_long(const Mat& A, const Mat& B, const Mat& C) {
-    const int n = static_cast<int>(A.rows());
-    LMat a = A.cast<long double>(), b = B.cast<long double>(), c = C.cast<long double>();
-    LMat K = LMat::Zero(n * n, n * n);
-    LMat I = LMat::Identity(n, n);
-    for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j) {
-            // vec(A L + L A') : (I kron A + A kron I)
-            for (int k = 0; k < n; ++k) {
-                K(i + j * n, k + j * n) += a(i, k);
-                K(i + j * n, i + k * n) += a(j, k);
-            }
-        }
-    LMat Q = -(b * b.transpose());
-    Eigen::Matrix<long double, Eigen::Dynamic, 1> q = Eigen::Map<Eigen::Matrix<long double, Eigen::Dynamic, 1>>(Q.data(), n * n);
-    Eigen::Matrix<long double, Eigen::Dynamic, 1> l = K.partialPivLu().solve(q);
-    LMat L = Eigen::Map<LMat>(l.data(), n, n);
-    return (c * L * c.transpose()).trace();
-}
-double are_rel_residual(const Mat& A, const Mat& G, const Mat& Q, const Mat& X) {
-    const Mat t1 = A.transpose() * X + X * A, t2 = X * G * X;
-    return (t1 - t2 + Q).norm() / (t1.norm() + t2.norm() + Q.norm());
-}
-}  // namespace
-
 Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Parameters& p, const EvaluationRequest& request) {
     if (method == Method::diagonal && !plant.block_diagonal)
         throw Error("low-authority H-infinity controller: the generalized plant must be block-diagonalized (Thm 2.6.1) first");
@@ -628,22 +598,6 @@ Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Paramete
     }
     const ControllerMatrices K = central_controller(s, gamma, r.X, r.Y, dX, dY, dgamma);
     Evaluation ev = evaluate_closed_loop(close_loop(plant, K), request);
-    if (std::getenv("FLEXLOC_HINF_DEBUG")) {
-        const double g2 = gamma * gamma;
-        const Mat Gx = s.B2.value * s.B2.value.transpose() - s.B1.value * s.B1.value.transpose() / g2;
-        const Mat Hy = s.C2.value.transpose() * s.C2.value - s.C1.value.transpose() * s.C1.value / g2;
-        const int n = plant.states();
-        const Mat M = Mat::Identity(n, n) - r.Y * r.X / g2;
-        const Eigen::JacobiSVD<Mat> sv(M);
-        const DClosedLoop cl = close_loop(plant, K);
-        const long double Jl = std::getenv("FLEXLOC_HINF_DEBUG_LONG") ? h2_long(cl.A.value, cl.B.value, cl.C.value) : 0.0L;
-        std::cerr << fmt::format("DBG gamma {:.12g} gmin {:.12g} resX {:.3g} resY {:.3g} condZ {:.4g} smin {:.3g} "
-                                 "|Acl| {:.3g} margin {:.4g} J {:.12g} Jlong {:.12g}\n",
-                                 gamma, gm.value, are_rel_residual(s.A.value, Gx, s.C1.value.transpose() * s.C1.value, r.X),
-                                 are_rel_residual(s.A.value.transpose(), Hy, s.B1.value * s.B1.value.transpose(), r.Y),
-                                 sv.singularValues()[0] / sv.singularValues()[n - 1], sv.singularValues()[n - 1],
-                                 cl.A.value.norm(), ev.stability_margin, ev.J, static_cast<double>(Jl));
-    }
     ev.scalars["gamma_min"] = gm.value;
     ev.scalars["gamma"] = gamma;
     ev.scalars["rho_xy"] = r.rho;
