@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <utility>
 
 namespace flexloc::coprime {
@@ -89,8 +90,12 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
     }
     const Mat& S = are.S.value;
     const Mat& T = are.T.value;
-    const Mat AclS = A - G * S;  // stable closed loop of (4.9)
-    const Mat AclT = A - T * Q;  // stable closed loop of (4.10)
+    // The stable closed loops of (4.9) and (4.10), factored once for all design variables.
+    std::optional<control::LyapunovSolver> lyapS, lyapT;
+    if (plant.design_size() > 0) {
+        lyapS.emplace(A - G * S);
+        lyapT.emplace(A - T * Q);
+    }
     // The right-hand sides of (5.28)-(5.29) are small sums of large, nearly cancelling terms on
     // lightly damped plants (A'S + SA is O(zeta), so S dG S ~ dQ): they are formed in extended
     // precision, which keeps dS and dT accurate to ~1e-9 instead of ~1e-6.
@@ -106,10 +111,10 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
         const LMat dQ = dC2.transpose() * C2l + C2l.transpose() * dC2;
         // (5.28): AclS' dS + dS AclS + dA'S + S dA - S dG S + dQ = 0
         const LMat MS = dA.transpose() * Sl + Sl * dA - Sl * dG * Sl + dQ;
-        are.S.d.push_back(control::lyapunov(AclS.transpose(), (0.5L * (MS + MS.transpose())).cast<double>()));
+        are.S.d.push_back(lyapS->solve_transposed((0.5L * (MS + MS.transpose())).cast<double>()));
         // (5.29): AclT dT + dT AclT' + dA T + T dA' - T dQ T + dG = 0
         const LMat MT = dA * Tl + Tl * dA.transpose() - Tl * dQ * Tl + dG;
-        are.T.d.push_back(control::lyapunov(AclT, (0.5L * (MT + MT.transpose())).cast<double>()));
+        are.T.d.push_back(lyapT->solve((0.5L * (MT + MT.transpose())).cast<double>()));
     }
     return are;
 }
