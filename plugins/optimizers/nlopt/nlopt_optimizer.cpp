@@ -43,6 +43,7 @@ struct Callbacks {
     bool have_best = false;
     Vec best_x;
     double best_J = std::numeric_limits<double>::infinity();
+    double scale = 1.0;  // NLopt minimizes scale * J (scale_objective)
 
     double violation(const Vec& x) const {
         double worst = 0.0;
@@ -70,16 +71,16 @@ struct Callbacks {
                 if (grad) std::fill(grad, grad + n, 0.0);
                 return HUGE_VAL;
             }
-            if (grad) for (unsigned i = 0; i < n; ++i) grad[i] = v.gradient[i];
+            if (grad) for (unsigned i = 0; i < n; ++i) grad[i] = scale * v.gradient[i];
             if (std::isfinite(v.J) && v.J < best_J && violation(x) <= tolerance) {
                 const Vec previous = have_best ? best_x : x0;
                 have_best = true;
                 best_J = v.J;
                 best_x = x;
                 book->record(*result, static_cast<int>(result->history.size()), x, v.J,
-                             grad ? Eigen::Map<const Vec>(grad, n).norm() : 0.0, (x - previous).norm());
+                             grad ? v.gradient.norm() : 0.0, (x - previous).norm());
             }
-            return v.J;
+            return scale * v.J;
         } catch (...) {
             failure = std::current_exception();
             nlopt_force_stop(opt);
@@ -132,6 +133,13 @@ std::vector<ParameterSpec> nlopt_parameters() {
     p.push_back(local);
     p.push_back(optimizer_parameter("xtol_rel", ParamType::real, 1e-8, "", "stop on relative change of x", 0.0, true));
     p.push_back(optimizer_parameter("ftol_rel", ParamType::real, 1e-12, "", "stop on relative change of J", 0.0, true));
+    // NLopt 2.7's SLSQP stops on absolute accuracy tests (NLOPT_ROUNDOFF_LIMITED 10 % above the
+    // optimum of beam_pzt_6_3, J ~ 2e4); CCSAQ with a scaled J stalled at the start of a unit test
+    // (test_compare_on_patches), so "auto" scales for LD_SLSQP only.
+    ParameterSpec scale = optimizer_parameter("scale_objective", ParamType::string, std::string("auto"), "",
+                                              "NLopt minimizes J / |J(x0)|: yes, no, auto (LD_SLSQP only)");
+    scale.choices = {"auto", "yes", "no"};
+    p.push_back(scale);
     p.push_back(optimizer_parameter("max_evaluations", ParamType::integer, 2000LL, "", "objective evaluation budget", 1.0));
     p.push_back(optimizer_parameter("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
                           "NLopt constraint tolerance and the final feasibility check", 0.0, true));
@@ -147,6 +155,7 @@ NloptOptions nlopt_options(const ParameterSet& ps) {
     o.local_algorithm = ps.string("local_algorithm");
     o.xtol_rel = ps.real("xtol_rel");
     o.ftol_rel = ps.real("ftol_rel");
+    o.scale_objective = ps.string("scale_objective");
     o.max_evaluations = static_cast<int>(ps.integer("max_evaluations"));
     o.constraint_tolerance = ps.real("constraint_tolerance");
     o.seed = ps.integer("seed");
@@ -188,6 +197,8 @@ OptimizationResult NloptOptimizer::minimize(Problem& problem, const Vec& x0) {
     cb.book = &book;
     cb.result = &result;
     cb.tolerance = options_.constraint_tolerance;
+    const bool scale = options_.scale_objective == "yes" || (options_.scale_objective == "auto" && options_.algorithm == "LD_SLSQP");
+    if (scale && std::isfinite(start.J) && start.J != 0.0) cb.scale = 1.0 / std::abs(start.J);
     if (std::isfinite(start.J) && cb.violation(x0) <= cb.tolerance) {
         cb.have_best = true;
         cb.best_J = start.J;
@@ -238,9 +249,10 @@ OptimizationResult NloptOptimizer::minimize(Problem& problem, const Vec& x0) {
     }
 
     std::vector<double> x(x0.data(), x0.data() + n);
-    double J = start.J;
+    double J = cb.scale * start.J;
     const nlopt_result rc = nlopt_optimize(main.get(), x.data(), &J);
     if (cb.failure) std::rethrow_exception(cb.failure);
+    J /= cb.scale;
 
     Vec x_end = Eigen::Map<const Vec>(x.data(), n);
     std::string reason = fmt::format("NLopt {}: {} ({})", options_.algorithm, nlopt_result_text(rc), static_cast<int>(rc));

@@ -14,6 +14,7 @@ struct NloptOptions {
     std::string local_algorithm = "LD_MMA";  ///< local optimizer of G_MLSL_LDS
     double xtol_rel = 1e-8;
     double ftol_rel = 1e-12;
+    std::string scale_objective = "auto";  ///< NLopt sees J / |J(x0)|: "yes", "no", "auto" (LD_SLSQP only)
     int max_evaluations = 2000;
     double constraint_tolerance = 1e-8;
     long long seed = 1;
