@@ -206,7 +206,7 @@ TEST(Compare, Beam63SmoothOptimizersAgreeWithinOnePercent) {
     // Sec. 6.3 beam, J ~ 2e4: SLSQP stopped NLOPT_ROUNDOFF_LIMITED 10.7 % above ipopt before the
     // nlopt plugin scaled J by 1/|J(x0)| for it (scale_objective = "auto"). mfd (+12 %, its eps2
     // stop) and gradient_descent are not part of this claim (docs/performance.md).
-    const auto r = run_cli("compare configs/thesis/beam_pzt_6_3.toml --optimizers ipopt,nlopt:LD_SLSQP,nlopt:LD_MMA --json -q -o " +
+    const auto r = run_cli("compare configs/thesis/beam_pzt_6_3_constrained.toml --optimizers ipopt,nlopt:LD_SLSQP,nlopt:LD_MMA --json -q -o " +
                            out_dir("beam63").string());
     ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
     expect_all_feasible_within_one_percent(r.json(), 3);

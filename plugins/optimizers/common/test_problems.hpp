@@ -64,7 +64,8 @@ public:
     Bounds bounds() const override { return box; }
     std::vector<std::string> variable_names() const override {
         std::vector<std::string> out;
-        for (int i = 0; i < n; ++i) out.push_back("x" + std::to_string(i + 1));
+        // Appending (not "x" + to_string) avoids GCC 12's false -Wrestrict in basic_string::replace.
+        for (int i = 0; i < n; ++i) out.push_back(std::string("x").append(std::to_string(i + 1)));
         return out;
     }
     ObjectiveValue evaluate(const Vec& x, bool gradient) override {
