@@ -19,27 +19,41 @@ Mat stable_block(int n, std::mt19937& rng) {
     const double shift = Eigen::EigenSolver<Mat>(M).eigenvalues().real().maxCoeff() + 0.05;
     return M - shift * Mat::Identity(n, n);
 }
+
+/// A random stable block upper triangular system [A11 A12; 0 A22], B, C and `k` random
+/// derivative directions dA, dB, dC.
+struct TriangularCase {
+    Mat A11, A12, A22, A, B, C;
+    std::vector<Mat> dA, dB, dC;
+};
+TriangularCase triangular_case(int n1, int n2, int m, int p, int k, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const int n = n1 + n2;
+    TriangularCase c;
+    c.A11 = stable_block(n1, rng);
+    c.A22 = stable_block(n2, rng);
+    c.A12.resize(n1, n2);
+    c.B.resize(n, m);
+    c.C.resize(p, n);
+    for (auto* M : {&c.A12, &c.B, &c.C})
+        for (int i = 0; i < M->rows(); ++i)
+            for (int j = 0; j < M->cols(); ++j) (*M)(i, j) = g(rng);
+    c.A = Mat::Zero(n, n);
+    c.A.topLeftCorner(n1, n1) = c.A11;
+    c.A.topRightCorner(n1, n2) = c.A12;
+    c.A.bottomRightCorner(n2, n2) = c.A22;
+    for (int i = 0; i < k; ++i) {
+        c.dA.push_back(Mat::Random(n, n));
+        c.dB.push_back(Mat::Random(n, m));
+        c.dC.push_back(Mat::Random(p, n));
+    }
+    return c;
+}
 }  // namespace
 
 TEST(H2BlockTriangular, MatchesTheGeneralSolver) {
-    std::mt19937 rng(7);
-    std::normal_distribution<double> g(0.0, 1.0);
-    const int n1 = 7, n2 = 5, m = 3, p = 4, n = n1 + n2;
-    const Mat A11 = stable_block(n1, rng), A22 = stable_block(n2, rng);
-    Mat A12(n1, n2), B(n, m), C(p, n);
-    for (auto* M : {&A12, &B, &C})
-        for (int i = 0; i < M->rows(); ++i)
-            for (int j = 0; j < M->cols(); ++j) (*M)(i, j) = g(rng);
-    Mat A = Mat::Zero(n, n);
-    A.topLeftCorner(n1, n1) = A11;
-    A.topRightCorner(n1, n2) = A12;
-    A.bottomRightCorner(n2, n2) = A22;
-    std::vector<Mat> dA(2), dB(2), dC(2);
-    for (int k = 0; k < 2; ++k) {
-        dA[k] = Mat::Random(n, n);
-        dB[k] = Mat::Random(n, m);
-        dC[k] = Mat::Random(p, n);
-    }
+    const auto [A11, A12, A22, A, B, C, dA, dB, dC] = triangular_case(7, 5, 3, 4, 2, 7);
     const control::H2Result full = control::h2_squared(A, B, C, dA, dB, dC);
     const control::H2Result blocks = control::h2_squared_block_triangular(A11, A12, A22, B, C, dA, dB, dC);
     EXPECT_NEAR(blocks.J, full.J, 1e-10 * full.J);
@@ -62,24 +76,7 @@ TEST(H2BlockTriangular, RefusesAnUnstableBlock) {
 TEST(H2BlockTriangular, SensitivitiesGiveTheGeneralGradient) {
     // <J_A, dA> + <J_B, dB> + <J_C, dC> must equal h2_squared's adjoint gradient, block sizes
     // with real and complex eigenvalue blocks on both sides.
-    std::mt19937 rng(11);
-    std::normal_distribution<double> g(0.0, 1.0);
-    const int n1 = 9, n2 = 6, m = 2, p = 3, n = n1 + n2;
-    const Mat A11 = stable_block(n1, rng), A22 = stable_block(n2, rng);
-    Mat A12(n1, n2), B(n, m), C(p, n);
-    for (auto* M : {&A12, &B, &C})
-        for (int i = 0; i < M->rows(); ++i)
-            for (int j = 0; j < M->cols(); ++j) (*M)(i, j) = g(rng);
-    Mat A = Mat::Zero(n, n);
-    A.topLeftCorner(n1, n1) = A11;
-    A.topRightCorner(n1, n2) = A12;
-    A.bottomRightCorner(n2, n2) = A22;
-    std::vector<Mat> dA(3), dB(3), dC(3);
-    for (int k = 0; k < 3; ++k) {
-        dA[k] = Mat::Random(n, n);
-        dB[k] = Mat::Random(n, m);
-        dC[k] = Mat::Random(p, n);
-    }
+    const auto [A11, A12, A22, A, B, C, dA, dB, dC] = triangular_case(9, 6, 2, 3, 3, 11);
     const control::H2Result full = control::h2_squared(A, B, C, dA, dB, dC);
     const control::H2Sensitivities s = control::h2_sensitivities_block_triangular(A11, A12, A22, B, C);
     EXPECT_NEAR(s.J, full.J, 1e-12 * full.J);
