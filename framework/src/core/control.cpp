@@ -503,13 +503,15 @@ using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 LongMat refine_gramian(const Mat& A, const LongMat& Q, const SchurFactor& f, bool transposed, const Mat& first,
                        Mat& row) {
     const LongMat a = A.cast<long double>();
+    // L symmetric: A L + L A' = (A L) + (A L)', one long-double product per residual.
     auto residual = [&](const LongMat& L) {
-        return transposed ? LongMat(a.transpose() * L + L * a + Q) : LongMat(a * L + L * a.transpose() + Q);
+        const LongMat AL = transposed ? LongMat(a.transpose() * L) : LongMat(a * L);
+        return LongMat(AL + AL.transpose() + Q);
     };
     LongMat L = first.cast<long double>(), R = residual(L);
     long double norm = R.norm();
-    // A step is kept only when it at least halves the residual; at most 4 steps.
-    for (int step = 0; step < 4 && norm > 0.0L; ++step) {
+    // A step is kept only when it at least halves the residual; at most 3 steps.
+    for (int step = 0; step < 3 && norm > 0.0L; ++step) {
         Mat rhs = -(f.vectors.transpose() * R.cast<double>() * f.vectors);
         rhs = 0.5 * (rhs + rhs.transpose()).eval();
         if (transposed) {
