@@ -107,6 +107,15 @@ TEST(HinfCases, CheckGradientOnBeamModalLowAuthority) {
     check_gradient("configs/thesis/beam_6_1_lowauth.toml --set weights.sensor_noise=1e-3", "", 1e-5);
 }
 
+TEST(HinfCases, CheckGradientOnBeamExactAtNoise1e3) {
+    // hinf_exact on the beam at sensor noise 1e-3: 7.8e-8 (beam_modal start), 3.8e-8 at
+    // (0.15, 0.8), 1.0e-7 (beam_fe); 5.6e-5 before the Gramian refinement. At Table 6.2's 1e-5
+    // it still fails (2.6e-3, filter ARE accuracy; hinf_exact/README.md, open).
+    check_gradient("configs/thesis/beam_6_1_hinf.toml --set weights.sensor_noise=1e-3", "", 1e-5);
+    check_gradient("configs/thesis/beam_6_1_hinf.toml --set weights.sensor_noise=1e-3", "0.15,0.8", 1e-5);
+    check_gradient(fem_variant("hinf_exact") + " --set weights.sensor_noise=1e-3", "", 1e-5);
+}
+
 TEST(HinfCases, BeamExactJIsSmoothAtTableNoise) {
     // hinf_exact on the Sec. 6.1 beam at sensor noise 1e-5: J jumped by up to 4 % between points
     // 1e-4 apart, because the double Bartels-Stewart H2 solve of the closed loop
