@@ -22,14 +22,11 @@
 #include <string>
 #include <vector>
 
-// LAPACK: balance a general matrix (JOB = 'S': diagonal similarity only).
-extern "C" void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi, double* scale,
-                        int* info, std::size_t job_len);
-
 namespace flexloc::control {
 
 namespace {
 
+using detail::balance_diagonally;
 using detail::SchurFactor;
 using detail::solve_quasi_triangular_lyapunov;
 using slicot::fortran_int;
@@ -382,25 +379,6 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     return x;
 }
 
-namespace {
-// In place A <- D^-1 A D by LAPACK DGEBAL (JOB = 'S', power-of-two diagonal D, exact); returns
-// D (ones if DGEBAL refuses). Eigenvalues of the result are resolved to ~eps ||D^-1 A D||.
-Vec balance_diagonally(Mat& A) {
-    const Eigen::Index n = A.rows();
-    Vec d = Vec::Ones(n);
-    if (n == 0) return d;
-    const Mat original = A;
-    const char job = 'S';
-    const int nn = static_cast<int>(n), lda = static_cast<int>(n);
-    int ilo = 0, ihi = 0, info = 0;
-    dgebal_(&job, &nn, A.data(), &lda, &ilo, &ihi, d.data(), &info, 1);
-    if (info != 0) {
-        A = original;
-        d.setOnes();
-    }
-    return d;
-}
-}  // namespace
 
 double spectral_abscissa(const Mat& A) {
     require_square("spectral_abscissa", "A", A);

@@ -11,6 +11,13 @@
 //   S2' Y22 + Y22 S2 = -(A~12' Y12 + Y12' A~12 + C~2' C~2)
 // by the quasi-triangular Bartels-Stewart solvers of schur_solvers.hpp (the transposed equations
 // on the reversed Schur forms), and J = trace(C~ X C~'). No basis change per equation.
+//
+// Before that the whole block-triangular A is balanced, A_b = D^-1 A D (LAPACK DGEBAL, JOB = 'S':
+// power-of-two diagonal D = blkdiag(D1, D2), exact, and the zero block stays zero), as h2_squared
+// does; then U = D blkdiag(U1, U2) for L_c and D^-1 blkdiag(U1, U2) for L_o. Without it the
+// coprime closed loop of beam_pzt_6_3 (||A11|| ~ 1e6 from gains ~ alpha^2 against lightly damped
+// modes, plant B2 ~ 4e-3 next to C2 ~ 9e4) lost J to ~6e-7 relative rounding noise between designs
+// 1e-9 apart (the general balanced path: ~4e-10), which broke its finite-difference checks.
 #include "core/schur_solvers.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
@@ -30,7 +37,8 @@ using detail::SchurFactor;
 // Work arrays, kept per thread so repeated evaluations do not allocate once the sizes are known.
 struct BlockWork {
     SchurFactor f1, f2;
-    Mat A12s, Bs, Cs, X, Y, rhs, rev, row, product;
+    Mat balanced, a11, a22, A12s, Bs, Cs, X, Y, rhs, rev, row, product;
+    Vec balance;  // D
 };
 
 // P X + X Q' = R on the Schur forms (transposed = false), or P' X + X Q = R (transposed = true,
@@ -64,24 +72,31 @@ double solve_block_gramians(const Mat& A11, const Mat& A12, const Mat& A22, cons
         throw Error("h2_squared_block_triangular: inconsistent block sizes");
     if (!A11.allFinite() || !A12.allFinite() || !A22.allFinite() || !B.allFinite() || !C.allFinite())
         throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
-    w.f1.factor(A11, "h2_squared_block_triangular");
-    w.f2.factor(A22, "h2_squared_block_triangular");
+    w.balanced.resize(n, n);
+    w.balanced << A11, A12, Mat::Zero(n2, n1), A22;
+    w.balance = detail::balance_diagonally(w.balanced);
+    w.a11 = w.balanced.topLeftCorner(n1, n1);
+    w.a22 = w.balanced.bottomRightCorner(n2, n2);
+    w.f1.factor(w.a11, "h2_squared_block_triangular");
+    w.f2.factor(w.a22, "h2_squared_block_triangular");
     abscissa = std::max(w.f1.spectral_abscissa(), w.f2.spectral_abscissa());
-    const double size = std::max({1.0, A11.norm(), A22.norm()});
+    const double size = std::max({1.0, w.a11.norm(), w.a22.norm()});
     if (!(abscissa < -100.0 * std::numeric_limits<double>::epsilon() * size))
         throw NumericalError("closed_loop_unstable",
                              fmt::format("h2_squared_block_triangular: A is not stable, max Re(lambda) = {:.6g}", abscissa));
     const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
+    const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);
     w.product.resize(n1, n2);
-    w.product.noalias() = A12 * U2;
+    w.product.noalias() = w.balanced.topRightCorner(n1, n2) * U2;
     w.A12s.resize(n1, n2);
     w.A12s.noalias() = U1.transpose() * w.product;
+    // B~ = U' D^-1 B, C~ = C D U.
     w.Bs.resize(n, m);
-    w.Bs.topRows(n1).noalias() = U1.transpose() * B.topRows(n1);
-    w.Bs.bottomRows(n2).noalias() = U2.transpose() * B.bottomRows(n2);
+    w.Bs.topRows(n1).noalias() = U1.transpose() * (d1.cwiseInverse().asDiagonal() * B.topRows(n1));
+    w.Bs.bottomRows(n2).noalias() = U2.transpose() * (d2.cwiseInverse().asDiagonal() * B.bottomRows(n2));
     w.Cs.resize(p, n);
-    w.Cs.leftCols(n1).noalias() = C.leftCols(n1) * U1;
-    w.Cs.rightCols(n2).noalias() = C.rightCols(n2) * U2;
+    w.Cs.leftCols(n1).noalias() = (C.leftCols(n1) * d1.asDiagonal()) * U1;
+    w.Cs.rightCols(n2).noalias() = (C.rightCols(n2) * d2.asDiagonal()) * U2;
     const auto B1 = w.Bs.topRows(n1), B2 = w.Bs.bottomRows(n2);
     const auto C1 = w.Cs.leftCols(n1), C2 = w.Cs.rightCols(n2);
     w.X.resize(n, n);
@@ -150,10 +165,13 @@ H2Result h2_squared_block_triangular(const Mat& A11, const Mat& A12, const Mat& 
     thread_local BlockWork w;
     H2Result r;
     r.J = solve_block_gramians(A11, A12, A22, B, C, w, r.spectral_abscissa);
+    // L_c = D U X U' D, L_o = D^-1 U Y U' D^-1.
     to_original_basis(w.f1.vectors, w.f2.vectors, w.X, r.Lc, w.product);
     to_original_basis(w.f1.vectors, w.f2.vectors, w.Y, r.Lo, w.product);
-    r.Lc = (0.5 * (r.Lc + r.Lc.transpose())).eval();
-    r.Lo = (0.5 * (r.Lo + r.Lo.transpose())).eval();
+    r.Lc = (w.balance.asDiagonal() * (0.5 * (r.Lc + r.Lc.transpose())) * w.balance.asDiagonal()).eval();
+    r.Lo = (w.balance.cwiseInverse().asDiagonal() * (0.5 * (r.Lo + r.Lo.transpose())) *
+            w.balance.cwiseInverse().asDiagonal())
+               .eval();
     // dJ = 2 <dA, L_o L_c> + 2 <dB, L_o B> + 2 <dC, C L_c> (the adjoint formula of h2_squared).
     const std::size_t nd = std::max({dA.size(), dB.size(), dC.size()});
     r.gradient = Vec::Zero(static_cast<Eigen::Index>(nd));
@@ -177,20 +195,26 @@ H2Sensitivities h2_sensitivities_block_triangular(const Mat& A11, const Mat& A12
     if (!sensitivities) return s;
     const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2;
     const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
-    // J_A = 2 L_o L_c = 2 U (Y X) U', J_B = 2 L_o B = 2 U (Y B~), J_C = 2 C L_c = 2 (C~ X) U'.
+    // With the balancing D: J_A = 2 L_o L_c = 2 D^-1 U (Y X) U' D, J_B = 2 L_o B = 2 D^-1 U (Y B~),
+    // J_C = 2 C L_c = 2 (C~ X) U' D.
+    const Vec& d = w.balance;
+    const Vec d_inv = d.cwiseInverse();
     Mat YX(n, n);
     YX.noalias() = 2.0 * w.Y * w.X;
     to_original_basis(U1, U2, YX, s.J_A, w.product);
+    s.J_A = d_inv.asDiagonal() * s.J_A * d.asDiagonal();
     w.rhs.resize(n, B.cols());
     w.rhs.noalias() = 2.0 * w.Y * w.Bs;
     s.J_B.resize(n, B.cols());
     s.J_B.topRows(n1).noalias() = U1 * w.rhs.topRows(n1);
     s.J_B.bottomRows(n2).noalias() = U2 * w.rhs.bottomRows(n2);
+    s.J_B = d_inv.asDiagonal() * s.J_B;
     w.rhs.resize(C.rows(), n);
     w.rhs.noalias() = 2.0 * w.Cs * w.X;
     s.J_C.resize(C.rows(), n);
     s.J_C.leftCols(n1).noalias() = w.rhs.leftCols(n1) * U1.transpose();
     s.J_C.rightCols(n2).noalias() = w.rhs.rightCols(n2) * U2.transpose();
+    s.J_C = s.J_C * d.asDiagonal();
     return s;
 }
 

@@ -5,11 +5,32 @@
 
 #include <fmt/format.h>
 
+#include <cstddef>
 #include <cmath>
 #include <limits>
 #include <utility>
 
+// LAPACK: balance a general matrix (JOB = 'S': diagonal similarity only).
+extern "C" void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi, double* scale,
+                        int* info, std::size_t job_len);
+
 namespace flexloc::control::detail {
+
+Vec balance_diagonally(Mat& A) {
+    const Eigen::Index n = A.rows();
+    Vec d = Vec::Ones(n);
+    if (n == 0) return d;
+    const Mat original = A;
+    const char job = 'S';
+    const int nn = static_cast<int>(n), lda = static_cast<int>(n);
+    int ilo = 0, ihi = 0, info = 0;
+    dgebal_(&job, &nn, A.data(), &lda, &ilo, &ihi, d.data(), &info, 1);
+    if (info != 0) {
+        A = original;
+        d.setOnes();
+    }
+    return d;
+}
 
 namespace {
 

@@ -10,6 +10,12 @@
 
 namespace flexloc::control::detail {
 
+/// In place A <- D^-1 A D by LAPACK DGEBAL (JOB = 'S': power-of-two diagonal D, so exact, no
+/// permutation; a block-triangular A stays block triangular); returns D (ones if DGEBAL refuses).
+/// Eigenvalues (and Schur vectors) of the result are resolved to ~eps ||D^-1 A D|| instead of
+/// ~eps ||A||.
+Vec balance_diagonally(Mat& A);
+
 /// Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
 /// quasi-triangular S, plus a final entry n.
 void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts);
