@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 using namespace flexloc;
@@ -88,4 +89,34 @@ TEST(H2BlockTriangular, SensitivitiesGiveTheGeneralGradient) {
     const control::H2Sensitivities value_only = control::h2_sensitivities_block_triangular(A11, A12, A22, B, C, false);
     EXPECT_EQ(value_only.J, s.J);
     EXPECT_EQ(value_only.J_A.size(), 0);
+}
+
+TEST(H2BlockTriangular, BadlyScaledStatesKeepJAccurate) {
+    // J is invariant under a state scaling A -> S^-1 A S, B -> S^-1 B, C -> C S (S diagonal keeps
+    // A block triangular). Scalings spanning 1e-4..1e4, as in the coprime closed loop of
+    // beam_pzt_6_3 (plant B2 ~ 4e-3 next to C2 ~ 9e4), cost an unbalanced Schur form about
+    // eps ||S^-1 A S|| of accuracy; the balanced path keeps J and its sensitivities to rounding.
+    const auto [A11, A12, A22, A, B, C, dA, dB, dC] = triangular_case(8, 6, 2, 3, 2, 5);
+    const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2;
+    Vec s(n);
+    for (long i = 0; i < n; ++i) s[i] = std::pow(10.0, -4.0 + 8.0 * static_cast<double>((i * 5) % n) / (n - 1));
+    const Mat As = s.cwiseInverse().asDiagonal() * A * s.asDiagonal();
+    const Mat Bs = s.cwiseInverse().asDiagonal() * B, Cs = C * s.asDiagonal();
+    const control::H2Result reference = control::h2_squared(A, B, C, dA, dB, dC);
+    const control::H2Sensitivities scaled = control::h2_sensitivities_block_triangular(
+        As.topLeftCorner(n1, n1), As.topRightCorner(n1, n2), As.bottomRightCorner(n2, n2), Bs, Cs);
+    EXPECT_NEAR(scaled.J, reference.J, 1e-12 * reference.J);
+    // The sensitivities of the scaled system, mapped back (J_A -> S^-1 J_A S, J_B -> S^-1 J_B,
+    // J_C -> J_C S), are the unscaled ones: they give the reference gradient.
+    const Mat J_A = s.cwiseInverse().asDiagonal() * scaled.J_A * s.asDiagonal();
+    const Mat J_B = s.cwiseInverse().asDiagonal() * scaled.J_B, J_C = scaled.J_C * s.asDiagonal();
+    for (int k = 0; k < 2; ++k) {
+        const double d = J_A.cwiseProduct(dA[k]).sum() + J_B.cwiseProduct(dB[k]).sum() + J_C.cwiseProduct(dC[k]).sum();
+        EXPECT_NEAR(d, reference.gradient[k], 1e-10 * reference.gradient.norm()) << "k = " << k;
+    }
+    const control::H2Result blocks = control::h2_squared_block_triangular(
+        As.topLeftCorner(n1, n1), As.topRightCorner(n1, n2), As.bottomRightCorner(n2, n2), Bs, Cs, {}, {}, {});
+    EXPECT_NEAR(blocks.J, reference.J, 1e-12 * reference.J);
+    const Mat Lc = s.asDiagonal() * blocks.Lc * s.asDiagonal();  // L_c of the unscaled system
+    EXPECT_LT((Lc - reference.Lc).norm(), 1e-10 * reference.Lc.norm());
 }
