@@ -57,14 +57,29 @@ TEST(FeRuns, BeamPzt63WithWeightsConverges) {
 }
 
 TEST(FeRuns, BeamPzt63GradientAtStartAndOptimum) {
-    // With Table 6.8's weights J carries ~7e-8 relative rounding (alpha = 1e4 with W_sn = 1e-5:
-    // J jumps by +-2e-3 between designs 1e-9 m apart), so differences cannot check its gradient
-    // to 1e-6. The same structure, disturbance and weights with a larger sensor-noise weight or a
-    // smaller alpha give a smooth J, and there the gradient checks (measured 1.4e-7 to 3.1e-7 with
-    // the general closed-loop solver). The block-triangular Schur-coordinate path of the coprime
-    // closed loop (issue 2 speed work) carries more rounding here, ~5e-10 relative in J (second
-    // differences at 1e-6 m steps), which puts the central FD at (0.15, 0.6) 1.2e-6 off (analytic
-    // unchanged to 3e-10). The limit is the issue's 1e-5 for the PZT beam, with that margin.
+    // Table 6.8's weights (alpha = 1e4, W_sn = 1e-5) make the coprime closed loop badly scaled
+    // (||A_c|| ~ 8e6, plant B2 ~ 4e-3 next to C2 ~ 9e4). Before h2_squared_block_triangular balanced
+    // its block-triangular A, J carried ~6e-7 relative rounding between designs 1e-9 m apart and
+    // this check failed at 4e-3; balanced, J's second differences are ~1e-10 relative and the
+    // central FD agrees to ~1e-7 (measured 7.1e-8, 5.3e-8, 1.1e-7 norm-wise at the three points).
+    // The limit is the issue's 1e-5 for the PZT beam.
+    for (const char* x : {"0.15,0.6", "0.2,0.75", "0.45,0.8"}) {
+        const auto r = run_cli(std::string("check-gradient configs/thesis/beam_pzt_6_3.toml --json --tolerance 1e-5 --x ") + x);
+        ASSERT_EQ(r.exit_code, 0) << x << "\n" << r.out << r.err;
+        EXPECT_LE(r.json()["normwise_rel_error"].get<double>(), 1e-5) << x;
+    }
+    // At the optimum (0.28299, 0.62045) |g| ~ 6 is ~2e-4 of the start's, so a relative error means
+    // little there: each component's |analytic - FD| must stay below 1e-5 of the start's gradient
+    // norm (~2.9e4; measured 3e-2 and 7e-5, the FD's own uncertainty 2.8e-2 for pair1).
+    {
+        const auto start = run_cli("check-gradient configs/thesis/beam_pzt_6_3.toml --json --x 0.15,0.6").json();
+        double scale = 0.0;
+        for (const auto& c : start["components"]) scale = std::hypot(scale, c["analytic"].get<double>());
+        const auto r = run_cli("check-gradient configs/thesis/beam_pzt_6_3.toml --json --x 0.28299,0.62045");
+        for (const auto& c : r.json()["components"])
+            EXPECT_LE(c["abs_error"].get<double>(), 1e-5 * scale) << c["variable"].get<std::string>();
+    }
+    // The same structure with a larger sensor-noise weight or a smaller alpha is smoother still.
     for (const char* change : {"weights.sensor_noise=1e-3", "controller.alpha=1e2"})
         for (const char* x : {"0.15,0.6", "0.28299,0.62045"}) {
             const auto r = run_cli(std::string("check-gradient configs/thesis/beam_pzt_6_3.toml --json --tolerance 1e-5 --set ") + change + " --x " + x);
@@ -72,3 +87,4 @@ TEST(FeRuns, BeamPzt63GradientAtStartAndOptimum) {
             EXPECT_LE(r.json()["normwise_rel_error"].get<double>(), 1e-5) << change << " " << x;
         }
 }
+
