@@ -12,12 +12,14 @@
 // by the quasi-triangular Bartels-Stewart solvers of schur_solvers.hpp (the transposed equations
 // on the reversed Schur forms), and J = trace(C~ X C~'). No basis change per equation.
 //
-// Before that the whole block-triangular A is balanced, A_b = D^-1 A D (LAPACK DGEBAL, JOB = 'S':
-// power-of-two diagonal D = blkdiag(D1, D2), exact, and the zero block stays zero), as h2_squared
-// does; then U = D blkdiag(U1, U2) for L_c and D^-1 blkdiag(U1, U2) for L_o. Without it the
-// coprime closed loop of beam_pzt_6_3 (||A11|| ~ 1e6 from gains ~ alpha^2 against lightly damped
-// modes, plant B2 ~ 4e-3 next to C2 ~ 9e4) lost J to ~6e-7 relative rounding noise between designs
-// 1e-9 apart (the general balanced path: ~4e-10), which broke its finite-difference checks.
+// Before that each diagonal block is balanced, A11 -> D1^-1 A11 D1, A22 -> D2^-1 A22 D2 (LAPACK
+// DGEBAL, JOB = 'S': power-of-two diagonals, exact), as h2_squared balances its A; with
+// D = blkdiag(D1, D2), A12 -> D1^-1 A12 D2, B -> D^-1 B, C -> C D, and U = D blkdiag(U1, U2) for
+// L_c, D^-1 blkdiag(U1, U2) for L_o. Without it the coprime closed loop of beam_pzt_6_3
+// (||A11|| ~ 1e6 from gains ~ alpha^2 against lightly damped modes, plant B2 ~ 4e-3 next to
+// C2 ~ 9e4) carried ~6e-7 relative rounding noise in J between designs 1e-9 m apart (now ~1e-10),
+// which broke its finite-difference checks. Two n/2 balancings instead of one of the whole A:
+// the same accuracy there at half of DGEBAL's cost (~5 % of a coprime_improved evaluation).
 #include "core/schur_solvers.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
@@ -72,11 +74,13 @@ double solve_block_gramians(const Mat& A11, const Mat& A12, const Mat& A22, cons
         throw Error("h2_squared_block_triangular: inconsistent block sizes");
     if (!A11.allFinite() || !A12.allFinite() || !A22.allFinite() || !B.allFinite() || !C.allFinite())
         throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
-    w.balanced.resize(n, n);
-    w.balanced << A11, A12, Mat::Zero(n2, n1), A22;
-    w.balance = detail::balance_diagonally(w.balanced);
-    w.a11 = w.balanced.topLeftCorner(n1, n1);
-    w.a22 = w.balanced.bottomRightCorner(n2, n2);
+    w.a11 = A11;
+    w.a22 = A22;
+    w.balance.resize(n);
+    w.balance.head(n1) = detail::balance_diagonally(w.a11);
+    w.balance.tail(n2) = detail::balance_diagonally(w.a22);
+    w.balanced.resize(n1, n2);
+    w.balanced = w.balance.head(n1).cwiseInverse().asDiagonal() * A12 * w.balance.tail(n2).asDiagonal();
     w.f1.factor(w.a11, "h2_squared_block_triangular");
     w.f2.factor(w.a22, "h2_squared_block_triangular");
     abscissa = std::max(w.f1.spectral_abscissa(), w.f2.spectral_abscissa());
@@ -87,7 +91,7 @@ double solve_block_gramians(const Mat& A11, const Mat& A12, const Mat& A22, cons
     const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
     const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);
     w.product.resize(n1, n2);
-    w.product.noalias() = w.balanced.topRightCorner(n1, n2) * U2;
+    w.product.noalias() = w.balanced * U2;
     w.A12s.resize(n1, n2);
     w.A12s.noalias() = U1.transpose() * w.product;
     // B~ = U' D^-1 B, C~ = C D U.
