@@ -61,7 +61,7 @@ TEST(FeRuns, BeamPzt63GradientAtStartAndOptimum) {
     // (||A_c|| ~ 8e6, plant B2 ~ 4e-3 next to C2 ~ 9e4). Before h2_squared_block_triangular balanced
     // its block-triangular A, J carried ~6e-7 relative rounding between designs 1e-9 m apart and
     // this check failed at 4e-3; balanced, J's second differences are ~1e-10 relative and the
-    // central FD agrees to ~1e-7 (measured 7.1e-8, 5.3e-8, 1.1e-7 norm-wise at the three points).
+    // central FD agrees to ~1e-7 (measured 6.6e-8, 4.9e-7, 9.4e-8 norm-wise at the three points).
     // The limit is the 1e-5 for the PZT beam.
     for (const char* x : {"0.15,0.6", "0.2,0.75", "0.45,0.8"}) {
         const auto r = run_cli(std::string("check-gradient configs/thesis/beam_pzt_6_3.toml --json --tolerance 1e-5 --x ") + x);
@@ -70,7 +70,7 @@ TEST(FeRuns, BeamPzt63GradientAtStartAndOptimum) {
     }
     // At the optimum (0.28299, 0.62045) |g| ~ 6 is ~2e-4 of the start's, so a relative error means
     // little there: each component's |analytic - FD| must stay below 1e-5 of the start's gradient
-    // norm (~2.9e4; measured 3e-2 and 7e-5, the FD's own uncertainty 2.8e-2 for pair1).
+    // norm (~2.9e4; measured 4.8e-3 and 5.1e-4, the FD's own uncertainty 2.8e-2 and 2.2e-3).
     {
         const auto start = run_cli("check-gradient configs/thesis/beam_pzt_6_3.toml --json --x 0.15,0.6").json();
         double scale = 0.0;
