@@ -111,8 +111,10 @@ namespace flexloc::control {
 /// h2_squared for a block upper-triangular A = [A11, A12; 0, A22] (an observer-based closed loop
 /// in the coordinates (x, x + x_K), where A11 = A - B2 C_K and A22 = A + B_K C2): the Gramians
 /// come from the Schur forms of A11 and A22 (quasi-triangular Bartels-Stewart on each block
-/// equation, in the Schur coordinates) instead of one Schur form of the whole A, about 4x less work. Same result, gradient formula and conditions as
-/// h2_squared; dA, dB, dC refer to the full A, B, C.
+/// equation, in the Schur coordinates) instead of one Schur form of the whole A, about 4x less work.
+/// Like h2_squared it balances first (DGEBAL on A11 and on A22, exact power-of-two scalings), so
+/// badly scaled states (high-gain loops with tiny noise weights) keep J to rounding. Same result,
+/// gradient formula and conditions as h2_squared; dA, dB, dC refer to the full A, B, C.
 H2Result h2_squared_block_triangular(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B, const Mat& C,
                                      const std::vector<Mat>& dA, const std::vector<Mat>& dB,
                                      const std::vector<Mat>& dC);
