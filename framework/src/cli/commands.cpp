@@ -429,8 +429,16 @@ int cmd_run(const Options& opt) {
                    final_eval.evaluation.stability_margin, dir.string());
         const auto& sc = final_eval.evaluation.scalars;
         if (sc.count("closed_loop_hinf"))
+        {
+            // The coprime designs' gamma (Sec. 4.1.1) bounds the normalized-coprime-factor loop, not
+            // the weighted w -> z norm printed here; say so, so that norm > gamma does not read as a failure.
+            const bool coprime = c.controller_plugin.rfind("coprime", 0) == 0;
             fmt::print("closed-loop H-infinity norm {:.9g}{}\n", sc.at("closed_loop_hinf"),
-                       sc.count("gamma") ? fmt::format(" (gamma {:.9g}, gamma_min {:.9g})", sc.at("gamma"), sc.at("gamma_min")) : "");
+                       sc.count("gamma") ? fmt::format(" ({}gamma {:.9g}, gamma_min {:.9g}{})", coprime ? "coprime-factor " : "",
+                                                       sc.at("gamma"), sc.at("gamma_min"),
+                                                       coprime ? "; a robustness level, not a bound on this norm" : "")
+                                         : "");
+        }
     }
     return 0;
 }
