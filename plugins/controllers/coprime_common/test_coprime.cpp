@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
+
 using namespace flexloc;
 using test_support::fd_relative_error;
 using test_support::scalar;
@@ -180,19 +182,26 @@ TEST(CoprimeFastPaths, DiagonalDesignEqualsTheDenseFormulas) {
         }
 }
 
+namespace {
+/// The coprime design for `kind`, evaluated by the observer-form fast path and by the general
+/// closed-loop path (the pair the CoprimeFastPaths tests compare).
+std::pair<Evaluation, Evaluation> fast_and_general(const GeneralizedPlant& g, coprime::AreSolution kind,
+                                                   const coprime::Parameters& p) {
+    const coprime::AreSolutions are =
+        kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, p.alpha) : coprime::exact_ares(g, p.alpha);
+    const coprime::Design d = coprime::design_controller(g, are, p);
+    EvaluationRequest req;
+    return {evaluate_observer_closed_loop(g, d.K, req), evaluate_closed_loop(close_loop(g, d.K), req)};
+}
+}  // namespace
+
 TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoop) {
     // evaluate_observer_closed_loop (block-triangular Gramians, gradient contracted blockwise)
     // against evaluate_closed_loop on the assembled 2n-state loop with its derivative matrices.
     for (const coprime::AreSolution kind : {coprime::AreSolution::diagonal, coprime::AreSolution::exact})
         for (double zeta : {0.01, 0.001})
             for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
-                const GeneralizedPlant g = plant_at(x, true, zeta);
-                const coprime::AreSolutions are =
-                    kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, params.alpha) : coprime::exact_ares(g, params.alpha);
-                const coprime::Design d = coprime::design_controller(g, are, params);
-                EvaluationRequest req;
-                const Evaluation fast = evaluate_observer_closed_loop(g, d.K, req);
-                const Evaluation general = evaluate_closed_loop(close_loop(g, d.K), req);
+                const auto [fast, general] = fast_and_general(plant_at(x, true, zeta), kind, params);
                 EXPECT_NEAR(fast.J, general.J, 1e-12 * general.J);
                 EXPECT_LT((fast.gradient - general.gradient).norm(), 1e-11 * general.gradient.norm());
                 EXPECT_NEAR(fast.stability_margin, general.stability_margin, 1e-9 * std::abs(general.stability_margin));
@@ -213,13 +222,8 @@ TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoopOnTheThesisBe
     for (const coprime::AreSolution kind : {coprime::AreSolution::diagonal, coprime::AreSolution::exact})
         for (const auto& point : {std::pair{0.25, 0.65}, {0.1, 0.9}, {0.4, 0.55}, {0.35, 0.35}}) {
             const Vec x = (Vec(2) << point.first, point.second).finished();
-            const GeneralizedPlant g = block_diagonalize(c.weighting->generalized_plant(c.structure->modal_plant(x, true)));
-            const coprime::AreSolutions are =
-                kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, beam.alpha) : coprime::exact_ares(g, beam.alpha);
-            const coprime::Design d = coprime::design_controller(g, are, beam);
-            EvaluationRequest req;
-            const Evaluation fast = evaluate_observer_closed_loop(g, d.K, req);
-            const Evaluation general = evaluate_closed_loop(close_loop(g, d.K), req);
+            const auto [fast, general] =
+                fast_and_general(block_diagonalize(c.weighting->generalized_plant(c.structure->modal_plant(x, true))), kind, beam);
             EXPECT_NEAR(fast.J, general.J, 1e-10 * general.J) << x.transpose();
             for (int k = 0; k < 2; ++k)
                 EXPECT_NEAR(fast.gradient[k], general.gradient[k], 1e-9 * general.gradient.norm()) << x.transpose() << " k = " << k;
