@@ -72,6 +72,39 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q);
 /// at s = 0; its eigenvalues are accurate to about eps ||A_cl||, so such callers may pass ~1.
 Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor = 100.0);
 
+/// Newton refinement in extended precision of a stabilizing solution X0 of
+///   A'X + XA - X (P P' - N N') X + M M' = 0
+/// (the H-infinity AREs (4.23)-(4.24) in factored form; N empty for an LQR/Kalman ARE). Every
+/// step forms the residual from the factors and solves the Newton step
+/// (A - G X)'E + E(A - G X) + R = 0 on a long-double real Schur form, so the result is limited by
+/// cond * 1e-19 instead of cond * 1e-16: for AREs with huge low-rank gains (sensor noise 1e-5,
+/// Table 6.2: G ~ 1e10 C2'C2) SB02OD's solution carries a residual of 1e-11..3e-6 relative to
+/// the ARE's terms that a double-precision Newton step cannot remove (and may sit on the wrong
+/// side of a slow closed-loop pole). Full Newton steps, the best iterate kept; stops two steps
+/// after the residual is below 1e-12 without improving, or after `max_steps`; X0 comes back
+/// unchanged if no step improves it.
+/// Residuals are ||R||_F / (||A'X||_F + ||X G X||_F + ||M M'||_F). Never throws on a bad step.
+struct CareRefinement {
+    Mat X;
+    double initial_residual = 0.0, residual = 0.0;
+    int steps = 0;
+};
+CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X0, int max_steps = 16);
+
+/// One direction of change of the factored ARE of refine_care (empty matrix = no change).
+struct CareDirection {
+    Mat dA, dP, dN, dM;
+};
+/// dX along each direction for the stabilizing X of refine_care's ARE: the Lyapunov equations
+///   (A - G X)' dX + dX (A - G X) + dA'X + X dA - X dG X + dQ = 0,
+///   dG = dP P' + P dP' - dN N' - N dN',  dQ = dM M' + M dM'
+/// ((5.28)-(5.29), (5.32)-(5.33)), right-hand sides formed from the factors and solved on one
+/// long-double Schur form of A - G X (same reason as refine_care: with huge low-rank gains a
+/// double solve loses the derivative along the slow closed-loop modes). Throws
+/// NumericalError("lyapunov_singular") when A - G X has lambda_i + lambda_j ~ 0.
+std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X,
+                                  const std::vector<CareDirection>& directions);
+
 /// max Re(lambda(A)) (Eigen's real Schur QR); -infinity for an empty A.
 double spectral_abscissa(const Mat& A);
 

@@ -39,10 +39,12 @@ namespace {
 // elimination with partial pivoting on a fixed 4x5 array (these tiny solves run O(n^2) times: no
 // library call overhead). A zero pivot means lambda_i + mu_j = 0; the callers check stability
 // first, and any Inf/NaN produced here is caught by their finiteness checks.
-template <class Rhs>
-void solve_small(const Mat& P, Eigen::Index k0, Eigen::Index s, const Mat& Q, Eigen::Index l0, Eigen::Index q, Rhs&& rhs) {
+template <class Matrix, class Rhs>
+void solve_small(const Matrix& P, Eigen::Index k0, Eigen::Index s, const Matrix& Q, Eigen::Index l0, Eigen::Index q,
+                 Rhs&& rhs) {
+    using Scalar = typename Matrix::Scalar;
     const int size = static_cast<int>(s * q);
-    double K[4][5] = {};
+    Scalar K[4][5] = {};
     for (int b = 0; b < q; ++b)
         for (int a = 0; a < s; ++a) {
             for (int c = 0; c < s; ++c) K[b * s + a][b * s + c] += P(k0 + a, k0 + c);
@@ -56,13 +58,13 @@ void solve_small(const Mat& P, Eigen::Index k0, Eigen::Index s, const Mat& Q, Ei
         if (pivot != col)
             for (int c = 0; c < 5; ++c) std::swap(K[pivot][c], K[col][c]);
         for (int r = col + 1; r < size; ++r) {
-            const double factor = K[r][col] / K[col][col];
+            const Scalar factor = K[r][col] / K[col][col];
             for (int c = col; c < size; ++c) K[r][c] -= factor * K[col][c];
             K[r][4] -= factor * K[col][4];
         }
     }
     for (int r = size - 1; r >= 0; --r) {
-        double value = K[r][4];
+        Scalar value = K[r][4];
         for (int c = r + 1; c < size; ++c) value -= K[r][c] * K[c][4];
         K[r][4] = value / K[r][r];
     }
@@ -74,7 +76,8 @@ void solve_small(const Mat& P, Eigen::Index k0, Eigen::Index s, const Mat& Q, Ei
 
 // Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
 // quasi-triangular S, plus a final entry n.
-void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts) {
+template <class Matrix>
+void quasi_triangular_blocks(const Matrix& S, std::vector<Eigen::Index>& starts) {
     const Eigen::Index n = S.rows();
     starts.clear();
     for (Eigen::Index i = 0; i < n;) {
@@ -92,7 +95,10 @@ void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts) {
 // Used by h2_squared with one Schur form for both Gramians instead of two SB03MD calls: this
 // avoids SB03MD's per-element DLASY2 calls and lets both right-hand sides be transformed as
 // thin products U' B, C U (the benchmark in bench/bench_control.cpp shows the difference).
-void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Index>& starts, Mat& X, Mat& row) {
+template <class Matrix>
+void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::Index>& starts, Matrix& X, Matrix& row) {
+    using Scalar = typename Matrix::Scalar;
+    using Small = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2>;
     const Eigen::Index n = S.rows();
     const std::size_t blocks = starts.size() - 1;
     row.resize(2, n);
@@ -112,14 +118,13 @@ void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Inde
             solve_small(S, k0, s, S, l0, q, block);
         }
         // The diagonal block: C_kk - P - P' with P = S(k, >k) X(>k, k) = S(k, >k) X(k, >k)'.
-        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2> diagonal = X.block(k0, k0, s, s);
+        Small diagonal = X.block(k0, k0, s, s);
         if (width > 0) {
-            const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2, 2> P =
-                S.block(k0, tail, s, width).lazyProduct(R.rightCols(width).transpose());
+            const Small P = S.block(k0, tail, s, width).lazyProduct(R.rightCols(width).transpose());
             diagonal -= P + P.transpose();
         }
         solve_small(S, k0, s, S, k0, s, diagonal);
-        diagonal = 0.5 * (diagonal + diagonal.transpose()).eval();
+        diagonal = Scalar(0.5) * (diagonal + diagonal.transpose()).eval();
         X.block(k0, k0, s, s) = diagonal;
         if (width > 0) {
             X.block(k0, tail, s, width) = R.rightCols(width);
@@ -127,6 +132,12 @@ void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Inde
         }
     }
 }
+
+template void quasi_triangular_blocks<Mat>(const Mat&, std::vector<Eigen::Index>&);
+template void quasi_triangular_blocks<LongMat>(const LongMat&, std::vector<Eigen::Index>&);
+template void solve_quasi_triangular_lyapunov<Mat>(const Mat&, const std::vector<Eigen::Index>&, Mat&, Mat&);
+template void solve_quasi_triangular_lyapunov<LongMat>(const LongMat&, const std::vector<Eigen::Index>&, LongMat&,
+                                                       LongMat&);
 
 // P X + X Q' = C by block rows from the bottom. Block (k, l) reads
 //   P_kk X_kl + X_kl Q_ll' = C_kl - P(k, >k) X(>k, l) - X(k, >l) Q(l, >l)',

@@ -16,13 +16,20 @@ namespace flexloc::control::detail {
 /// ~eps ||A||.
 Vec balance_diagonally(Mat& A);
 
+/// Extended precision (x87 80-bit long double on x86-64): residuals and refinement steps of
+/// badly conditioned equations (control::refine_care, h2_squared's Gramian refinement).
+using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
 /// Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
-/// quasi-triangular S, plus a final entry n.
-void quasi_triangular_blocks(const Mat& S, std::vector<Eigen::Index>& starts);
+/// quasi-triangular S, plus a final entry n. Instantiated for Mat and LongMat.
+template <class Matrix>
+void quasi_triangular_blocks(const Matrix& S, std::vector<Eigen::Index>& starts);
 
 /// Solves S X + X S' = C in place (C symmetric on entry, the symmetric X on exit) for an upper
-/// quasi-triangular S with diagonal blocks `starts`. `row` is scratch.
-void solve_quasi_triangular_lyapunov(const Mat& S, const std::vector<Eigen::Index>& starts, Mat& X, Mat& row);
+/// quasi-triangular S with diagonal blocks `starts`. `row` is scratch. Instantiated for Mat and
+/// LongMat.
+template <class Matrix>
+void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::Index>& starts, Matrix& X, Matrix& row);
 
 /// Solves P X + X Q' = C in place (C on entry, X on exit; P m x m and Q n x n upper
 /// quasi-triangular with diagonal blocks `p_starts`, `q_starts`). `row` is scratch.

@@ -30,8 +30,6 @@ Parameters read_parameters(const ParameterSet& set) {
 
 namespace {
 
-Mat symmetric(const Mat& M) { return 0.5 * (M + M.transpose()); }
-
 Mat block_diag(const Mat& a, const Mat& b) {
     Mat m = Mat::Zero(a.rows() + b.rows(), a.cols() + b.cols());
     m.topLeftCorner(a.rows(), a.cols()) = a;
@@ -127,39 +125,6 @@ Threshold diagonal_threshold(double a, double b, double c) {
     return t;
 }
 
-// Newton refinement of A'X + XA - X G X + Q = 0 from X0 in defect-correction form: with
-// A0 = A - G X0 and the residual R0 = A'X0 + X0 A - X0 G X0 + Q, the Newton correction E solves
-// A0'E + E A0 + R0 = 0 and X1 = X0 + E (the quadratic term E G E is dropped). Solving for the
-// small correction rather than for X1 itself (Kleinman's A0'X1 + X1 A0 + X0 G X0 + Q = 0) keeps
-// the Lyapunov solver's error relative to ||R0||, not to ||X0 G X0||. Measured on the Sec. 6.1
-// beam at sensor noise 1e-5: the X-ARE residual drops from ~1e-13 to ~2e-15 relative to its
-// terms; the filter ARE (G ~ 1e10) stays at 1e-9..1e-6 (the correction's Lyapunov equation on
-// A0 with huge low-rank gains is as badly conditioned as the closed loop). Steps are taken while
-// they lower the residual (at most 6, stopping when a step gains less than a factor 2).
-Mat newton_refine(const Mat& A, const Mat& G, const Mat& Q, const Mat& X0) {
-    auto residual = [&](const Mat& X) { return symmetric(A.transpose() * X + X * A - X * G * X + Q); };
-    Mat X = X0, R = residual(X);
-    double norm = R.norm();
-    for (int step = 0; step < 6 && norm > 0.0; ++step) {
-        Mat E;
-        try {
-            E = control::lyapunov((A - G * X).transpose(), R);
-        } catch (const NumericalError&) {
-            break;
-        }
-        const Mat X1 = symmetric(X + E);
-        const Mat R1 = residual(X1);
-        const double norm1 = R1.norm();
-        if (!(norm1 < norm)) break;
-        const bool stalled = norm1 > 0.5 * norm;
-        X = X1;
-        R = R1;
-        norm = norm1;
-        if (stalled) break;
-    }
-    return X;
-}
-
 }  // namespace
 
 ScaledPlant scale(const GeneralizedPlant& g) {
@@ -203,11 +168,8 @@ ScaledPlant scale(const GeneralizedPlant& g) {
     return s;
 }
 
-namespace {
-Mat B1B1_over_g2(const ScaledPlant& s, double g2) { return s.B1.value * s.B1.value.transpose() / g2; }
-}  // namespace
-
-Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out) {
+Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out,
+            Accuracy accuracy) {
     out = Riccati{};
     out.gamma = gamma;
     const int n = plant.states();
@@ -267,10 +229,14 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
             return c;
         }
-        const Mat Gx = s.B2.value * s.B2.value.transpose() - B1B1_over_g2(s, g2);
-        const Mat Hy = s.C2.value.transpose() * s.C2.value - s.C1.value.transpose() * s.C1.value / g2;
-        out.X = newton_refine(A, Gx, s.C1.value.transpose() * s.C1.value, symmetric(out.X));
-        out.Y = newton_refine(A.transpose(), Hy, s.B1.value * s.B1.value.transpose(), symmetric(out.Y));
+        // SB02OD's filter solution at sensor noise 1e-5 has a residual of 1e-11..2e-7 relative to
+        // the ARE's terms, varying from point to point; it moved the filter's slow pole and put
+        // ~1e-6 relative noise into J (hinf_exact/README.md). Newton in extended precision removes it.
+        if (accuracy == Accuracy::refined) {
+            out.X = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), out.X).X;
+            out.Y = control::refine_care(A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value,
+                                         out.Y).X;
+        }
         for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
             const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(*M, Eigen::EigenvaluesOnly).eigenvalues();
             const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
@@ -297,7 +263,7 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
 
 void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, Riccati& r) {
     const int n = plant.states(), nd = plant.design_size();
-    const double g = r.gamma, g2i = 1.0 / (g * g), g3i = 2.0 / (g * g * g);
+    const double g = r.gamma;
     r.dX.assign(nd, Mat());
     r.dY.assign(nd, Mat());
     if (method == Method::diagonal) {
@@ -325,28 +291,25 @@ void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         }
         return;
     }
+    // (5.32)-(5.33) for d/dx_k and d/dgamma in the factored form of control::care_derivatives:
+    // X-ARE with P = B2~, N = B1 / g, M = C1'; Y-ARE on A' with P = C2~', N = C1' / g, M = B1.
+    const double g2 = g * g;
     const Mat& A = s.A.value;
-    const Mat& B1 = s.B1.value;
-    const Mat& B2 = s.B2.value;
-    const Mat& C1 = s.C1.value;
-    const Mat& C2 = s.C2.value;
-    const Mat& X = r.X;
-    const Mat& Y = r.Y;
-    const Mat G = B2 * B2.transpose() - g2i * B1 * B1.transpose();  // X-ARE quadratic term
-    const Mat H = C2.transpose() * C2 - g2i * C1.transpose() * C1;  // Y-ARE quadratic term
-    const Mat AX = A - G * X;  // stable (checked by care)
-    const Mat AY = A - Y * H;
-    // (5.32): AX' dX + dX AX + Q_X = 0, (5.33): AY dY + dY AY' + Q_Y = 0.
-    r.dX_dgamma = control::lyapunov(AX.transpose(), symmetric(-g3i * X * B1 * B1.transpose() * X));
-    r.dY_dgamma = control::lyapunov(AY, symmetric(-g3i * Y * C1.transpose() * C1 * Y));
+    const Mat &B1 = s.B1.value, &B2 = s.B2.value, &C1 = s.C1.value, &C2 = s.C2.value;
+    std::vector<control::CareDirection> x_dirs, y_dirs;
+    x_dirs.push_back({Mat(), Mat(), -B1 / g2, Mat()});
+    y_dirs.push_back({Mat(), Mat(), -C1.transpose() / g2, Mat()});
     for (int k = 0; k < nd; ++k) {
-        const Mat& dA = s.A.d[k];
-        const Mat dB1B1 = s.B1.d[k] * B1.transpose() + B1 * s.B1.d[k].transpose();
-        const Mat dC1C1 = s.C1.d[k].transpose() * C1 + C1.transpose() * s.C1.d[k];
-        const Mat dG = s.B2.d[k] * B2.transpose() + B2 * s.B2.d[k].transpose() - g2i * dB1B1;
-        const Mat dH = s.C2.d[k].transpose() * C2 + C2.transpose() * s.C2.d[k] - g2i * dC1C1;
-        r.dX[k] = control::lyapunov(AX.transpose(), symmetric(dA.transpose() * X + X * dA + dC1C1 - X * dG * X));
-        r.dY[k] = control::lyapunov(AY, symmetric(dA * Y + Y * dA.transpose() + dB1B1 - Y * dH * Y));
+        x_dirs.push_back({s.A.d[k], s.B2.d[k], s.B1.d[k] / g, s.C1.d[k].transpose()});
+        y_dirs.push_back({s.A.d[k].transpose(), s.C2.d[k].transpose(), s.C1.d[k].transpose() / g, s.B1.d[k]});
+    }
+    std::vector<Mat> dX = control::care_derivatives(A, B2, B1 / g, C1.transpose(), r.X, x_dirs);
+    std::vector<Mat> dY = control::care_derivatives(A.transpose(), C2.transpose(), C1.transpose() / g, B1, r.Y, y_dirs);
+    r.dX_dgamma = dX[0];
+    r.dY_dgamma = dY[0];
+    for (int k = 0; k < nd; ++k) {
+        r.dX[k] = dX[k + 1];
+        r.dY[k] = dY[k + 1];
     }
 }
 
@@ -355,9 +318,11 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     GammaMin out;
     const int nd = plant.design_size();
     Riccati r;
-    auto check = [&](double g) {
+    // Pass/fail verdicts of the bisection need no refined X, Y; the Illinois iteration on
+    // rho(X Y) / g^2 - 1 does (it must be smooth in g and x).
+    auto check = [&](double g, Accuracy accuracy = Accuracy::verdict) {
         ++out.bisection_steps;
-        return solve(plant, s, method, g, r);
+        return solve(plant, s, method, g, r, accuracy);
     };
     // Bracket [lo, hi]: lo infeasible, hi feasible; feasibility is monotone in gamma.
     double hi = std::min(1.0, p.gamma_max), lo = 0.0;
@@ -422,7 +387,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         // phi(g) = rho(X Y) / g^2 - 1 changes sign in [lo, hi]; Illinois regula falsi keeps the
         // bracket. An iterate where X or Y fails counts as phi > 0 (infeasible side).
         auto phi = [&](double g, bool& valid) {
-            const Check c = check(g);
+            const Check c = check(g, Accuracy::refined);
             valid = c.ok() || c.kind == "coupling";
             return valid ? r.rho / (g * g) - 1.0 : 1.0;
         };
@@ -469,7 +434,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         Riccati above;
         const double slack = 1e-6;
         if (peak.value > lo * (1.0 - slack) && peak.value <= hi * (1.0 + slack) &&
-            solve(plant, s, method, peak.value * (1.0 + slack), above).ok()) {
+            solve(plant, s, method, peak.value * (1.0 + slack), above, Accuracy::verdict).ok()) {
             out.value = peak.value;
             out.frequency = peak.frequency;
             if (derivatives) out.d = peak.gradient;
@@ -483,12 +448,12 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     auto refine = [&](const GeneralizedPlant& q, const ScaledPlant& sq, double a, double b) {
         Riccati rq;
         // Widen [a, b] until a is infeasible and b feasible, then bisect to ~1e-13.
-        for (int i = 0; i < 60 && solve(q, sq, method, b, rq).ok() == false; ++i) b *= 1.01;
-        for (int i = 0; i < 60 && solve(q, sq, method, a, rq).ok(); ++i) a /= 1.01;
+        for (int i = 0; i < 60 && solve(q, sq, method, b, rq, Accuracy::verdict).ok() == false; ++i) b *= 1.01;
+        for (int i = 0; i < 60 && solve(q, sq, method, a, rq, Accuracy::verdict).ok(); ++i) a /= 1.01;
         while (b / a - 1.0 > 1e-13) {
             const double mid = std::sqrt(a * b);
             ++out.bisection_steps;
-            if (solve(q, sq, method, mid, rq).ok()) b = mid; else a = mid;
+            if (solve(q, sq, method, mid, rq, Accuracy::verdict).ok()) b = mid; else a = mid;
         }
         return b;
     };
@@ -517,35 +482,55 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     return out;
 }
 
-ControllerMatrices central_controller(const ScaledPlant& s, double gamma, const Mat& X, const Mat& Y,
-                                      const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma) {
+DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,
+                                const Mat& Y, const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma) {
     const int n = static_cast<int>(X.rows());
     const double g2i = 1.0 / (gamma * gamma);
     const Mat& A = s.A.value;
     const Mat& B1 = s.B1.value;
     const Mat& B2 = s.B2.value;
+    const Mat& C1 = s.C1.value;
     const Mat& C2 = s.C2.value;
-    const Mat F = -B2.transpose() * X;  // (4.25)
+    const Mat D12 = plant.D12.value * s.Su_inv;  // D12~ (4.82)
+    const Mat D21 = s.Sy * plant.D21.value;      // D21~
+    const Mat F = -B2.transpose() * X;           // (4.25)
     const Mat L = -Y * C2.transpose();
-    const Eigen::PartialPivLU<Mat> Zinv(Mat::Identity(n, n) - g2i * Y * X);
-    const Mat Z = Zinv.inverse();
-    ControllerMatrices K;
-    K.AK.value = A + g2i * B1 * B1.transpose() * X + B2 * F + Z * L * C2;
-    K.BK.value = -Z * L * s.Sy;  // (4.85)
-    K.CK.value = s.Su_inv * F;
+    const Mat Z = Eigen::PartialPivLU<Mat>(Mat::Identity(n, n) - g2i * Y * X).inverse();
+    const Mat B1B1 = B1 * B1.transpose();
+    // The blocks of A_e = [A + B2~F, -B2~F; -W, A + W + Z L C2~], W = g^-2 B1 B1'X, and
+    // B_e = [B1; B1 + Z L D21~], C_e = [C1 + D12~F, -D12~F].
+    auto assemble = [&](const Mat& BF, const Mat& W, const Mat& dA, const Mat& ZLC2, const Mat& dB1, const Mat& ZLD21,
+                        const Mat& dC1, const Mat& DF, DMat& Ae, DMat& Be, DMat& Ce, bool value) {
+        Mat a(2 * n, 2 * n), b(2 * n, B1.cols()), c(C1.rows(), 2 * n);
+        a << dA + BF, -BF, -W, dA + W + ZLC2;
+        b << dB1, dB1 + ZLD21;
+        c << dC1 + DF, -DF;
+        if (value) {
+            Ae.value = a;
+            Be.value = b;
+            Ce.value = c;
+        } else {
+            Ae.d.push_back(a);
+            Be.d.push_back(b);
+            Ce.d.push_back(c);
+        }
+    };
+    DClosedLoop loop;
+    assemble(B2 * F, g2i * B1B1 * X, A, Z * L * C2, B1, Z * L * D21, C1, D12 * F, loop.A, loop.B, loop.C, true);
     for (size_t k = 0; k < dX.size(); ++k) {
-        // (5.34)-(5.35), plus the gamma terms (gamma follows gamma_min(x)).
+        // (5.34)-(5.35) in these coordinates, plus the gamma terms (gamma follows gamma_min(x)).
         const double dg2i = -2.0 * g2i / gamma * dgamma[static_cast<Eigen::Index>(k)];
         const Mat dF = -s.B2.d[k].transpose() * X - B2.transpose() * dX[k];
         const Mat dL = -dY[k] * C2.transpose() - Y * s.C2.d[k].transpose();
         const Mat dZ = Z * (dg2i * Y * X + g2i * (dY[k] * X + Y * dX[k])) * Z;
         const Mat dB1B1 = s.B1.d[k] * B1.transpose() + B1 * s.B1.d[k].transpose();
-        K.AK.d.push_back(s.A.d[k] + dg2i * B1 * B1.transpose() * X + g2i * (dB1B1 * X + B1 * B1.transpose() * dX[k]) +
-                         s.B2.d[k] * F + B2 * dF + dZ * L * C2 + Z * dL * C2 + Z * L * s.C2.d[k]);
-        K.BK.d.push_back(-(dZ * L + Z * dL) * s.Sy);
-        K.CK.d.push_back(s.Su_inv * dF);
+        const Mat dZL = dZ * L + Z * dL;
+        assemble(s.B2.d[k] * F + B2 * dF, dg2i * B1B1 * X + g2i * (dB1B1 * X + B1B1 * dX[k]), s.A.d[k],
+                 dZL * C2 + Z * L * s.C2.d[k], s.B1.d[k], dZL * D21, s.C1.d[k], D12 * dF, loop.A, loop.B, loop.C, false);
     }
-    return K;
+    loop.D.value = plant.D11.value;
+    for (size_t k = 0; k < dX.size(); ++k) loop.D.d.push_back(Mat::Zero(plant.D11.value.rows(), plant.D11.value.cols()));
+    return loop;
 }
 
 namespace {
@@ -596,8 +581,7 @@ Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Paramete
             dY.push_back(r.dY[k] + r.dY_dgamma * dgamma[k]);
         }
     }
-    const ControllerMatrices K = central_controller(s, gamma, r.X, r.Y, dX, dY, dgamma);
-    Evaluation ev = evaluate_closed_loop(close_loop(plant, K), request);
+    Evaluation ev = evaluate_closed_loop(central_closed_loop(plant, s, gamma, r.X, r.Y, dX, dY, dgamma), request);
     ev.scalars["gamma_min"] = gm.value;
     ev.scalars["gamma"] = gamma;
     ev.scalars["rho_xy"] = r.rho;

@@ -59,7 +59,12 @@ struct Check {
     int state = -1;
     bool ok() const { return message.empty(); }
 };
-Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out);
+/// `Accuracy::refined` (exact method) polishes SB02OD's X and Y by Newton steps in extended
+/// precision (control::refine_care): needed wherever X, Y feed J, its gradient or a smooth
+/// root-finder; `verdict` skips it (pass/fail in the gamma bisection).
+enum class Accuracy { verdict, refined };
+Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out,
+            Accuracy accuracy = Accuracy::refined);
 /// Fills the derivatives of `r` (solved at r.gamma). Exact: Lyapunov equations (5.32)-(5.33);
 /// diagonal: the differentiated quadratics (4.40)-(4.41), i.e. (5.30)-(5.31) mode by mode.
 void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, Riccati& r);
@@ -79,11 +84,17 @@ struct GammaMin {
 GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, const Parameters& p,
                    bool derivatives);
 
-/// Central controller (4.25) with Q = 0 on the scaled plant, mapped back by (4.85):
-/// A_K = A + g^-2 B1 B1' X + B2~ F + Z L C2~, B_K = -Z L S_y, C_K = S_u^-1 F,
-/// F = -B2~'X, L = -Y C2~', Z = (I - g^-2 Y X)^-1. dX, dY, dgamma are total derivatives.
-ControllerMatrices central_controller(const ScaledPlant& s, double gamma, const Mat& X, const Mat& Y,
-                                      const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma);
+/// Closed loop of the central controller (4.25) with Q = 0 (scaled plant, mapped back by (4.85):
+/// A_K = A + g^-2 B1 B1' X + B2~ F + Z L C2~, B_K = -Z L S_y, C_K = S_u^-1 F, F = -B2~'X,
+/// L = -Y C2~', Z = (I - g^-2 Y X)^-1) in the coordinates (x, e = x - x_K):
+///   A_e = [A + B2~F, -B2~F; -g^-2 B1 B1'X, A + g^-2 B1 B1'X + Z L C2~],
+///   B_e = [B1; B1 + Z L D21~], C_e = [C1 + D12~F, -D12~F].
+/// Same transfer function w -> z as (4.75)-(4.76) (a constant similarity), but formed without
+/// the cancellation A_K - B_K C2 of the huge observer gains (~1e10 at sensor noise 1e-5), which
+/// in the (x, x_K) coordinates left ~1e-6 absolute roundoff in the coupling block.
+/// dX, dY, dgamma are total derivatives; derivatives by (5.34)-(5.35).
+DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,
+                                const Mat& Y, const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma);
 
 /// The objective of both plugins: gamma_min, gamma, controller, closed loop, J = H2^2.
 Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Parameters& p, const EvaluationRequest& request);
