@@ -4,6 +4,8 @@ add_custom_target(flexloc_plugins)
 # weights, generalized plant, block diagonalization).
 file(GLOB core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
 add_library(flexloc_core SHARED ${core_sources})
+# Error-free transformations (TwoSum, TwoProduct by FMA): no compiler-contracted a * b + c.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/core/double_double.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(flexloc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(flexloc_core PUBLIC Eigen3::Eigen fmt::fmt PRIVATE flexloc_slicot)

@@ -6,6 +6,7 @@
 // SLICOT, turns INFO into a named condition, and checks what SLICOT returned.
 #include "flexloc/control.hpp"
 
+#include "core/double_double.hpp"
 #include "core/schur_solvers.hpp"
 #include "core/slicot.hpp"
 #include "flexloc/errors.hpp"
@@ -26,9 +27,14 @@ namespace flexloc::control {
 
 namespace {
 
+using detail::add_to_double_double;
 using detail::balance_diagonally;
+using detail::double_double_inner;
+using detail::double_double_product;
+using detail::DoubleDoubleMat;
 using detail::SchurFactor;
 using detail::solve_quasi_triangular_lyapunov;
+using detail::symmetric_residual;
 using slicot::fortran_int;
 using slicot::fortran_logical;
 
@@ -470,44 +476,53 @@ struct GramianWork {
 
 namespace {
 
-using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-
-// Mixed-precision iterative refinement of a Gramian: A L + L A' + Q = 0 (transposed: A' L + L A
-// + Q = 0), A = U S U' the real Schur form already factored. The residual is formed in long
-// double, the correction A E + E A' = -R solved on S in double and accumulated in long double.
-// Bartels-Stewart is backward stable, but for a closed loop with ||A|| ~ 5e9 (low-rank observer
-// gains at sensor noise 1e-5) and a pole at -5e-5 its forward error in J reached several percent
-// and varied from point to point; each step shrinks the error by about that factor.
-LongMat refine_gramian(const Mat& A, const LongMat& Q, const SchurFactor& f, bool transposed, const Mat& first,
-                       Mat& row) {
-    const LongMat a = A.cast<long double>();
-    // L symmetric: A L + L A' = (A L) + (A L)', one long-double product per residual.
-    auto residual = [&](const LongMat& L) {
-        const LongMat AL = transposed ? LongMat(a.transpose() * L) : LongMat(a * L);
-        return LongMat(AL + AL.transpose() + Q);
+// Mixed-precision iterative refinement of a Gramian: M L + L M' + Q = 0 (M = A, or A' for the
+// observability Gramian; transposed says which, for the Schur form A = U S U' already factored).
+// The residual is formed in double-double (core/double_double.hpp), the correction
+// M E + E M' = -R solved on S in double and accumulated in double-double. Bartels-Stewart is
+// backward stable, but for a closed loop with ||A|| ~ 5e9 (low-rank observer gains at sensor
+// noise 1e-5) and a pole at -5e-5 its forward error in J reached several percent and varied from
+// point to point; each step shrinks the error by about that factor.
+// A step is kept only when it at least halves the residual; at most 3 steps; and the loop stops
+// when the next correction E is below double precision of L (||E||_F <= 2^-53 ||L||_F, or
+// predicted so by the residual reduction of the last step): it could change L only in its last
+// bits, which J inside a finite-difference stencil cannot see, unlike a switch of method. On a
+// well-conditioned loop that is one step (two residuals, one correction solve per Gramian).
+DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const SchurFactor& f, bool transposed,
+                               const Mat& first, Mat& row) {
+    DoubleDoubleMat L{first, {}}, product, next;
+    Mat R, next_R, E;
+    // L symmetric: M L + L M' = (M L) + (M L)', one compensated product per residual.
+    auto residual = [&](const DoubleDoubleMat& X, Mat& out) {
+        double_double_product(M, X, product);
+        symmetric_residual(product, Q, out);
+        return out.norm();
     };
-    LongMat L = first.cast<long double>(), R = residual(L);
-    long double norm = R.norm();
-    // A step is kept only when it at least halves the residual; at most 3 steps.
-    for (int step = 0; step < 3 && norm > 0.0L; ++step) {
-        Mat rhs = -(f.vectors.transpose() * R.cast<double>() * f.vectors);
-        rhs = 0.5 * (rhs + rhs.transpose()).eval();
+    double norm = residual(L, R);
+    for (int step = 0; step < 3 && norm > 0.0; ++step) {
+        E.noalias() = -(f.vectors.transpose() * R * f.vectors);
         if (transposed) {
-            Mat reversed = rhs.reverse();
-            solve_quasi_triangular_lyapunov(f.reversed_schur, f.reversed_blocks, reversed, row);
-            rhs = reversed.reverse();
+            E = E.reverse().eval();
+            solve_quasi_triangular_lyapunov(f.reversed_schur, f.reversed_blocks, E, row);
+            E = E.reverse().eval();
         } else {
-            solve_quasi_triangular_lyapunov(f.schur, f.blocks, rhs, row);
+            solve_quasi_triangular_lyapunov(f.schur, f.blocks, E, row);
         }
-        if (!rhs.allFinite()) break;
-        LongMat next = L + (f.vectors * rhs * f.vectors.transpose()).cast<long double>();
-        next = (0.5L * (next + next.transpose())).eval();
-        LongMat next_R = residual(next);
-        const long double next_norm = next_R.norm();
-        if (!(next_norm < 0.5L * norm)) break;
-        L = std::move(next);
-        R = std::move(next_R);
+        E = f.vectors * E * f.vectors.transpose();
+        symmetrize(E);
+        if (!E.allFinite()) break;
+        if (E.norm() <= 0x1p-53 * L.hi.norm()) break;
+        next = L;
+        add_to_double_double(next, E);
+        const double next_norm = residual(next, next_R);
+        if (!(next_norm < 0.5 * norm)) break;
+        std::swap(L, next);
+        std::swap(R, next_R);
+        // The next correction predicted from this step's residual reduction: far below double
+        // precision of L (2^-60, 128x below half an ulp), so its solve is skipped.
+        const double predicted = next_norm / norm * E.norm();
         norm = next_norm;
+        if (predicted <= 0x1p-60 * L.hi.norm()) break;
     }
     return L;
 }
@@ -608,12 +623,15 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     // by percents in J; refining only above a conditioning threshold made J switch method inside a
     // finite-difference stencil (plate_pzt_6_4_hinf at (1.0, 0.4): 4e-5 against 7e-7 always).
     {
-        const LongMat Bl = balanced_B.cast<long double>(), Cl = balanced_C.cast<long double>();
-        const LongMat Lc = refine_gramian(balanced_A, Bl * Bl.transpose(), work.factor, false, result.Lc, work.row);
-        const LongMat Lo = refine_gramian(balanced_A, Cl.transpose() * Cl, work.factor, true, result.Lo, work.row);
-        result.J = static_cast<double>((Cl * Lc * Cl.transpose()).trace());
-        result.Lc = Lc.cast<double>();
-        result.Lo = Lo.cast<double>();
+        DoubleDoubleMat Qc, Qo;
+        double_double_product(balanced_B, {balanced_B.transpose(), {}}, Qc);
+        double_double_product(balanced_C.transpose(), {balanced_C, {}}, Qo);
+        const DoubleDoubleMat Lc = refine_gramian(balanced_A, Qc, work.factor, false, result.Lc, work.row);
+        const DoubleDoubleMat Lo =
+            refine_gramian(balanced_A.transpose(), Qo, work.factor, true, result.Lo, work.row);
+        result.J = double_double_inner(Qo, Lc);  // trace(C L_c C') = <C'C, L_c>
+        result.Lc = Lc.hi;  // hi is hi + lo rounded to double (add_to_double_double renormalizes)
+        result.Lo = Lo.hi;
     }
     if (!balance.isOnes(0.0)) {
         result.Lc = balance.asDiagonal() * result.Lc * balance.asDiagonal();
