@@ -483,13 +483,17 @@ namespace {
 // backward stable, but for a closed loop with ||A|| ~ 5e9 (low-rank observer gains at sensor
 // noise 1e-5) and a pole at -5e-5 its forward error in J reached several percent and varied from
 // point to point; each step shrinks the error by about that factor.
-// A step is kept only when it at least halves the residual; at most 3 steps; and the loop stops
-// when the next correction E is below double precision of L (||E||_F <= 2^-53 ||L||_F, or
-// predicted so by the residual reduction of the last step): it could change L only in its last
-// bits, which J inside a finite-difference stencil cannot see, unlike a switch of method. On a
-// well-conditioned loop that is one step (two residuals, one correction solve per Gramian).
+// A step is kept only when it at least halves the residual; at most 4 steps; and the loop stops
+// without another residual when the correction E is below double precision of L in the original
+// (unbalanced, `scale` = D for L_c, D^-1 for L_o) coordinates, ||D E D||_F <= 2^-53 ||D L D||_F:
+// it could change L only in its last bits, which J inside a finite-difference stencil cannot
+// see, unlike a switch of method. Measured in the balanced coordinates instead, that test stopped
+// with L off by 7e-12 (test_double_double.cpp); entrywise (|E_ij| <= 2^-53 |L_ij|) it never
+// stopped before the step limit (tiny entries keep gaining digits). On a well-conditioned loop
+// this is one kept step (two residuals, two correction solves per Gramian); on the beam
+// hinf_exact loop at noise 1e-5 four (E: 5e-2, 2e-7, 2e-14, ...).
 DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const SchurFactor& f, bool transposed,
-                               const Mat& first, Mat& row) {
+                               const Mat& first, const Vec& scale, Mat& row) {
     DoubleDoubleMat L{first, {}}, product, next;
     Mat R, next_R, E;
     // L symmetric: M L + L M' = (M L) + (M L)', one compensated product per residual.
@@ -499,7 +503,7 @@ DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const Sch
         return out.norm();
     };
     double norm = residual(L, R);
-    for (int step = 0; step < 3 && norm > 0.0; ++step) {
+    for (int step = 0; step < 4 && norm > 0.0; ++step) {
         E.noalias() = -(f.vectors.transpose() * R * f.vectors);
         if (transposed) {
             E = E.reverse().eval();
@@ -511,18 +515,16 @@ DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const Sch
         E = f.vectors * E * f.vectors.transpose();
         symmetrize(E);
         if (!E.allFinite()) break;
-        if (E.norm() <= 0x1p-53 * L.hi.norm()) break;
+        // Below double precision of L in the original (unbalanced) coordinates: no further step.
+        const auto original = [&](const Mat& X) { return (scale.asDiagonal() * X * scale.asDiagonal()).norm(); };
+        if (original(E) <= 0x1p-53 * original(L.hi)) break;
         next = L;
         add_to_double_double(next, E);
         const double next_norm = residual(next, next_R);
         if (!(next_norm < 0.5 * norm)) break;
         std::swap(L, next);
         std::swap(R, next_R);
-        // The next correction predicted from this step's residual reduction: far below double
-        // precision of L (2^-60, 128x below half an ulp), so its solve is skipped.
-        const double predicted = next_norm / norm * E.norm();
         norm = next_norm;
-        if (predicted <= 0x1p-60 * L.hi.norm()) break;
     }
     return L;
 }
@@ -626,9 +628,9 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
         DoubleDoubleMat Qc, Qo;
         double_double_product(balanced_B, {balanced_B.transpose(), {}}, Qc);
         double_double_product(balanced_C.transpose(), {balanced_C, {}}, Qo);
-        const DoubleDoubleMat Lc = refine_gramian(balanced_A, Qc, work.factor, false, result.Lc, work.row);
+        const DoubleDoubleMat Lc = refine_gramian(balanced_A, Qc, work.factor, false, result.Lc, balance, work.row);
         const DoubleDoubleMat Lo =
-            refine_gramian(balanced_A.transpose(), Qo, work.factor, true, result.Lo, work.row);
+            refine_gramian(balanced_A.transpose(), Qo, work.factor, true, result.Lo, balance.cwiseInverse(), work.row);
         result.J = double_double_inner(Qo, Lc);  // trace(C L_c C') = <C'C, L_c>
         result.Lc = Lc.hi;  // hi is hi + lo rounded to double (add_to_double_double renormalizes)
         result.Lo = Lo.hi;

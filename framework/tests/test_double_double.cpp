@@ -1,0 +1,155 @@
+// The double-double products of core/double_double.hpp against 50-digit arithmetic
+// (Boost.Multiprecision), on the residual of a Lyapunov equation whose terms cancel by ~1e11:
+// the case the Gramian refinement of control::h2_squared runs on.
+#include "core/double_double.hpp"
+#include "flexloc/control.hpp"
+
+#include <boost/multiprecision/cpp_bin_float.hpp>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace {
+
+using flexloc::Mat;
+using namespace flexloc::control::detail;
+using Big = boost::multiprecision::cpp_bin_float_50;
+using BigMat = Eigen::Matrix<Big, Eigen::Dynamic, Eigen::Dynamic>;
+using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
+BigMat big(const Mat& M) { return M.cast<Big>(); }
+BigMat big(const DoubleDoubleMat& M) {
+    BigMat out = big(M.hi);
+    if (M.lo.size() != 0) out += big(M.lo);
+    return out;
+}
+double max_abs(const BigMat& M) { return static_cast<double>(M.cwiseAbs().maxCoeff()); }
+
+// A stable, non-normal A with entries over 8 orders of magnitude, Q = B B', and L from the
+// double-precision Lyapunov solver: R = A L + L A' + Q is ~1e-11 of its terms (measured 1.6e11).
+struct Case {
+    Mat A, B, L;
+};
+Case lyapunov_case(int n) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> normal;
+    Case c;
+    c.A = Mat::Zero(n, n);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) c.A(i, j) = normal(rng) * std::pow(10.0, 4.0 * (j - i) / n);
+    for (int i = 0; i < n; ++i) c.A(i, i) = -std::pow(10.0, 4.0 * i / n) - 1e-2;
+    c.B = Mat::Zero(n, 2);
+    for (int j = 0; j < 2; ++j)
+        for (int i = 0; i < n; ++i) c.B(i, j) = normal(rng);
+    c.L = flexloc::control::lyapunov(c.A, c.B * c.B.transpose());
+    return c;
+}
+
+TEST(DoubleDouble, ProductIsAccurateWhereDoubleAndLongDoubleLoseDigits) {
+    const Case c = lyapunov_case(24);
+    const BigMat exact_AL = big(c.A) * big(c.L);
+    DoubleDoubleMat AL;
+    double_double_product(c.A, {c.L, {}}, AL);
+    // Dot2: error <= eps |AL| + n eps^2 |A||L|; the bound in 50 digits, with a factor 4 to spare.
+    const BigMat size = big(c.A).cwiseAbs() * big(c.L).cwiseAbs();
+    const double eps = 0x1p-53;
+    const BigMat error = (big(AL) - exact_AL).cwiseAbs();
+    const BigMat bound = 4.0 * (eps * eps * exact_AL.cwiseAbs() + 24 * eps * eps * size);
+    EXPECT_TRUE((error.array() <= bound.array()).all()) << "max error " << max_abs(error);
+
+    // The residual, ~1e11 times smaller than its terms: double-double gets it to its last bits
+    // (measured 6e-17 relative).
+    DoubleDoubleMat Q;
+    double_double_product(c.B, {c.B.transpose(), {}}, Q);
+    const BigMat exact_Q = big(c.B) * big(c.B).transpose();
+    EXPECT_LE(max_abs(big(Q) - exact_Q), 4.0 * eps * eps * max_abs(exact_Q));
+    Mat R;
+    symmetric_residual(AL, Q, R);
+    EXPECT_TRUE(R == R.transpose());
+    const BigMat exact_R = exact_AL + exact_AL.transpose() + exact_Q;
+    const double r = max_abs(exact_R), residual_error = max_abs(big(R) - exact_R);
+    EXPECT_GT(max_abs(exact_AL), 1e10 * r);  // the test case cancels (else it proves nothing)
+    EXPECT_LT(residual_error, 1e-13 * r);
+    // The same residual in long double (the refinement before double-double): 9e-8 relative.
+    const LongMat Al = c.A.cast<long double>(), Ll = c.L.cast<long double>(), Bl = c.B.cast<long double>();
+    const LongMat ALl = Al * Ll;
+    const LongMat Rl = ALl + ALl.transpose() + Bl * Bl.transpose();
+    EXPECT_GT(max_abs(Rl.cast<Big>() - exact_R), 1e4 * residual_error);
+}
+
+TEST(DoubleDouble, AccumulationIsExactAndInnerProductAccurate) {
+    const Case c = lyapunov_case(12);
+    Mat E = 1e-14 * c.L;
+    E(0, 1) = E(1, 0) = 3e-20;
+    DoubleDoubleMat L{c.L, {}};
+    add_to_double_double(L, E);
+    add_to_double_double(L, E);
+    EXPECT_EQ(max_abs(big(L) - (big(c.L) + 2 * big(E))), 0.0);
+    EXPECT_TRUE(L.hi == L.hi.transpose() && L.lo == L.lo.transpose());
+    EXPECT_TRUE((L.lo.cwiseAbs().array() <= 0x1p-53 * L.hi.cwiseAbs().array()).all());  // normalized
+
+    // <X, L> cancelling to ~eps of its terms: X random, X_00 chosen to cancel the rest.
+    std::mt19937 rng(3);
+    std::normal_distribution<double> normal;
+    DoubleDoubleMat X{Mat::NullaryExpr(12, 12, [&] { return normal(rng); }), {}};
+    const BigMat Lb = big(L);
+    Big rest = 0;
+    for (Eigen::Index k = 1; k < X.hi.size(); ++k) rest += Big(X.hi(k)) * Lb(k);
+    X.hi(0) = Big(-rest / Lb(0)).convert_to<double>();
+    const Big exact = rest + Big(X.hi(0)) * Lb(0);
+    const double size = static_cast<double>(big(X.hi).cwiseAbs().cwiseProduct(Lb.cwiseAbs()).sum());
+    EXPECT_LT(static_cast<double>(abs(exact)), 1e-12 * size);  // it does cancel
+    const double inner = double_double_inner(X, L);
+    EXPECT_LE(static_cast<double>(abs(Big(inner) - exact)), 0x1p-53 * static_cast<double>(abs(exact)) + 1e-30 * size);
+}
+
+}  // namespace
+
+namespace {
+
+// J = trace(C L C') with A L + L A' + B B' = 0 solved through the Kronecker system in 50 digits.
+Big reference_h2(const Mat& A, const Mat& B, const Mat& C) {
+    const Eigen::Index n = A.rows();
+    const BigMat a = big(A), Q = big(B) * big(B).transpose();
+    BigMat K = BigMat::Zero(n * n, n * n);
+    Eigen::Matrix<Big, Eigen::Dynamic, 1> rhs(n * n);
+    for (Eigen::Index j = 0; j < n; ++j)
+        for (Eigen::Index i = 0; i < n; ++i) {
+            const Eigen::Index r = i + j * n;
+            for (Eigen::Index k = 0; k < n; ++k) {
+                K(r, k + j * n) += a(i, k);  // (A L)_ij
+                K(r, i + k * n) += a(j, k);  // (L A')_ij
+            }
+            rhs(r) = -Q(i, j);
+        }
+    const Eigen::Matrix<Big, Eigen::Dynamic, 1> x = K.partialPivLu().solve(rhs);
+    const BigMat L = Eigen::Map<const BigMat>(x.data(), n, n);
+    return (big(C) * L * big(C).transpose()).trace();
+}
+
+// h2_squared (double Schur solve + double-double refinement) on non-normal A whose entries
+// spread over 8..14 orders of magnitude: J to the last bits of a 50-digit solve; SB03MD
+// (control::lyapunov, no refinement) loses 4e-11..2e-7; the long-double refinement lost 5e-7 at
+// spread 14, a stop test in the balanced coordinates 6e-12 at spread 12.
+TEST(DoubleDouble, RefinedH2MatchesFiftyDigitsWhereTheDoubleSolveDoesNot) {
+    for (double spread : {8.0, 10.0, 12.0, 14.0}) {
+        const int n = 8;
+        std::mt19937 rng(11);
+        std::normal_distribution<double> normal;
+        Mat A = Mat::Zero(n, n);
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) A(i, j) = normal(rng) * std::pow(10.0, spread * (j - i) / n);
+        for (int i = 0; i < n; ++i) A(i, i) = -std::pow(10.0, spread * i / n) - 1e-6;
+        const Mat B = Mat::NullaryExpr(n, 1, [&] { return normal(rng); });
+        const Mat C = Mat::NullaryExpr(2, n, [&] { return normal(rng); });
+        const double exact = reference_h2(A, B, C).convert_to<double>();
+        const double refined = flexloc::control::h2_squared(A, B, C, {}, {}, {}).J;
+        const Mat L = flexloc::control::lyapunov(A, B * B.transpose());
+        const double plain = (C * L * C.transpose()).trace();
+        EXPECT_NEAR(refined, exact, 4e-16 * exact) << "spread " << spread;
+        EXPECT_GT(std::abs(plain - exact), 1e-11 * exact) << "spread " << spread << ": the case is too easy";
+    }
+}
+
+}  // namespace
