@@ -271,6 +271,15 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q) {
     return x;
 }
 
+namespace {
+
+// SB02OD on the extended pencil of A'X + XA - (XB + L) R^-1 (B'X + L') + Q = 0 (the inputs are
+// checked by `care`). `symplectic` = k applies X = 4^k X~ (see `care`).
+Mat care_extended_pencil(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor,
+                         int symplectic);
+
+}  // namespace
+
 Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor) {
     constexpr const char* function = "care";
     require_square(function, "A", A);
@@ -279,7 +288,6 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     const Eigen::Index m = B.cols();
     require_shape(function, "Q", Q, n, n);
     require_shape(function, "R", R, m, m);
-    const bool has_cross_term = L.size() != 0 && !L.isZero(0.0);
     if (L.size() != 0) require_shape(function, "L", L, n, m);
     require_finite(function, "A", A);
     require_finite(function, "B", B);
@@ -289,6 +297,43 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     require_symmetric(function, "Q", Q);
     require_symmetric(function, "R", R);
     if (n == 0) return Mat(0, 0);
+    try {
+        return care_extended_pencil(A, B, Q, R, L, margin_factor, 0);
+    } catch (const NumericalError& first) {
+        if (first.condition() != "care_no_stabilizing_solution") throw;
+        // Retry with the symplectic scaling X = 4^k X~ that balances the pencil's B and Q blocks:
+        // A'X~ + X~A - (X~ B 2^k + L 2^-k) R^-1 (.)' + Q 4^-k = 0 has the same Hamiltonian
+        // eigenvalues and X exactly 4^k X~. With tiny sensor noise the filter ARE's pencil has
+        // ||B|| ~ 1e8 next to ||Q|| ~ 1e2 and a Hamiltonian pair close to 0 (+-1.3e-4 on the
+        // Sec. 6.1 beam, rate sensors' zero at s = 0); QZ on the unbalanced pencil perturbs that
+        // near-double eigenvalue by ~sqrt(eps ||pencil||) into a complex pair at Re ~ 1e-10, so
+        // SB02OD counted N +- 1 stable eigenvalues (INFO = 5) or the closed loop failed the margin
+        // at random gammas. Only a failed first attempt is retried: solutions that passed are
+        // unchanged.
+        double bn = 0.0;  // ||B|| after the input equilibration of care_extended_pencil
+        for (Eigen::Index i = 0; i < m; ++i)
+            bn += B.col(i).squaredNorm() / (R(i, i) != 0.0 ? std::abs(R(i, i)) : 1.0);
+        bn = std::sqrt(bn);
+        const double qn = Q.norm();
+        const int k = bn > 0.0 && qn > 0.0 ? static_cast<int>(std::lround(std::log(qn / bn) / (1.5 * std::log(4.0)))) : 0;
+        if (k == 0) throw;
+        try {
+            return care_extended_pencil(A, B, Q, R, L, margin_factor, k);
+        } catch (const NumericalError& second) {
+            throw NumericalError(second.condition(),
+                                 fmt::format("{}; retried with X = 4^{} X~ (balanced pencil): {}", first.what(), k, second.what()));
+        }
+    }
+}
+
+namespace {
+
+Mat care_extended_pencil(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor,
+                         int symplectic) {
+    constexpr const char* function = "care";
+    const Eigen::Index n = A.rows();
+    const Eigen::Index m = B.cols();
+    const bool has_cross_term = L.size() != 0 && !L.isZero(0.0);
 
     // Equilibrate the inputs, u = S u~ with S = diag(|R_ii|^-1/2): (B S, S R S, L S) has the same
     // X exactly (the quadratic term (XB + L) R^-1 (B'X + L') is invariant) and a unit-diagonal
@@ -304,6 +349,13 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     Mat l = has_cross_term ? Mat(L * input_scale.asDiagonal()) : Mat::Zero(1, 1);
     // Copies for the closed-loop check below (SB02OD works on b, r, l in place).
     const Mat scaled_B = b, scaled_L = l;
+    // X = 4^k X~ (exact powers of two): B 2^k, L 2^-k, Q 4^-k.
+    const double root = std::ldexp(1.0, symplectic);
+    if (symplectic != 0) {
+        b *= root;
+        q /= root * root;
+        if (has_cross_term) l /= root;
+    }
     // Scale of the extended pencil [A 0 B; Q A' L; L' B' R] that QZ works on (R has unit diagonal).
     const double pencil_size = std::sqrt(2.0 * a.squaredNorm() + 2.0 * b.squaredNorm() + q.squaredNorm() + r.squaredNorm());
 
@@ -363,6 +415,7 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
         default:
             throw NumericalError("care_failed", fmt::format("flexloc::control::care: SB02OD: INFO = {}", info));
     }
+    if (symplectic != 0) x *= root * root;
     // Closed loop A - B K with the optimal gain K = R^-1 (B'X + L'), identical in the scaled
     // inputs; the (scaled) R^-1 is applied by a pivoted LU solve, never formed.
     Mat gain_rhs = scaled_B.transpose() * x;
@@ -378,6 +431,8 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     check_care_solution(x, closed_loop_A, function, margin_factor, pencil_abscissa, pencil_size);
     return x;
 }
+
+}  // namespace
 
 
 double spectral_abscissa(const Mat& A) {
