@@ -277,6 +277,9 @@ namespace {
 // checked by `care`). `symplectic` = k applies X = 4^k X~ (see `care`).
 Mat care_extended_pencil(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor,
                          int symplectic);
+// The same equation from the stable invariant subspace of its Hamiltonian in long double.
+Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L,
+                                 double margin_factor);
 
 }  // namespace
 
@@ -316,12 +319,24 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
         bn = std::sqrt(bn);
         const double qn = Q.norm();
         const int k = bn > 0.0 && qn > 0.0 ? static_cast<int>(std::lround(std::log(qn / bn) / (1.5 * std::log(4.0)))) : 0;
-        if (k == 0) throw;
+        std::string retries;
+        if (k != 0) {
+            try {
+                return care_extended_pencil(A, B, Q, R, L, margin_factor, k);
+            } catch (const NumericalError& second) {
+                if (second.condition() != "care_no_stabilizing_solution") throw;
+                retries = fmt::format("; retried with X = 4^{} X~ (balanced pencil): {}", k, second.what());
+            }
+        }
+        // Last resort: the Hamiltonian's stable eigenvectors in long double (eps 1e-19). On the
+        // Sec. 6.1 beam at (0.497, 0.495) the filter ARE's pair near 0 is +-3.8e-5 and both
+        // SB02OD attempts fail (INFO = 4) at every gamma from 2.7 to 1e5; in long double the pair
+        // comes out +-3.833e-5, paired to four digits.
         try {
-            return care_extended_pencil(A, B, Q, R, L, margin_factor, k);
-        } catch (const NumericalError& second) {
-            throw NumericalError(second.condition(),
-                                 fmt::format("{}; retried with X = 4^{} X~ (balanced pencil): {}", first.what(), k, second.what()));
+            return care_hamiltonian_long_double(A, B, Q, R, L, margin_factor);
+        } catch (const NumericalError& third) {
+            throw NumericalError(third.condition(), fmt::format("{}{}; retried on the Hamiltonian in long double: {}",
+                                                                first.what(), retries, third.what()));
         }
     }
 }
@@ -429,6 +444,69 @@ Mat care_extended_pencil(const Mat& A, const Mat& B, const Mat& Q, const Mat& R,
     for (Eigen::Index i = 0; i < n; ++i)
         pencil_abscissa = std::max(pencil_abscissa, beta[i] != 0.0 ? alfar[i] / beta[i] : std::numeric_limits<double>::infinity());
     check_care_solution(x, closed_loop_A, function, margin_factor, pencil_abscissa, pencil_size);
+    return x;
+}
+
+Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L,
+                                 double margin_factor) {
+    constexpr const char* function = "care";
+    using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    using LCVec = Eigen::Matrix<std::complex<long double>, Eigen::Dynamic, 1>;
+    const Eigen::Index n = A.rows(), m = B.cols();
+    const LMat a = A.cast<long double>(), b = B.cast<long double>();
+    const LMat l = L.size() != 0 ? LMat(L.cast<long double>()) : LMat::Zero(n, m);
+    const Eigen::FullPivLU<LMat> r(LMat((0.5 * (R + R.transpose())).cast<long double>()));
+    // A'X + XA - X G X + Q~ = 0 with A~ = A - B R^-1 L', G = B R^-1 B', Q~ = Q - L R^-1 L'.
+    const LMat a_bar = a - b * r.solve(LMat(l.transpose()));
+    LMat g = b * r.solve(LMat(b.transpose()));
+    LMat q = (0.5 * (Q + Q.transpose())).cast<long double>() - l * r.solve(LMat(l.transpose()));
+    g = (0.5L * (g + g.transpose())).eval();
+    q = (0.5L * (q + q.transpose())).eval();
+    // X = alpha X~ with alpha = sqrt(||Q~|| / ||G||) balances the Hamiltonian's off-diagonal blocks.
+    const long double gn = g.norm(), qn = q.norm();
+    const long double alpha = gn > 0.0L && qn > 0.0L ? std::sqrt(qn / gn) : 1.0L;
+    LMat H(2 * n, 2 * n);
+    H << a_bar, -alpha * g, -q / alpha, -a_bar.transpose();
+    const Eigen::EigenSolver<LMat> es(H, true);
+    if (es.info() != Eigen::Success)
+        throw NumericalError("care_schur_failed", "flexloc::control::care: the long-double Hamiltonian eigensolver failed");
+    const auto& lambda = es.eigenvalues();
+    Eigen::Index stable = 0;
+    double abscissa = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < 2 * n; ++i)
+        if (lambda[i].real() < 0.0L) {
+            ++stable;
+            abscissa = std::max(abscissa, static_cast<double>(lambda[i].real()));
+        }
+    if (stable != n)
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::care: the Hamiltonian (long double) has {} eigenvalues with "
+                                         "Re < 0, not N = {}", stable, n));
+    // Real basis of the stable invariant subspace: Re and Im of one vector of each complex pair.
+    LMat U(2 * n, n);
+    Eigen::Index column = 0;
+    for (Eigen::Index i = 0; i < 2 * n; ++i) {
+        if (!(lambda[i].real() < 0.0L) || lambda[i].imag() < 0.0L) continue;
+        const LCVec v = es.eigenvectors().col(i);
+        U.col(column++) = v.real();
+        if (lambda[i].imag() > 0.0L) U.col(column++) = v.imag();
+    }
+    if (column != n)
+        throw NumericalError("care_no_stabilizing_solution",
+                             "flexloc::control::care: the long-double Hamiltonian's stable eigenvalues are not in conjugate pairs");
+    const Eigen::FullPivLU<LMat> u1(LMat(U.topRows(n).transpose()));
+    if (!u1.isInvertible())
+        throw NumericalError("care_no_stabilizing_solution",
+                             "flexloc::control::care: U1 of the long-double Hamiltonian's stable subspace is singular");
+    const LMat x_ld = alpha * LMat(u1.solve(LMat(U.bottomRows(n).transpose()))).transpose();
+    Mat x = x_ld.cast<double>();
+    Mat gain_rhs = B.transpose() * x;
+    if (L.size() != 0) gain_rhs += L.transpose();
+    const Mat closed_loop_A = A - B * Eigen::FullPivLU<Mat>(0.5 * (R + R.transpose())).solve(gain_rhs);
+    // Eigenvalues of H in long double are good to about eps_ld ||H||: that is the margin's scale.
+    const double size = static_cast<double>(H.norm()) * static_cast<double>(std::numeric_limits<long double>::epsilon()) /
+                        machine_epsilon;
+    check_care_solution(x, closed_loop_A, function, margin_factor, abscissa, size);
     return x;
 }
 

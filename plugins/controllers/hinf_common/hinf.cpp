@@ -350,6 +350,164 @@ void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     }
 }
 
+namespace {
+
+// The X-ARE (Y-ARE) Hamiltonian has an eigenvalue jw exactly when gamma is a singular value of
+// (I - P12 P12^+) P11 (jw) (of P11 (I - P21^+ P21) (jw)), see mnrd::Part; any stabilizing
+// controller has ||T_zw(jw)|| >= both at every w, so each peak is a lower bound on gamma_min.
+// The peak is MNRD's grid + golden-section search, plus w = 0: that grid starts at 0.1 rad/s,
+// and with rate sensors P21(0) = D21, so the full-control response has a narrow peak at w = 0
+// (0.29 on the Sec. 6.1 beam at (0.327, 0.600), down to half of it at w ~ 1e-5 for noise 1e-5).
+mnrd::Value are_threshold(const GeneralizedPlant& plant, bool x_are, bool derivatives) {
+    const mnrd::OptimisticResponse T(plant, derivatives, x_are ? mnrd::Part::full_information : mnrd::Part::full_control);
+    const mnrd::Value peak = mnrd::optimistic_hinf(T, mnrd::Parameters{}, derivatives);
+    const mnrd::Value dc = mnrd::singular_value_at(T, 0.0, derivatives);  // not finite for a pole at s = 0
+    return std::isfinite(dc.value) && dc.value > peak.value ? dc : peak;
+}
+
+// Both bounds; none for a plant with a pole in the closed right half-plane (the frequency
+// responses, and the argument above with a stable Youla parameter, need a stable plant).
+LowerBounds are_lower_bounds(const GeneralizedPlant& plant) {
+    LowerBounds b;
+    mnrd::Value x, y;
+    try {
+        x = are_threshold(plant, true, false);
+        y = are_threshold(plant, false, false);
+    } catch (const NumericalError& e) {
+        if (e.condition() != "mnrd_unstable_plant") throw;
+        return b;
+    }
+    b.x_are = x.value;
+    b.frequency_x = x.frequency;
+    b.y_are = y.value;
+    b.frequency_y = y.frequency;
+    b.available = std::isfinite(b.x_are) && std::isfinite(b.y_are);
+    return b;
+}
+
+}  // namespace
+
+Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, const Parameters& p) {
+    Bracket b;
+    auto ask = [&](double g) {
+        ++b.steps;
+        return verdict(g);
+    };
+    auto infeasible = [&](const Check& fail) {
+        return NumericalError("gamma_infeasible",
+                              fmt::format("no gamma <= gamma_max = {:.6g} satisfies the conditions of Sec. 4.1.2; "
+                                          "at the largest gamma tried: {}", p.gamma_max, fail.message));
+    };
+    const double L = bounds.available ? std::max(bounds.x_are, bounds.y_are) : 0.0;
+    Check bound;  // the verdict the bound L stands for
+    if (L > 0.0) {
+        const bool x = bounds.x_are >= bounds.y_are;
+        bound.kind = x ? "x_are" : "y_are";
+        bound.message = fmt::format("gamma = {:.10g} is the {} bound sup_w sigma_max({}) (at w = {:.6g} rad/s): the {} "
+                                   "Hamiltonian has an imaginary-axis eigenvalue there",
+                                   L, x ? "full-information" : "full-control", x ? "(I - P12 P12^+) P11" : "P11 (I - P21^+ P21)",
+                                   x ? bounds.frequency_x : bounds.frequency_y, x ? "X-ARE (4.23)" : "Y-ARE (4.24)");
+        if (L >= p.gamma_max) throw infeasible(bound);
+    }
+    Check fail = bound;
+    // Bracket [lo, hi]: lo infeasible (or the bound L), hi feasible.
+    double lo = L, hi = L > 0.0 ? std::min(L * (1.0 + 10.0 * p.gamma_tolerance), p.gamma_max) : std::min(1.0, p.gamma_max);
+    Check c = ask(hi);
+    if (!c.ok()) {
+        lo = hi;
+        fail = c;
+        for (;;) {
+            if (hi >= p.gamma_max) throw infeasible(fail);
+            hi = std::min(4.0 * hi, p.gamma_max);
+            c = ask(hi);
+            if (c.ok()) break;
+            lo = hi;
+            fail = c;
+        }
+    } else if (L == 0.0) {
+        for (;;) {
+            lo = hi / 4.0;
+            c = ask(lo);
+            if (!c.ok()) {
+                fail = c;
+                break;
+            }
+            hi = lo;
+            if (hi < 1e-12) {
+                b.lo = 0.0;
+                b.hi = hi;
+                b.fail.kind = "none";
+                return b;
+            }
+        }
+    } else {
+        // The bound is the infeasible end: a feasible verdict just below it contradicts it.
+        const double below = L * (1.0 - 10.0 * p.gamma_tolerance);
+        if (ask(below).ok()) {
+            LowerBounds none;
+            Bracket again = bracket_gamma_min(verdict, none, p);
+            again.steps += b.steps;
+            again.warnings.insert(again.warnings.begin(),
+                                  fmt::format("every condition of Sec. 4.1.2 holds at gamma = {:.10g}, below the frequency-domain "
+                                              "lower bound: {}; the bound is not used", below, bound.message));
+            return again;
+        }
+    }
+    auto bisect = [&] {
+        while (hi / lo - 1.0 > p.gamma_tolerance) {
+            const double mid = std::sqrt(lo * hi);
+            c = ask(mid);
+            if (c.ok()) hi = mid;
+            else { lo = mid; fail = c; }
+        }
+    };
+    bisect();
+    // An ARE verdict above that ARE's own frequency-domain bound is not explained by an
+    // imaginary-axis eigenvalue: try points between L and lo. On the Sec. 6.1 beam at sensor
+    // noise 1e-5 the filter ARE failed (SB02OD INFO = 5) at gamma = 4, 16, 64, 256 and passed at
+    // 1024, and gamma_min came out 267 where 2.67 is attainable.
+    auto suspect = [&](const Check& f, double g) {
+        return L > 0.0 && ((f.kind == "x_are" && g > bounds.x_are * (1.0 + 1e-6)) ||
+                                    (f.kind == "y_are" && g > bounds.y_are * (1.0 + 1e-6)));
+    };
+    const int probes = 6, rounds = 8;
+    for (int round = 0; suspect(fail, lo); ++round) {
+        if (round == rounds) {
+            b.warnings.push_back(fmt::format("feasibility in gamma still non-monotone after {} rounds of checks: gamma_min = "
+                                             "{:.10g} may be too large ({})", rounds, hi, fail.message));
+            break;
+        }
+        // Log-spaced points from lo down to L: the lowest feasible one, and the highest
+        // infeasible one below it (else L).
+        double feasible = 0.0, below = L;
+        Check below_fail = bound;
+        for (int j = 1; j <= probes; ++j) {
+            const double g = lo * std::pow(L / lo, j / (probes + 1.0));
+            const Check cj = ask(g);
+            if (cj.ok()) {
+                feasible = g;
+                below = L;
+                below_fail = bound;
+            } else if (feasible > 0.0 && below == L) {
+                below = g;
+                below_fail = cj;
+            }
+        }
+        if (feasible == 0.0) break;  // consistent: the verdict at lo stands
+        b.warnings.push_back(fmt::format("non-monotone feasibility in gamma: {} (at gamma = {:.10g}), but every condition of "
+                                         "Sec. 4.1.2 holds at gamma = {:.10g} below it; gamma_min is searched below {:.10g}",
+                                         fail.message, lo, feasible, feasible));
+        hi = feasible;
+        lo = below;
+        fail = below_fail;
+        bisect();
+    }
+    b.lo = lo;
+    b.hi = hi;
+    b.fail = fail;
+    return b;
+}
+
 GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, const Parameters& p,
                    bool derivatives) {
     GammaMin out;
@@ -359,46 +517,19 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         ++out.bisection_steps;
         return solve(plant, s, method, g, r);
     };
-    // Bracket [lo, hi]: lo infeasible, hi feasible; feasibility is monotone in gamma.
-    double hi = std::min(1.0, p.gamma_max), lo = 0.0;
-    Check fail = check(hi);
-    if (!fail.ok()) {
-        lo = hi;
-        for (;;) {
-            if (hi >= p.gamma_max)
-                throw NumericalError("gamma_infeasible",
-                                     fmt::format("no gamma <= gamma_max = {:.6g} satisfies the conditions of Sec. 4.1.2; "
-                                                 "at the largest gamma tried: {}", p.gamma_max, fail.message));
-            hi = std::min(4.0 * hi, p.gamma_max);
-            const Check c = check(hi);
-            if (c.ok()) break;
-            lo = hi;
-            fail = c;
-        }
-    } else {
-        for (;;) {
-            lo = hi / 4.0;
-            const Check c = check(lo);
-            if (!c.ok()) {
-                fail = c;
-                break;
-            }
-            hi = lo;
-            if (hi < 1e-12) {
-                out.value = hi;
-                out.d = Vec::Zero(nd);
-                out.active = "none";
-                out.warnings.push_back("gamma_min below 1e-12: every condition holds down to there");
-                return out;
-            }
-        }
+    const LowerBounds bounds = method == Method::exact ? are_lower_bounds(plant) : LowerBounds{};
+    const Bracket bracket = bracket_gamma_min([&](double g) { return solve(plant, s, method, g, r); }, bounds, p);
+    out.bisection_steps = bracket.steps;
+    out.warnings = bracket.warnings;
+    if (bracket.fail.kind == "none") {
+        out.value = bracket.hi;
+        out.d = Vec::Zero(nd);
+        out.active = "none";
+        out.warnings.push_back("gamma_min below 1e-12: every condition holds down to there");
+        return out;
     }
-    while (hi / lo - 1.0 > p.gamma_tolerance) {
-        const double mid = std::sqrt(lo * hi);
-        const Check c = check(mid);
-        if (c.ok()) hi = mid;
-        else { lo = mid; fail = c; }
-    }
+    double lo = bracket.lo, hi = bracket.hi;
+    const Check fail = bracket.fail;
     out.active = fail.kind;
     out.d = Vec::Zero(nd);
     // Refinement: gamma_min is the root of the active condition. Solving it to ~1e-13 makes
@@ -463,9 +594,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     // pass/fail near coalescing imaginary-axis eigenvalues. Used when the bisection bracket
     // confirms it and the AREs hold just above it.
     if (method == Method::exact && (fail.kind == "x_are" || fail.kind == "y_are")) {
-        const mnrd::OptimisticResponse T(plant, derivatives,
-                                         fail.kind == "x_are" ? mnrd::Part::full_information : mnrd::Part::full_control);
-        const mnrd::Value peak = mnrd::optimistic_hinf(T, mnrd::Parameters{}, derivatives);
+        const mnrd::Value peak = are_threshold(plant, fail.kind == "x_are", derivatives);
         Riccati above;
         const double slack = 1e-6;
         if (peak.value > lo * (1.0 - slack) && peak.value <= hi * (1.0 + slack) &&

@@ -9,6 +9,7 @@
 #include "flexloc/controller.hpp"
 #include "flexloc/parameters.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,34 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
 /// Fills the derivatives of `r` (solved at r.gamma). Exact: Lyapunov equations (5.32)-(5.33);
 /// diagonal: the differentiated quadratics (4.40)-(4.41), i.e. (5.30)-(5.31) mode by mode.
 void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, Riccati& r);
+
+/// The bisection's view of the conditions of Sec. 4.1.2: solve's verdict at one gamma.
+using Verdict = std::function<Check(double gamma)>;
+/// What the bisection on feasibility found: `lo` infeasible (verdict `fail`), `hi` feasible,
+/// hi / lo - 1 <= the tolerance.
+struct Bracket {
+    double lo = 0.0, hi = 0.0;
+    Check fail;
+    int steps = 0;  ///< verdicts asked for
+    std::vector<std::string> warnings;
+};
+/// Reliable lower bounds for the bisection (exact method; all zero for the diagonal one).
+struct LowerBounds {
+    double x_are = 0.0;  ///< gamma at or below which the X-ARE (4.23) Hamiltonian has an imaginary-axis eigenvalue
+    double y_are = 0.0;  ///< the same for the Y-ARE (4.24)
+    double frequency_x = 0.0, frequency_y = 0.0;  ///< [rad/s] where these peaks are
+    bool available = false;  ///< false: no bound, and no verdict is re-examined (diagonal method)
+};
+/// Bisection on `verdict` to the relative `p.gamma_tolerance`, assuming feasibility is monotone
+/// in gamma, and checking that assumption where a verdict may be a solver artefact:
+/// - gamma_min >= max(b.x_are, b.y_are) = L, so lo starts at L (never below it) when L > 0;
+/// - an infeasible "x_are" / "y_are" verdict at lo above that ARE's own bound is not explained by
+///   an imaginary-axis eigenvalue (it may be X, Y growing unbounded, or SB02OD failing), so points
+///   between L and lo are tried; a feasible one makes the verdicts non-monotone: that is a warning
+///   naming both verdicts, and the bisection goes on below the feasible point (up to 8 rounds; an
+///   inconsistency left after them is a warning too).
+/// Throws NumericalError("gamma_infeasible") when nothing up to p.gamma_max is feasible.
+Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, const Parameters& p);
 
 struct GammaMin {
     double value = 0.0;

@@ -197,11 +197,20 @@ Value optimistic_hinf(const OptimisticResponse& T, const Parameters& p, bool gra
     if (std::max(fc, fd) > best_sigma) { best_sigma = std::max(fc, fd); w_best = w_gs; }
     out.value = best_sigma;
     out.frequency = w_best;
+    // A simple top singular value moves by Re(u* dT v); the peak frequency's own movement does
+    // not change it to first order (dsigma/dw = 0 at the maximum).
+    if (gradient) out.gradient = singular_value_at(T, w_best, true).gradient;
+    return out;
+}
+
+Value singular_value_at(const OptimisticResponse& T, double w, bool gradient) {
+    std::vector<CMat> dT;
+    const Sample s = top_singular(T.at(w, gradient ? &dT : nullptr));
+    Value out;
+    out.value = s.sigma;
+    out.frequency = w;
+    out.evaluations = 1;
     if (gradient) {
-        // A simple top singular value moves by Re(u* dT v); the peak frequency's own movement does
-        // not change it to first order (dsigma/dw = 0 at the maximum).
-        std::vector<CMat> dT;
-        const Sample s = top_singular(T.at(w_best, &dT));
         out.gradient.resize(T.design_size());
         for (int k = 0; k < T.design_size(); ++k) out.gradient[k] = (s.u.adjoint() * dT[k] * s.v)(0, 0).real();
     }

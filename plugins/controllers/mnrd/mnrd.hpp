@@ -67,6 +67,8 @@ struct Value {
 /// (4.58): sup_w sigma_max(T(jw)) over the log grid plus every resonance +- multiples of its
 /// half-width, refined by golden section around the best point; gradient Re(u* dT v) there.
 Value optimistic_hinf(const OptimisticResponse& T, const Parameters& p, bool gradient);
+/// sigma_max(T(jw)) at one frequency (w = 0 allowed), with Re(u* dT v) when `gradient`.
+Value singular_value_at(const OptimisticResponse& T, double w, bool gradient);
 /// (4.59)-(4.60): (1/pi) int_0^inf ||T(jw)||_F^2 dw by globally adaptive Gauss-Kronrod (7-15,
 /// Boost.Math nodes) on intervals split at every resonance and its +- half-widths, with the tail
 /// [w_last, inf) mapped to (0, 1]; the gradient integrates 2 Re tr(T* dT) on the same intervals.
