@@ -64,6 +64,9 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q);
 /// (SLICOT SB02OD, generalized Schur method on the extended pencil): use it when R is badly
 /// scaled or tiny. L may be empty (no cross term); R may be indefinite but not singular.
 /// Checks X like the overload above, with closed loop A - B R^-1 (B'X + L').
+/// A solve that fails as "care_no_stabilizing_solution" is retried with the symplectic scaling
+/// X = 4^k X~ balancing the pencil's B and Q blocks, then from the stable eigenvectors of the
+/// (scaled) Hamiltonian in long double (margin at eps_ld ||H||); the error names every attempt.
 /// Throws NumericalError("care_no_stabilizing_solution"), "care_singular_r", "care_schur_failed",
 /// "care_failed" (singular extended pencil).
 /// `margin_factor`: the closed loop counts as stable when max Re(lambda) < -margin_factor eps ||A_cl||_F
