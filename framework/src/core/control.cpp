@@ -277,6 +277,18 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q) {
     return x;
 }
 
+namespace {
+
+// SB02OD on the extended pencil of A'X + XA - (XB + L) R^-1 (B'X + L') + Q = 0 (the inputs are
+// checked by `care`). `symplectic` = k applies X = 4^k X~ (see `care`).
+Mat care_extended_pencil(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor,
+                         int symplectic);
+// The same equation from the stable invariant subspace of its Hamiltonian in long double.
+Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L,
+                                 double margin_factor);
+
+}  // namespace
+
 Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor) {
     constexpr const char* function = "care";
     require_square(function, "A", A);
@@ -285,7 +297,6 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     const Eigen::Index m = B.cols();
     require_shape(function, "Q", Q, n, n);
     require_shape(function, "R", R, m, m);
-    const bool has_cross_term = L.size() != 0 && !L.isZero(0.0);
     if (L.size() != 0) require_shape(function, "L", L, n, m);
     require_finite(function, "A", A);
     require_finite(function, "B", B);
@@ -295,6 +306,55 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     require_symmetric(function, "Q", Q);
     require_symmetric(function, "R", R);
     if (n == 0) return Mat(0, 0);
+    try {
+        return care_extended_pencil(A, B, Q, R, L, margin_factor, 0);
+    } catch (const NumericalError& first) {
+        if (first.condition() != "care_no_stabilizing_solution") throw;
+        // Retry with the symplectic scaling X = 4^k X~ that balances the pencil's B and Q blocks:
+        // A'X~ + X~A - (X~ B 2^k + L 2^-k) R^-1 (.)' + Q 4^-k = 0 has the same Hamiltonian
+        // eigenvalues and X exactly 4^k X~. With tiny sensor noise the filter ARE's pencil has
+        // ||B|| ~ 1e8 next to ||Q|| ~ 1e2 and a Hamiltonian pair close to 0 (+-1.3e-4 on the
+        // Sec. 6.1 beam, rate sensors' zero at s = 0); QZ on the unbalanced pencil perturbs that
+        // near-double eigenvalue by ~sqrt(eps ||pencil||) into a complex pair at Re ~ 1e-10, so
+        // SB02OD counted N +- 1 stable eigenvalues (INFO = 5) or the closed loop failed the margin
+        // at random gammas. Only a failed first attempt is retried: solutions that passed are
+        // unchanged.
+        double bn = 0.0;  // ||B|| after the input equilibration of care_extended_pencil
+        for (Eigen::Index i = 0; i < m; ++i)
+            bn += B.col(i).squaredNorm() / (R(i, i) != 0.0 ? std::abs(R(i, i)) : 1.0);
+        bn = std::sqrt(bn);
+        const double qn = Q.norm();
+        const int k = bn > 0.0 && qn > 0.0 ? static_cast<int>(std::lround(std::log(qn / bn) / (1.5 * std::log(4.0)))) : 0;
+        std::string retries;
+        if (k != 0) {
+            try {
+                return care_extended_pencil(A, B, Q, R, L, margin_factor, k);
+            } catch (const NumericalError& second) {
+                if (second.condition() != "care_no_stabilizing_solution") throw;
+                retries = fmt::format("; retried with X = 4^{} X~ (balanced pencil): {}", k, second.what());
+            }
+        }
+        // Last resort: the Hamiltonian's stable eigenvectors in long double (eps 1e-19). On the
+        // Sec. 6.1 beam at (0.497, 0.495) the filter ARE's pair near 0 is +-3.8e-5 and both
+        // SB02OD attempts fail (INFO = 4) at every gamma from 2.7 to 1e5; in long double the pair
+        // comes out +-3.833e-5, paired to four digits.
+        try {
+            return care_hamiltonian_long_double(A, B, Q, R, L, margin_factor);
+        } catch (const NumericalError& third) {
+            throw NumericalError(third.condition(), fmt::format("{}{}; retried on the Hamiltonian in long double: {}",
+                                                                first.what(), retries, third.what()));
+        }
+    }
+}
+
+namespace {
+
+Mat care_extended_pencil(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor,
+                         int symplectic) {
+    constexpr const char* function = "care";
+    const Eigen::Index n = A.rows();
+    const Eigen::Index m = B.cols();
+    const bool has_cross_term = L.size() != 0 && !L.isZero(0.0);
 
     // Equilibrate the inputs, u = S u~ with S = diag(|R_ii|^-1/2): (B S, S R S, L S) has the same
     // X exactly (the quadratic term (XB + L) R^-1 (B'X + L') is invariant) and a unit-diagonal
@@ -310,6 +370,13 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     Mat l = has_cross_term ? Mat(L * input_scale.asDiagonal()) : Mat::Zero(1, 1);
     // Copies for the closed-loop check below (SB02OD works on b, r, l in place).
     const Mat scaled_B = b, scaled_L = l;
+    // X = 4^k X~ (exact powers of two): B 2^k, L 2^-k, Q 4^-k.
+    const double root = std::ldexp(1.0, symplectic);
+    if (symplectic != 0) {
+        b *= root;
+        q /= root * root;
+        if (has_cross_term) l /= root;
+    }
     // Scale of the extended pencil [A 0 B; Q A' L; L' B' R] that QZ works on (R has unit diagonal).
     const double pencil_size = std::sqrt(2.0 * a.squaredNorm() + 2.0 * b.squaredNorm() + q.squaredNorm() + r.squaredNorm());
 
@@ -369,6 +436,7 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
         default:
             throw NumericalError("care_failed", fmt::format("flexloc::control::care: SB02OD: INFO = {}", info));
     }
+    if (symplectic != 0) x *= root * root;
     // Closed loop A - B K with the optimal gain K = R^-1 (B'X + L'), identical in the scaled
     // inputs; the (scaled) R^-1 is applied by a pivoted LU solve, never formed.
     Mat gain_rhs = scaled_B.transpose() * x;
@@ -384,6 +452,71 @@ Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, d
     check_care_solution(x, closed_loop_A, function, margin_factor, pencil_abscissa, pencil_size);
     return x;
 }
+
+Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L,
+                                 double margin_factor) {
+    constexpr const char* function = "care";
+    using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    using LCVec = Eigen::Matrix<std::complex<long double>, Eigen::Dynamic, 1>;
+    const Eigen::Index n = A.rows(), m = B.cols();
+    const LMat a = A.cast<long double>(), b = B.cast<long double>();
+    const LMat l = L.size() != 0 ? LMat(L.cast<long double>()) : LMat::Zero(n, m);
+    const Eigen::FullPivLU<LMat> r(LMat((0.5 * (R + R.transpose())).cast<long double>()));
+    // A'X + XA - X G X + Q~ = 0 with A~ = A - B R^-1 L', G = B R^-1 B', Q~ = Q - L R^-1 L'.
+    const LMat a_bar = a - b * r.solve(LMat(l.transpose()));
+    LMat g = b * r.solve(LMat(b.transpose()));
+    LMat q = (0.5 * (Q + Q.transpose())).cast<long double>() - l * r.solve(LMat(l.transpose()));
+    g = (0.5L * (g + g.transpose())).eval();
+    q = (0.5L * (q + q.transpose())).eval();
+    // X = alpha X~ with alpha = sqrt(||Q~|| / ||G||) balances the Hamiltonian's off-diagonal blocks.
+    const long double gn = g.norm(), qn = q.norm();
+    const long double alpha = gn > 0.0L && qn > 0.0L ? std::sqrt(qn / gn) : 1.0L;
+    LMat H(2 * n, 2 * n);
+    H << a_bar, -alpha * g, -q / alpha, -a_bar.transpose();
+    const Eigen::EigenSolver<LMat> es(H, true);
+    if (es.info() != Eigen::Success)
+        throw NumericalError("care_schur_failed", "flexloc::control::care: the long-double Hamiltonian eigensolver failed");
+    const auto& lambda = es.eigenvalues();
+    Eigen::Index stable = 0;
+    double abscissa = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < 2 * n; ++i)
+        if (lambda[i].real() < 0.0L) {
+            ++stable;
+            abscissa = std::max(abscissa, static_cast<double>(lambda[i].real()));
+        }
+    if (stable != n)
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::care: the Hamiltonian (long double) has {} eigenvalues with "
+                                         "Re < 0, not N = {}", stable, n));
+    // Real basis of the stable invariant subspace: Re and Im of one vector of each complex pair.
+    LMat U(2 * n, n);
+    Eigen::Index column = 0;
+    for (Eigen::Index i = 0; i < 2 * n; ++i) {
+        if (!(lambda[i].real() < 0.0L) || lambda[i].imag() < 0.0L) continue;
+        const LCVec v = es.eigenvectors().col(i);
+        U.col(column++) = v.real();
+        if (lambda[i].imag() > 0.0L) U.col(column++) = v.imag();
+    }
+    if (column != n)
+        throw NumericalError("care_no_stabilizing_solution",
+                             "flexloc::control::care: the long-double Hamiltonian's stable eigenvalues are not in conjugate pairs");
+    const Eigen::FullPivLU<LMat> u1(LMat(U.topRows(n).transpose()));
+    if (!u1.isInvertible())
+        throw NumericalError("care_no_stabilizing_solution",
+                             "flexloc::control::care: U1 of the long-double Hamiltonian's stable subspace is singular");
+    const LMat x_ld = alpha * LMat(u1.solve(LMat(U.bottomRows(n).transpose()))).transpose();
+    Mat x = x_ld.cast<double>();
+    Mat gain_rhs = B.transpose() * x;
+    if (L.size() != 0) gain_rhs += L.transpose();
+    const Mat closed_loop_A = A - B * Eigen::FullPivLU<Mat>(0.5 * (R + R.transpose())).solve(gain_rhs);
+    // Eigenvalues of H in long double are good to about eps_ld ||H||: that is the margin's scale.
+    const double size = static_cast<double>(H.norm()) * static_cast<double>(std::numeric_limits<long double>::epsilon()) /
+                        machine_epsilon;
+    check_care_solution(x, closed_loop_A, function, margin_factor, abscissa, size);
+    return x;
+}
+
+}  // namespace
 
 
 double spectral_abscissa(const Mat& A) {
