@@ -107,13 +107,30 @@ TEST(HinfCases, CheckGradientOnBeamModalLowAuthority) {
     check_gradient("configs/thesis/beam_6_1_lowauth.toml --set weights.sensor_noise=1e-3", "", 1e-5);
 }
 
-TEST(HinfCases, CheckGradientOnBeamExactAtNoise1e3) {
-    // hinf_exact on the beam at sensor noise 1e-3: 7.8e-8 (beam_modal start), 3.8e-8 at
-    // (0.15, 0.8), 1.0e-7 (beam_fe); 5.6e-5 before the Gramian refinement. At Table 6.2's 1e-5
-    // it still fails (2.6e-3, filter ARE accuracy; hinf_exact/README.md, open).
-    check_gradient("configs/thesis/beam_6_1_hinf.toml --set weights.sensor_noise=1e-3", "", 1e-5);
-    check_gradient("configs/thesis/beam_6_1_hinf.toml --set weights.sensor_noise=1e-3", "0.15,0.8", 1e-5);
+TEST(HinfCases, CheckGradientOnBeamExactAtTableNoise) {
+    // hinf_exact on the Sec. 6.1 beam at Table 6.2's sensor noise 1e-5. Measured: 8.7e-8 at the
+    // start, 3.0e-7 at (0.15, 0.8), 5.1e-7 at (0.35, 0.35), 4.0e-7 on beam_fe; it was 2.6e-3 with
+    // SB02OD's filter ARE solution (residual up to 3e-6, ~1e-6 noise in J) and the closed loop in
+    // (x, x_K) coordinates (1e-6 absolute roundoff from the cancelling observer gains, ~1e-3 in
+    // the gradient). Noise 1e-3 stays covered on beam_fe.
+    check_gradient("configs/thesis/beam_6_1_hinf.toml", "", 1e-5);
+    check_gradient("configs/thesis/beam_6_1_hinf.toml", "0.15,0.8", 1e-5);
+    check_gradient("configs/thesis/beam_6_1_hinf.toml", "0.35,0.35", 1e-5);
+    check_gradient(fem_variant("hinf_exact"), "", 1e-5);
     check_gradient(fem_variant("hinf_exact") + " --set weights.sensor_noise=1e-3", "", 1e-5);
+}
+
+TEST(HinfCases, BeamExactDesignIsTheStabilizingFilterSolution) {
+    // At (0.15, 0.8) SB02OD's filter ARE solution (block-diagonal realization) had its slow pole
+    // at -6.6e-6 and J = 24.5390; Newton in long double moves it to the stabilizing solution's
+    // -7.513e-5 and J = 24.52925, the values a long-double eigensolver and Kronecker H2 give in
+    // both the block-diagonal and the original realization (measured, hinf_exact/README.md).
+    const auto h = eval("configs/thesis/beam_6_1_hinf.toml", "0.15,0.8");
+    ASSERT_TRUE(h.contains("J"));
+    // The reported margin is a double-precision eigenvalue of a closed loop with ||A_c|| ~ 1e9:
+    // -7.57e-5 measured; the bound separates it from the old -6.6e-6 by a wide gap.
+    EXPECT_NEAR(h["stability_margin"].get<double>(), -7.513e-5, 0.3e-5);
+    EXPECT_NEAR(h["J"].get<double>(), 24.52925, 1e-5);
 }
 
 TEST(HinfCases, BeamExactJIsSmoothAtTableNoise) {

@@ -75,6 +75,12 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q);
 /// at s = 0; its eigenvalues are accurate to about eps ||A_cl||, so such callers may pass ~1.
 Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor = 100.0);
 
+/// The equation of care(A, B, Q, R, L) from the stable invariant subspace of its Hamiltonian in
+/// long double (care's last retry when SB02OD fails; R is inverted, in long double). For a
+/// solution that SB02OD returns but that is not stabilizing in extended precision (see
+/// CareRefinement::start_stabilizing). Conditions as care.
+Mat care_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor = 100.0);
+
 /// Newton refinement in extended precision of a stabilizing solution X0 of
 ///   A'X + XA - X (P P' - N N') X + M M' = 0
 /// (the H-infinity AREs (4.23)-(4.24) in factored form; N empty for an LQR/Kalman ARE). Every
@@ -91,6 +97,9 @@ struct CareRefinement {
     Mat X;
     double initial_residual = 0.0, residual = 0.0;
     int steps = 0;
+    /// False when A - G X0 is not stable on the long-double Schur form: X0 is then not the
+    /// stabilizing solution (a slow closed-loop pole on the wrong side) and comes back unchanged.
+    bool start_stabilizing = true;
 };
 CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X0, int max_steps = 16);
 

@@ -8,7 +8,9 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace flexloc::control {
 
@@ -38,6 +40,21 @@ public:
         detail::quasi_triangular_blocks(S_, blocks_);
     }
     bool ok() const { return ok_; }
+    // max Re(lambda(A)) from the diagonal blocks of S.
+    long double spectral_abscissa() const {
+        long double largest = -std::numeric_limits<long double>::infinity();
+        for (std::size_t b = 0; b + 1 < blocks_.size(); ++b) {
+            const Eigen::Index i = blocks_[b];
+            if (blocks_[b + 1] - i == 1) {
+                largest = std::max(largest, S_(i, i));
+                continue;
+            }
+            const long double mean = 0.5L * (S_(i, i) + S_(i + 1, i + 1)), half = 0.5L * (S_(i, i) - S_(i + 1, i + 1));
+            const long double disc = half * half + S_(i, i + 1) * S_(i + 1, i);
+            largest = std::max(largest, mean + (disc > 0.0L ? std::sqrt(disc) : 0.0L));
+        }
+        return largest;
+    }
     // False when the solution is not finite (A and -A' with common eigenvalues).
     bool solve(const LongMat& C, LongMat& E) const {
         LongMat Y = symmetric_part(U_.transpose() * (d_.cwiseInverse().asDiagonal() * C * d_.cwiseInverse().asDiagonal()) * U_);
@@ -90,25 +107,36 @@ CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& 
     // instead of -7.5e-5 and J 4e-4 too high. So every step is taken and the best iterate kept;
     // the iteration stops two steps after the best residual is below 1e-12 without improving
     // on it, or after `max_steps`.
+    // Only iterates whose closed loop A - G X is stable (judged on the long-double Schur form each
+    // step factors anyway) count: near a slow pole (-7.5e-5 on the beam at (0.15, 0.8)) an
+    // overshooting step can land on the solution with that pole mirrored (+7.5e-5), which has a
+    // residual as small; the iteration stops there.
     LongMat best = X;
     long double best_relative = relative;
     int since_best = 0;
-    for (int step = 0; step < max_steps && best_relative > 1e-18L && !(best_relative < 1e-12L && since_best >= 2); ++step) {
+    for (int step = 0; step < max_steps; ++step) {
         // (A - G X)'E + E (A - G X) + R = 0, i.e. S E + E S' = -R with S = (A - G X)'.
         const LongLyapunov lyapunov((a - G * X).transpose());
+        if (!lyapunov.ok() || !(lyapunov.spectral_abscissa() < 0.0L)) {
+            if (step == 0) out.start_stabilizing = false;
+            break;
+        }
+        if (step > 0) {
+            if (relative < best_relative) {
+                best = X;
+                best_relative = relative;
+                since_best = 0;
+            } else {
+                ++since_best;
+            }
+        }
+        if (!(best_relative > 1e-18L) || (best_relative < 1e-12L && since_best >= 2)) break;
         LongMat E;
-        if (!lyapunov.ok() || !lyapunov.solve(-R, E)) break;
+        if (!lyapunov.solve(-R, E)) break;
         X = symmetric_part(X + E);
         relative = residual(X, R);
         if (!std::isfinite(static_cast<double>(relative))) break;
         ++out.steps;
-        if (relative < best_relative) {
-            best = X;
-            best_relative = relative;
-            since_best = 0;
-        } else {
-            ++since_best;
-        }
     }
     out.X = best.cast<double>();
     out.residual = static_cast<double>(best_relative);

@@ -519,6 +519,10 @@ Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const
 }  // namespace
 
 
+Mat care_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor) {
+    return care_hamiltonian_long_double(A, B, Q, R, L, margin_factor);
+}
+
 double spectral_abscissa(const Mat& A) {
     require_square("spectral_abscissa", "A", A);
     require_finite("spectral_abscissa", "A", A);

@@ -229,14 +229,11 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
             return c;
         }
-        // SB02OD's filter solution at sensor noise 1e-5 has a residual of 1e-11..2e-7 relative to
-        // the ARE's terms, varying from point to point; it moved the filter's slow pole and put
-        // ~1e-6 relative noise into J (hinf_exact/README.md). Newton in extended precision removes it.
-        if (accuracy == Accuracy::refined) {
-            out.X = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), out.X).X;
-            out.Y = control::refine_care(A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value,
-                                         out.Y).X;
-        }
+        // X, Y >= 0 is judged on SB02OD's solutions (U2 U1^-1 of the stable deflating subspace),
+        // like every verdict of the gamma bisection. The refined solutions below are the same
+        // matrices to their conditioning, but Y's near-null direction (smallest eigenvalue ~1e-14
+        // of the largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement
+        // at sensor noise 1e-5, which would contradict the bisection's verdict at the same gamma.
         for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
             const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(*M, Eigen::EigenvaluesOnly).eigenvalues();
             const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
@@ -246,6 +243,46 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
                                         name[0] == 'x' ? "X_inf" : "Y_inf", gamma, ev[0], scale);
                 return c;
             }
+        }
+        // SB02OD's filter solution at sensor noise 1e-5 has a residual of 1e-11..3e-6 relative to
+        // the ARE's terms, varying from point to point; it moved the filter's slow pole (at
+        // (0.15, 0.8): -6.6e-6 instead of -7.5e-5, J 4e-4 too high) and put ~1e-6 relative noise
+        // into J (hinf_exact/README.md). Newton in extended precision removes it; X, Y feed J, the
+        // gradient and the coupling root-finder from here.
+        // Where SB02OD's solution is not stabilizing in extended precision (its slow pole on the
+        // wrong side: +3e-6 at a point next to (0.15, 0.8) on the beam), the ARE is solved again
+        // from the Hamiltonian in long double and refined from there.
+        if (accuracy == Accuracy::refined) {
+            auto refined = [&](const char* kind, const Mat& At, const Mat& P, const Mat& N, const Mat& M, const Mat& B,
+                               const Mat& Q, const Mat& R, const Mat& start, Mat& result) {
+                control::CareRefinement f = control::refine_care(At, P, N, M, start);
+                if (!f.start_stabilizing) {
+                    try {
+                        f = control::refine_care(At, P, N, M, control::care_long_double(At, B, Q, R, Mat(), 1.0));
+                    } catch (const NumericalError& e) {
+                        c.kind = kind;
+                        c.message = fmt::format("{} at gamma = {:.8g}: SB02OD's solution is not stabilizing in extended "
+                                                "precision and the long-double Hamiltonian gives none: {}",
+                                                kind[0] == 'x' ? "X-ARE (4.23)" : "Y-ARE (4.24)", gamma, e.what());
+                        return false;
+                    }
+                    if (!f.start_stabilizing) {
+                        c.kind = kind;
+                        c.message = fmt::format("{} at gamma = {:.8g}: no solution that is stabilizing in extended precision "
+                                                "(SB02OD's and the long-double Hamiltonian's)",
+                                                kind[0] == 'x' ? "X-ARE (4.23)" : "Y-ARE (4.24)", gamma);
+                        return false;
+                    }
+                }
+                result = f.X;
+                return true;
+            };
+            if (!refined("x_are", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), Bx,
+                         s.C1.value.transpose() * s.C1.value, Rx, out.X, out.X))
+                return c;
+            if (!refined("y_are", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, By,
+                         s.B1.value * s.B1.value.transpose(), Ry, out.Y, out.Y))
+                return c;
         }
     }
     out.rho = spectral_radius(out.X, out.Y).value;
@@ -483,7 +520,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         return solve(plant, s, method, g, r, accuracy);
     };
     const LowerBounds bounds = method == Method::exact ? are_lower_bounds(plant) : LowerBounds{};
-    const Bracket bracket = bracket_gamma_min([&](double g) { return solve(plant, s, method, g, r); }, bounds, p);
+    const Bracket bracket = bracket_gamma_min([&](double g) { return solve(plant, s, method, g, r, Accuracy::verdict); }, bounds, p);
     out.bisection_steps = bracket.steps;
     out.warnings = bracket.warnings;
     if (bracket.fail.kind == "none") {

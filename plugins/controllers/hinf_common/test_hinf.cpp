@@ -146,10 +146,8 @@ INSTANTIATE_TEST_SUITE_P(DiagonalAndExact, HinfMethods, ::testing::Values(hinf::
                          [](const auto& info) { return info.param == hinf::Method::diagonal ? "diagonal" : "exact"; });
 
 TEST(HinfExact, SolvesBothRiccatiEquationsAndTheNormIsBelowGamma) {
-    // Small sensor noise makes the Y-ARE badly scaled (D21 D21' = noise^2). Table 6.2's 1e-5 passes
-    // on the thesis beam and plate (tests/test_hinf_cases.cpp) but not on this synthetic plant: its
-    // closed loop's slow pole still comes out at +2.5e-6 after balancing (open, hinf_exact/README.md).
-    for (double noise : {1e-2, 1e-3}) {
+    // Small sensor noise makes the Y-ARE badly scaled (D21 D21' = noise^2), Table 6.2's 1e-5 most.
+    for (double noise : {1e-2, 1e-3, 1e-5}) {
         const GeneralizedPlant g = plant_at(x0, false, 0.01, weights(0.4, noise));
         const hinf::ScaledPlant s = hinf::scale(g);
         const hinf::GammaMin gm = hinf::gamma_min(g, s, hinf::Method::exact, hinf::Parameters{}, false);
