@@ -1,6 +1,8 @@
 // Timings of the control numerics on the size of one optimizer evaluation: a 42-state closed
 // loop (10 lightly damped beam modes + 1 disturbance-weight state, and an observer-based
 // controller of the same order), as in the thesis' Sec. 6.1 runs.
+#include "core/double_double.hpp"
+#include "engine/process.hpp"
 #include "flexloc/control.hpp"
 
 #include <benchmark/benchmark.h>
@@ -15,6 +17,7 @@
 namespace {
 
 using flexloc::Mat;
+namespace engine = flexloc::engine;
 namespace control = flexloc::control;
 
 struct ClosedLoopProblem {
@@ -84,7 +87,10 @@ ClosedLoopProblem make_problem() {
 }
 
 const ClosedLoopProblem& problem() {
-    static const ClosedLoopProblem p = make_problem();
+    static const ClosedLoopProblem p = [] {
+        engine::tune_process();  // as the CLI: without it glibc's heap trimming dominated h2_squared
+        return make_problem();
+    }();
     return p;
 }
 
@@ -152,6 +158,31 @@ void BM_H2Squared42_TwoDesignVariables(benchmark::State& state) {
     for (auto _ : state) benchmark::DoNotOptimize(control::h2_squared(p.A, p.B, p.C, p.dA, p.dB, p.dC));
 }
 BENCHMARK(BM_H2Squared42_TwoDesignVariables)->Unit(benchmark::kMicrosecond);
+
+// The residual product of the Gramian refinement, A L for the 42-state loop: double-double
+// (Dot2, core/double_double.hpp) against the long-double product it replaced.
+void BM_DoubleDoubleProduct42(benchmark::State& state) {
+    const auto& p = problem();
+    const Mat L = control::lyapunov(p.A, p.B * p.B.transpose());
+    flexloc::control::detail::DoubleDoubleMat product;
+    for (auto _ : state) {
+        flexloc::control::detail::double_double_product(p.A, {L, {}}, product);
+        benchmark::DoNotOptimize(product.hi.data());
+    }
+}
+BENCHMARK(BM_DoubleDoubleProduct42)->Unit(benchmark::kMicrosecond);
+
+void BM_LongDoubleProduct42(benchmark::State& state) {
+    using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    const auto& p = problem();
+    const LongMat A = p.A.cast<long double>(), L = control::lyapunov(p.A, p.B * p.B.transpose()).cast<long double>();
+    LongMat product(A.rows(), A.cols());
+    for (auto _ : state) {
+        product.noalias() = A * L;
+        benchmark::DoNotOptimize(product.data());
+    }
+}
+BENCHMARK(BM_LongDoubleProduct42)->Unit(benchmark::kMicrosecond);
 
 void BM_CareSchur21(benchmark::State& state) {
     const auto& p = problem();
