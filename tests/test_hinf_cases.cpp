@@ -120,7 +120,7 @@ TEST(HinfCases, BeamExactJIsSmoothAtTableNoise) {
     // hinf_exact on the Sec. 6.1 beam at sensor noise 1e-5: J jumped by up to 4 % between points
     // 1e-4 apart, because the double Bartels-Stewart H2 solve of the closed loop
     // (||A_c||_F ~ 5e9 from the filter gains, slow pole ~ -5e-5) had percent-level forward error.
-    // With the long-double refinement in control::h2_squared J agrees with a long-double
+    // With the Gramian refinement in control::h2_squared J agrees with a long-double
     // Kronecker solve of the same closed loop to 3e-10 (measured at (0.25, 0.65)), and
     // neighbouring J differ by the slope, |dJ/dx1| ~ 9.3, i.e. about 4.5e-5 J per 1e-4 step. Bound
     // 1e-4 J per step: a quarter of the old jumps would break it, the slope does not.
