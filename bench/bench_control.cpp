@@ -1,9 +1,9 @@
 // Timings of the control numerics on the size of one optimizer evaluation: a 42-state closed
 // loop (10 lightly damped beam modes + 1 disturbance-weight state, and an observer-based
 // controller of the same order), as in the thesis' Sec. 6.1 runs.
-#include "core/double_double.hpp"
 #include "engine/process.hpp"
 #include "flexloc/control.hpp"
+#include "flexloc/double_double.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -160,13 +160,13 @@ void BM_H2Squared42_TwoDesignVariables(benchmark::State& state) {
 BENCHMARK(BM_H2Squared42_TwoDesignVariables)->Unit(benchmark::kMicrosecond);
 
 // The residual product of the Gramian refinement, A L for the 42-state loop: double-double
-// (Dot2, core/double_double.hpp) against the long-double product it replaced.
+// (Dot2, flexloc/double_double.hpp) against the long-double product it replaced.
 void BM_DoubleDoubleProduct42(benchmark::State& state) {
     const auto& p = problem();
     const Mat L = control::lyapunov(p.A, p.B * p.B.transpose());
-    flexloc::control::detail::DoubleDoubleMat product;
+    flexloc::control::DoubleDoubleMat product;
     for (auto _ : state) {
-        flexloc::control::detail::double_double_product(p.A, {L, {}}, product);
+        flexloc::control::double_double_product(p.A, {L, {}}, product);
         benchmark::DoNotOptimize(product.hi.data());
     }
 }

@@ -6,9 +6,9 @@
 // SLICOT, turns INFO into a named condition, and checks what SLICOT returned.
 #include "flexloc/control.hpp"
 
-#include "core/double_double.hpp"
 #include "core/schur_solvers.hpp"
 #include "core/slicot.hpp"
+#include "flexloc/double_double.hpp"
 #include "flexloc/errors.hpp"
 
 #include <fmt/format.h>
@@ -27,14 +27,9 @@ namespace flexloc::control {
 
 namespace {
 
-using detail::add_to_double_double;
 using detail::balance_diagonally;
-using detail::double_double_inner;
-using detail::double_double_product;
-using detail::DoubleDoubleMat;
 using detail::SchurFactor;
 using detail::solve_quasi_triangular_lyapunov;
-using detail::symmetric_residual;
 using slicot::fortran_int;
 using slicot::fortran_logical;
 
@@ -478,7 +473,7 @@ namespace {
 
 // Mixed-precision iterative refinement of a Gramian: M L + L M' + Q = 0 (M = A, or A' for the
 // observability Gramian; transposed says which, for the Schur form A = U S U' already factored).
-// The residual is formed in double-double (core/double_double.hpp), the correction
+// The residual is formed in double-double (flexloc/double_double.hpp), the correction
 // M E + E M' = -R solved on S in double and accumulated in double-double. Bartels-Stewart is
 // backward stable, but for a closed loop with ||A|| ~ 5e9 (low-rank observer gains at sensor
 // noise 1e-5) and a pole at -5e-5 its forward error in J reached several percent and varied from

@@ -1,10 +1,10 @@
 // Compiled with -ffp-contract=off (framework/CMakeLists.txt): a compiler-fused a * b + c would
 // break the error-free transformations below.
-#include "core/double_double.hpp"
+#include "flexloc/double_double.hpp"
 
 #include <cmath>
 
-namespace flexloc::control::detail {
+namespace flexloc::control {
 
 namespace {
 
@@ -53,9 +53,32 @@ void double_double_product(const Mat& A, const DoubleDoubleMat& X, DoubleDoubleM
     if (X.lo.size() != 0) P.lo.noalias() += A * X.lo;
 }
 
+void double_double_product(const DoubleDoubleMat& A, const DoubleDoubleMat& X, DoubleDoubleMat& P) {
+    double_double_product(A.hi, X, P);
+    if (A.lo.size() != 0) P.lo.noalias() += A.lo * X.hi;
+}
+
+DoubleDoubleMat transposed(const DoubleDoubleMat& X) {
+    return {X.hi.transpose(), X.lo.size() != 0 ? Mat(X.lo.transpose()) : Mat()};
+}
+
+__attribute__((target_clones("fma", "default"))) void add_to_double_double(DoubleDoubleMat& Y, const DoubleDoubleMat& X,
+                                                                            double factor) {
+    if (Y.lo.size() == 0) Y.lo = Mat::Zero(Y.hi.rows(), Y.hi.cols());
+    const bool x_lo = X.lo.size() != 0;
+    for (Eigen::Index k = 0; k < Y.hi.size(); ++k) {
+        const double p = factor * X.hi(k), e = std::fma(factor, X.hi(k), -p);
+        double s, t;
+        two_sum(Y.hi(k), p, s, t);
+        const double lo = Y.lo(k) + (t + e + (x_lo ? factor * X.lo(k) : 0.0));
+        Y.hi(k) = s + lo;
+        Y.lo(k) = lo - (Y.hi(k) - s);
+    }
+}
+
 void symmetric_residual(const DoubleDoubleMat& P, const DoubleDoubleMat& Q, Mat& R) {
     const Eigen::Index n = P.hi.rows();
-    const bool p_lo = P.lo.size() != 0, q_lo = Q.lo.size() != 0;
+    const bool p_lo = P.lo.size() != 0, q_lo = Q.lo.size() != 0, q = Q.hi.size() != 0;
     R.resize(n, n);
     // The exact TwoSum errors make every entry independent of the order of its terms, so R is
     // exactly symmetric.
@@ -63,7 +86,7 @@ void symmetric_residual(const DoubleDoubleMat& P, const DoubleDoubleMat& Q, Mat&
         for (Eigen::Index i = 0; i < n; ++i) {
             double t, e1, u, e2;
             two_sum(P.hi(i, j), P.hi(j, i), t, e1);
-            two_sum(t, Q.hi(i, j), u, e2);
+            two_sum(t, q ? Q.hi(i, j) : 0.0, u, e2);
             double low = e1 + e2;
             if (p_lo) low += P.lo(i, j) + P.lo(j, i);
             if (q_lo) low += Q.lo(i, j);
@@ -97,4 +120,4 @@ __attribute__((target_clones("fma", "default"))) double double_double_inner(cons
     return sum + error;
 }
 
-}  // namespace flexloc::control::detail
+}  // namespace flexloc::control

@@ -1,6 +1,7 @@
 #include "coprime.hpp"
 
 #include "flexloc/control.hpp"
+#include "flexloc/double_double.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
 
@@ -97,24 +98,43 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
         lyapT.emplace(A - T * Q);
     }
     // The right-hand sides of (5.28)-(5.29) are small sums of large, nearly cancelling terms on
-    // lightly damped plants (A'S + SA is O(zeta), so S dG S ~ dQ): they are formed in extended
-    // precision, which keeps dS and dT accurate to ~1e-9 instead of ~1e-6.
-    using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-    const LMat Sl = S.cast<long double>(), Tl = T.cast<long double>();
-    const LMat B2l = B2.cast<long double>(), C2l = C2.cast<long double>();
-    const long double a2l = static_cast<long double>(a2);
+    // lightly damped plants (A'S + SA is O(zeta), so S dG S ~ dQ): they are formed in
+    // double-double (flexloc/double_double.hpp), which keeps dS and dT accurate to ~1e-9 instead
+    // of ~1e-6 (long double did the same at ~8x the cost). S, T are exactly symmetric, so each
+    // right-hand side is Y + Y' of one product sum Y:
+    //   (5.28) dA'S + S dA - S dG S + dQ = Y + Y',  Y = dA' S - a2 (S dB2)(S B2)' + dC2' C2,
+    //   (5.29) dA T + T dA' - T dQ T + dG = Y + Y', Y = dA T - (T dC2')(T C2')' + a2 dB2 B2'.
+    using control::DoubleDoubleMat;
+    const DoubleDoubleMat Sd{S, {}}, Td{T, {}};
+    DoubleDoubleMat SB2, TC2t;
+    if (plant.design_size() > 0) {
+        control::double_double_product(S, {B2, {}}, SB2);
+        control::double_double_product(T, {C2.transpose(), {}}, TC2t);
+    }
+    DoubleDoubleMat Y, V, P;
+    Mat rhs;
     for (int k = 0; k < plant.design_size(); ++k) {
-        const LMat dA = plant.A.d[k].cast<long double>();
-        const LMat dB2 = plant.B2.d[k].cast<long double>();
-        const LMat dC2 = plant.C2.d[k].cast<long double>();
-        const LMat dG = a2l * (dB2 * B2l.transpose() + B2l * dB2.transpose());
-        const LMat dQ = dC2.transpose() * C2l + C2l.transpose() * dC2;
+        const Mat& dA = plant.A.d[k];
+        const Mat& dB2 = plant.B2.d[k];
+        const Mat& dC2 = plant.C2.d[k];
         // (5.28): AclS' dS + dS AclS + dA'S + S dA - S dG S + dQ = 0
-        const LMat MS = dA.transpose() * Sl + Sl * dA - Sl * dG * Sl + dQ;
-        are.S.d.push_back(lyapS->solve_transposed((0.5L * (MS + MS.transpose())).cast<double>()));
+        control::double_double_product(dA.transpose(), Sd, Y);
+        control::double_double_product(S, {dB2, {}}, V);
+        control::double_double_product(V, control::transposed(SB2), P);
+        control::add_to_double_double(Y, P, -a2);
+        control::double_double_product(dC2.transpose(), {C2, {}}, P);
+        control::add_to_double_double(Y, P);
+        control::symmetric_residual(Y, {}, rhs);
+        are.S.d.push_back(lyapS->solve_transposed(rhs));
         // (5.29): AclT dT + dT AclT' + dA T + T dA' - T dQ T + dG = 0
-        const LMat MT = dA * Tl + Tl * dA.transpose() - Tl * dQ * Tl + dG;
-        are.T.d.push_back(lyapT->solve((0.5L * (MT + MT.transpose())).cast<double>()));
+        control::double_double_product(dA, Td, Y);
+        control::double_double_product(T, {dC2.transpose(), {}}, V);
+        control::double_double_product(V, control::transposed(TC2t), P);
+        control::add_to_double_double(Y, P, -1.0);
+        control::double_double_product(dB2, {B2.transpose(), {}}, P);
+        control::add_to_double_double(Y, P, a2);
+        control::symmetric_residual(Y, {}, rhs);
+        are.T.d.push_back(lyapT->solve(rhs));
     }
     return are;
 }
