@@ -1,8 +1,8 @@
-// The double-double products of core/double_double.hpp against 50-digit arithmetic
+// The double-double products of flexloc/double_double.hpp against 50-digit arithmetic
 // (Boost.Multiprecision), on the residual of a Lyapunov equation whose terms cancel by ~1e11:
 // the case the Gramian refinement of control::h2_squared runs on.
-#include "core/double_double.hpp"
 #include "flexloc/control.hpp"
+#include "flexloc/double_double.hpp"
 
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@
 namespace {
 
 using flexloc::Mat;
-using namespace flexloc::control::detail;
+using namespace flexloc::control;
 using Big = boost::multiprecision::cpp_bin_float_50;
 using BigMat = Eigen::Matrix<Big, Eigen::Dynamic, Eigen::Dynamic>;
 using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
@@ -107,6 +107,31 @@ TEST(DoubleDouble, AccumulationIsExactAndInnerProductAccurate) {
 }  // namespace
 
 namespace {
+
+// The pieces exact_ares forms (5.28) with: Y = X1 - a2 (V W') + X3 with V, W in double-double,
+// then Y + Y' rounded, against 50 digits (the sum cancels to ~1e-9 of its terms).
+TEST(DoubleDouble, ProductSumsOfDoubleDoubleFactorsMatchFiftyDigits) {
+    const Case c = lyapunov_case(16);
+    const double a2 = 0.3;  // not a power of two: the scaling must be exact too
+    DoubleDoubleMat V, W, Y, P;
+    double_double_product(c.L, {c.B, {}}, V);                      // L B, 16 x 2
+    double_double_product(c.A.transpose(), {c.B, {}}, W);          // A' B
+    double_double_product(c.A, {c.L, {}}, Y);                      // A L
+    double_double_product(V, transposed(W), P);                    // (L B)(A' B)' (both double-double)
+    const BigMat V_exact = big(c.L) * big(c.B), W_exact = big(c.A).transpose() * big(c.B);
+    EXPECT_LE(max_abs(big(V) - V_exact), 1e-30 * max_abs(V_exact));
+    add_to_double_double(Y, P, -a2);
+    add_to_double_double(Y, P, a2);  // back: Y = A L up to double-double rounding of the larger term
+    EXPECT_LE(max_abs(big(Y) - big(c.A) * big(c.L)),
+              1e-28 * (max_abs(BigMat(big(c.A) * big(c.L))) + a2 * max_abs(big(P))));
+    add_to_double_double(Y, P, -a2);
+    Mat R;
+    symmetric_residual(Y, {}, R);  // empty Q: zero
+    EXPECT_TRUE(R == R.transpose());
+    const BigMat Y_exact = big(c.A) * big(c.L) - Big(a2) * V_exact * W_exact.transpose();
+    const BigMat R_exact = Y_exact + Y_exact.transpose();
+    EXPECT_LE(max_abs(big(R) - R_exact), 1e-15 * max_abs(R_exact) + 1e-30 * max_abs(Y_exact));
+}
 
 // J = trace(C L C') with A L + L A' + B B' = 0 solved through the Kronecker system in 50 digits.
 Big reference_h2(const Mat& A, const Mat& B, const Mat& C) {
