@@ -136,6 +136,58 @@ TEST(HinfCases, BeamExactJIsSmoothAtTableNoise) {
     }
 }
 
+TEST(HinfCases, BeamGammaMinWhereTheFilterAreUsedToFailSpuriously) {
+    // `flexloc run beam_6_1_hinf.toml` used to stop at (0.32661, 0.59988) with gamma_min = 267.4:
+    // the filter ARE failed (SB02OD INFO = 5, or its slow pole inside the roundoff margin) at
+    // gamma = 4, 16, 64, 256, while a design at 1.01 * 2.67 has ||T_zw||_inf = 2.697. Then, with
+    // the first SB02OD retry only, the run stopped near (0.497, 0.495) with gamma_min = 1013
+    // (both SB02OD attempts INFO = 4 at every gamma). Now: the full-information bound (first or
+    // second resonance) is gamma_min, and the exact design sits between gamma_min and gamma.
+    for (const std::string x : {"0.32660675276311807,0.5998777780372873", "0.3266,0.5999", "0.4965459976511513,0.4950413986407162",
+                                "0.5007054485223572,0.49575107901999965"})
+        check_exact_design("configs/thesis/beam_6_1_hinf.toml", "configs/thesis/beam_6_1_mnrd.toml", x);
+}
+
+TEST(HinfCases, BeamGammaMinHasNoJumpAlongTheFormerlyFailingPath) {
+    // The old run's last step, (0.325622, 0.587667) -> (0.326607, 0.599878), and half of it
+    // beyond: gamma_min measured 2.65616 .. 2.67953, 0.13-0.16 % per point, X-ARE active at the
+    // first resonance (w = 9.866) throughout; the old jump was a factor of 100.
+    std::vector<double> g;
+    for (int k = 0; k <= 6; ++k) {
+        const double t = 0.25 * k;
+        const std::string x = std::to_string(0.325622 + t * (0.326607 - 0.325622)) + "," + std::to_string(0.587667 + t * (0.599878 - 0.587667));
+        const auto h = eval("configs/thesis/beam_6_1_hinf.toml", x);
+        ASSERT_TRUE(h.contains("gamma_min")) << x;
+        g.push_back(h["gamma_min"].get<double>());
+        EXPECT_NEAR(h["gamma_min_frequency"].get<double>(), 9.866, 1e-3) << x;
+        for (const auto& w : h["warnings"]) ADD_FAILURE() << "warning at " << x << ": " << w;
+    }
+    for (size_t k = 1; k < g.size(); ++k) {
+        EXPECT_GT(g[k], g[k - 1]) << "step " << k;
+        EXPECT_LT(g[k] / g[k - 1] - 1.0, 3e-3) << "step " << k;
+    }
+}
+
+TEST(HinfCases, BeamRunAtTableNoiseConverges) {
+    // Gradient descent with hinf_exact at sensor noise 1e-5 (about 14 s): measured 14 iterations
+    // to x* = (0.50136, 0.49758), J* = 8.634355, gamma_min 2.70918 (X-ARE, second resonance),
+    // ||T_zw||_inf 2.70926 < gamma 2.73627 (hinf_exact/README.md).
+    const std::string dir = std::string(FLEXLOC_BINARY_DIR) + "/tests/runs/beam_6_1_hinf";
+    const auto r = run_cli("run configs/thesis/beam_6_1_hinf.toml -o " + dir + " --json --no-plots");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = r.json();
+    EXPECT_TRUE(j["converged"].get<bool>()) << j["stop_reason"];
+    EXPECT_EQ(j["stop_reason"].get<std::string>().find("admissible region"), std::string::npos) << j["stop_reason"];
+    EXPECT_LE(j["iterations"].get<int>(), 30);
+    EXPECT_NEAR(j["J"].get<double>(), 8.634355, 1e-3);
+    const std::vector<double> x = j["x"].get<std::vector<double>>();
+    EXPECT_NEAR(x[0], 0.50136, 2e-3);
+    EXPECT_NEAR(x[1], 0.49758, 2e-3);
+    EXPECT_NEAR(j["gamma_min"].get<double>(), 2.70918, 1e-3);
+    EXPECT_LT(j["closed_loop_hinf"].get<double>(), j["gamma"].get<double>());
+    EXPECT_GE(j["closed_loop_hinf"].get<double>(), j["gamma_min"].get<double>() * (1 - 1e-6));
+}
+
 TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {
     const auto r = run_cli("eval configs/thesis/plate_pzt_6_4_lowauth.toml --tables");
     ASSERT_EQ(r.exit_code, 0) << r.err;

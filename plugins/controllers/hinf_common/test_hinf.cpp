@@ -263,6 +263,78 @@ TEST(HinfExact, GammaMinAgreesWithSb10fdAdmissibility) {
         }
 }
 
+// bracket_gamma_min on synthetic verdicts: true gamma_min 2 (coupling below it), so every
+// failure above 2 is an artefact the check has to find (or, when monotone, leave alone).
+namespace {
+hinf::Check verdict_kind(const char* kind, double g) {
+    hinf::Check c;
+    c.kind = kind;
+    c.message = std::string(kind) + " fails at " + std::to_string(g);
+    return c;
+}
+hinf::LowerBounds bounds(double x_are, double y_are) {
+    hinf::LowerBounds b;
+    b.x_are = x_are;
+    b.y_are = y_are;
+    b.available = true;
+    return b;
+}
+bool any_warning_contains(const std::vector<std::string>& warnings, const std::string& text) {
+    return std::any_of(warnings.begin(), warnings.end(), [&](const std::string& w) { return w.find(text) != std::string::npos; });
+}
+}  // namespace
+
+TEST(HinfBracket, SpuriousAreFailuresAboveGammaMinAreFoundAndNamed) {
+    // The shape of the Sec. 6.1 beam at sensor noise 1e-5 before the care retries: the filter ARE
+    // "fails" on a wide band above gamma_min (there SB02OD INFO = 5 at 4, 16, 64, 256), so the
+    // upward search finds its first feasible gamma at 384 and the bisection alone ends near 300.
+    const auto verdict = [](double g) {
+        if (g <= 2.0) return verdict_kind("coupling", g);
+        if (g >= 3.5 && g <= 300.0) return verdict_kind("y_are", g);
+        return hinf::Check{};
+    };
+    const hinf::Parameters p;
+    const hinf::Bracket b = hinf::bracket_gamma_min(verdict, bounds(1.5, 0.3), p);
+    EXPECT_GT(b.hi, 2.0);
+    EXPECT_LE(b.hi, 2.0 * (1.0 + p.gamma_tolerance));
+    EXPECT_EQ(b.fail.kind, "coupling");
+    EXPECT_TRUE(any_warning_contains(b.warnings, "non-monotone feasibility")) << ::testing::PrintToString(b.warnings);
+    // Without the frequency-domain bounds nothing is re-examined: the old, wrong answer.
+    const hinf::Bracket blind = hinf::bracket_gamma_min(verdict, hinf::LowerBounds{}, p);
+    EXPECT_GT(blind.hi, 300.0);
+    EXPECT_TRUE(blind.warnings.empty());
+}
+
+TEST(HinfBracket, GenuineAreFailureAboveItsBoundStandsWithoutWarning) {
+    // X growing unbounded (not an imaginary-axis eigenvalue) can end feasibility above the
+    // frequency-domain bound: every probe below fails too, so the verdict is kept.
+    const auto verdict = [](double g) { return g <= 5.0 ? verdict_kind("y_are", g) : hinf::Check{}; };
+    const hinf::Parameters p;
+    const hinf::Bracket b = hinf::bracket_gamma_min(verdict, bounds(1.0, 0.5), p);
+    EXPECT_GT(b.hi, 5.0);
+    EXPECT_LE(b.hi, 5.0 * (1.0 + p.gamma_tolerance));
+    EXPECT_EQ(b.fail.kind, "y_are");
+    EXPECT_TRUE(b.warnings.empty()) << ::testing::PrintToString(b.warnings);
+}
+
+TEST(HinfBracket, TheBoundIsTheInfeasibleEndAndAContradictionIsNamed) {
+    const hinf::Parameters p;
+    // gamma_min equal to the full-information bound: two verdicts bracket it.
+    const auto at_bound = [](double g) { return g <= 3.0 ? verdict_kind("x_are", g) : hinf::Check{}; };
+    const hinf::Bracket b = hinf::bracket_gamma_min(at_bound, bounds(3.0, 1.0), p);
+    EXPECT_EQ(b.lo, 3.0);
+    EXPECT_LE(b.hi, 3.0 * (1.0 + 10.0 * p.gamma_tolerance));
+    EXPECT_EQ(b.fail.kind, "x_are");
+    EXPECT_NE(b.fail.message.find("full-information bound"), std::string::npos) << b.fail.message;
+    EXPECT_LE(b.steps, 8);  // the bracket, the check below the bound, 4 bisection steps
+    // A feasible verdict below the bound: the bound is dropped, with a warning.
+    const auto low = [](double g) { return g <= 1.0 ? verdict_kind("x_are", g) : hinf::Check{}; };
+    const hinf::Bracket c = hinf::bracket_gamma_min(low, bounds(3.0, 1.0), p);
+    EXPECT_LE(c.hi, 1.0 * (1.0 + p.gamma_tolerance));
+    EXPECT_GT(c.hi, 1.0);
+    EXPECT_TRUE(any_warning_contains(c.warnings, "below the frequency-domain lower bound")) << ::testing::PrintToString(c.warnings);
+}
+
 TEST(HinfBadInput, RankDeficientWeightsAreNamed) {
     try {
         hinf::scale(plant_at(x0, false, 0.01, weights(0.0, 1e-3)));
