@@ -537,3 +537,46 @@ TEST(Slicot, IllegalArgumentIsAnExceptionNotAnExit) {
 }
 
 }  // namespace
+
+TEST(Care, RateSensorFilterAreWithTinyNoiseIsSolvedAtEveryGamma) {
+    // The H-infinity filter ARE of a 10-mode beam (zeta = 0.001) with two rate sensors at noise
+    // 1e-5: A Y + Y A' - Y (C2'C2 / eps^2 - C1'C1 / g^2) Y + B1 B1' = 0 in care's form. The rate
+    // sensors' zero at s = 0 gives the Hamiltonian a real pair near 0 (+-4.2e-5, long double),
+    // which QZ on the plain pencil turns into a complex pair on the wrong side: measured, SB02OD
+    // alone failed (INFO = 4 / 5) at 7 of these 9 gammas, the symplectic retry at the same 7; the
+    // long-double Hamiltonian retry solves them (relative residual 5e-19 .. 2e-18 there).
+    const int modes = 10, n = 2 * modes;
+    const double eps = 1e-5, pi = 3.14159265358979323846;
+    Mat A = Mat::Zero(n, n), B1 = Mat::Zero(n, 1), C2 = Mat::Zero(2, n), C1 = Mat::Zero(2, n);
+    for (int k = 1; k <= modes; ++k) {
+        const double w = k * k * pi * pi;
+        const int i = 2 * (k - 1);
+        A(i, i + 1) = 1.0;
+        A(i + 1, i) = -w * w;
+        A(i + 1, i + 1) = -2e-3 * w;
+        const auto phi = [&](double x) { return std::sqrt(2.0) * std::sin(k * pi * x); };
+        B1(i + 1, 0) = 10.0 * phi(0.35);
+        C2(0, i + 1) = phi(0.33);
+        C2(1, i + 1) = phi(0.6);
+        C1(0, i) = phi(0.33);
+        C1(1, i) = phi(0.6);
+    }
+    Mat By(n, 4);
+    By << C2.transpose(), C1.transpose();
+    using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    for (double g : {0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 64.0, 256.0, 1024.0}) {
+        Mat Ry = Mat::Zero(4, 4);
+        Ry.diagonal() << eps * eps, eps * eps, -g * g, -g * g;
+        Mat Y;
+        ASSERT_NO_THROW(Y = control::care(A.transpose(), By, B1 * B1.transpose(), Ry, Mat(), 1.0)) << "gamma " << g;
+        // Residual in long double (in double, X B R^-1 B' X with R = 1e-10 loses it).
+        const LMat y = Y.cast<long double>(), a = A.cast<long double>(), b = By.cast<long double>();
+        const LMat quadratic = y * b * Ry.diagonal().cwiseInverse().cast<long double>().asDiagonal() * b.transpose() * y;
+        const LMat residual = a * y + y * a.transpose() - quadratic + (B1 * B1.transpose()).cast<long double>();
+        EXPECT_LT(static_cast<double>(residual.norm() / (quadratic.norm() + 2.0L * a.norm() * y.norm())), 1e-7) << "gamma " << g;
+        // Y >= 0: the retries' Y have smallest eigenvalue +5.8e-15 (||Y|| = 1.1e-4); SB02OD's own
+        // first-attempt Y at gamma 4 and 64 have -1.2e-8 and residual 3e-8 (open, see
+        // hinf_exact/README.md), hence the loose bound.
+        EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat>(Y).eigenvalues()[0], -2e-4 * Y.norm()) << "gamma " << g;
+    }
+}

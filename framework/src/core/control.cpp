@@ -498,7 +498,21 @@ Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const
     if (!u1.isInvertible())
         throw NumericalError("care_no_stabilizing_solution",
                              "flexloc::control::care: U1 of the long-double Hamiltonian's stable subspace is singular");
-    const LMat x_ld = alpha * LMat(u1.solve(LMat(U.bottomRows(n).transpose()))).transpose();
+    LMat x_ld = alpha * LMat(u1.solve(LMat(U.bottomRows(n).transpose()))).transpose();
+    x_ld = (0.5L * (x_ld + x_ld.transpose())).eval();
+    // Eigenvectors of a near-double eigenvalue pair can be poor (its two vectors are nearly
+    // parallel), and with imaginary-axis eigenvalues the count may still come out N: an X whose
+    // relative residual (in long double) is not small is refused, not returned. Measured: 5e-19 ..
+    // 2e-18 on a 10-mode rate-sensor filter ARE (test_control.cpp), 9e-15 .. 3e-13 for the
+    // Sec. 6.1 beam's filter ARE, 1.8e-8 and 1.2e-3 for X-AREs below their threshold.
+    const LMat xgx = x_ld * g * x_ld;
+    const long double residual = (a_bar.transpose() * x_ld + x_ld * a_bar - xgx + q).norm() /
+                                 (q.norm() + 2.0L * a_bar.norm() * x_ld.norm() + xgx.norm());
+    constexpr long double residual_limit = 1e-10L;
+    if (!(residual < residual_limit))
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::care: the long-double Hamiltonian's solution has relative residual "
+                                         "{:.3g} (limit {:.0g})", static_cast<double>(residual), static_cast<double>(residual_limit)));
     Mat x = x_ld.cast<double>();
     Mat gain_rhs = B.transpose() * x;
     if (L.size() != 0) gain_rhs += L.transpose();
