@@ -169,8 +169,8 @@ TEST(HinfCases, BeamGammaMinHasNoJumpAlongTheFormerlyFailingPath) {
 }
 
 TEST(HinfCases, BeamRunAtTableNoiseConverges) {
-    // Gradient descent with hinf_exact at sensor noise 1e-5 (about 14 s): measured 14 iterations
-    // to x* = (0.50136, 0.49758), J* = 8.634355, gamma_min 2.70918 (X-ARE, second resonance),
+    // Gradient descent with hinf_exact at sensor noise 1e-5 (about 14 s): measured 16 iterations
+    // to x* = (0.50136, 0.49759), J* = 8.634355, gamma_min 2.70918 (X-ARE, second resonance),
     // ||T_zw||_inf 2.70926 < gamma 2.73627 (hinf_exact/README.md).
     const std::string dir = std::string(FLEXLOC_BINARY_DIR) + "/tests/runs/beam_6_1_hinf";
     const auto r = run_cli("run configs/thesis/beam_6_1_hinf.toml -o " + dir + " --json --no-plots");
