@@ -237,7 +237,13 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
             const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(*M, Eigen::EigenvaluesOnly).eigenvalues();
             const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-            if (ev[0] < -1e-9 * scale) {
+            // Why 1e-6 relative: along gamma the stabilizing solution grows monotonically as gamma
+            // falls (dX/dgamma <= 0, X >= X_H2 >= 0) until it blows up through a singular U1 and
+            // comes back indefinite with a large negative eigenvalue; a genuine failure is never
+            // a tiny one. Tiny negative eigenvalues are roundoff in a near-null direction: -1.7e-9
+            // relative on the Sec. 6.1 beam at noise 1e-5 near (0.503, 0.498), which with the old
+            // -1e-9 bound made Y >= 0 "active" at 2.71185 while a design reaches ||T_zw|| = 2.70925.
+            if (ev[0] < -1e-6 * scale) {
                 c.kind = name;
                 c.message = fmt::format("{} >= 0 fails at gamma = {:.8g}: smallest eigenvalue {:.3g} (largest |lambda| {:.3g})",
                                         name[0] == 'x' ? "X_inf" : "Y_inf", gamma, ev[0], scale);
