@@ -186,9 +186,9 @@ TEST(HinfCases, BeamGammaMinHasNoJumpAlongTheFormerlyFailingPath) {
 }
 
 TEST(HinfCases, BeamRunAtTableNoiseConverges) {
-    // Gradient descent with hinf_exact at sensor noise 1e-5 (about 14 s): measured 16 iterations
-    // to x* = (0.50136, 0.49759), J* = 8.634355, gamma_min 2.70918 (X-ARE, second resonance),
-    // ||T_zw||_inf 2.70926 < gamma 2.73627 (hinf_exact/README.md).
+    // Gradient descent with hinf_exact at sensor noise 1e-5 (about 13 s): measured 17 iterations
+    // to x* = (0.50136, 0.49758), J* = 8.634355, gamma_min 2.70918 (X-ARE, second resonance),
+    // ||T_zw||_inf 2.70926 < gamma 2.73627, stop on the step tolerance (hinf_exact/README.md).
     const std::string dir = std::string(FLEXLOC_BINARY_DIR) + "/tests/runs/beam_6_1_hinf";
     const auto r = run_cli("run configs/thesis/beam_6_1_hinf.toml -o " + dir + " --json --no-plots");
     ASSERT_EQ(r.exit_code, 0) << r.err;
