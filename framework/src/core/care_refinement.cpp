@@ -8,7 +8,6 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -42,18 +41,9 @@ public:
     bool ok() const { return ok_; }
     // max Re(lambda(A)) from the diagonal blocks of S.
     long double spectral_abscissa() const {
-        long double largest = -std::numeric_limits<long double>::infinity();
-        for (std::size_t b = 0; b + 1 < blocks_.size(); ++b) {
-            const Eigen::Index i = blocks_[b];
-            if (blocks_[b + 1] - i == 1) {
-                largest = std::max(largest, S_(i, i));
-                continue;
-            }
-            const long double mean = 0.5L * (S_(i, i) + S_(i + 1, i + 1)), half = 0.5L * (S_(i, i) - S_(i + 1, i + 1));
-            const long double disc = half * half + S_(i, i + 1) * S_(i + 1, i);
-            largest = std::max(largest, mean + (disc > 0.0L ? std::sqrt(disc) : 0.0L));
-        }
-        return largest;
+        LongVec wr, wi;
+        detail::quasi_triangular_eigenvalues(S_, blocks_, wr, wi);
+        return wr.size() ? wr.maxCoeff() : -std::numeric_limits<long double>::infinity();
     }
     // False when the solution is not finite (A and -A' with common eigenvalues).
     bool solve(const LongMat& C, LongMat& E) const {

@@ -651,13 +651,7 @@ DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const Sch
     double norm = residual(L, R);
     for (int step = 0; step < 4 && norm > 0.0; ++step) {
         E.noalias() = -(f.vectors.transpose() * R * f.vectors);
-        if (transposed) {
-            E = E.reverse().eval();
-            solve_quasi_triangular_lyapunov(f.reversed_schur, f.reversed_blocks, E, row);
-            E = E.reverse().eval();
-        } else {
-            solve_quasi_triangular_lyapunov(f.schur, f.blocks, E, row);
-        }
+        f.solve_lyapunov(E, transposed, row);
         E = f.vectors * E * f.vectors.transpose();
         symmetrize(E);
         if (!E.allFinite()) break;
@@ -859,13 +853,7 @@ Mat LyapunovSolver::solve_impl(const Mat& Q, bool transposed) const {
     // S' Y + Y S = -U'QU, solved on the reversed Schur form.
     Mat Y = -(f.vectors.transpose() * (0.5 * (Q + Q.transpose())) * f.vectors);
     Mat row;
-    if (transposed) {
-        Y = Y.reverse().eval();
-        solve_quasi_triangular_lyapunov(f.reversed_schur, f.reversed_blocks, Y, row);
-        Y = Y.reverse().eval();
-    } else {
-        solve_quasi_triangular_lyapunov(f.schur, f.blocks, Y, row);
-    }
+    f.solve_lyapunov(Y, transposed, row);
     Mat X = f.vectors * Y * f.vectors.transpose();
     symmetrize(X);
     if (!X.allFinite())

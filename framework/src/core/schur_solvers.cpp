@@ -175,33 +175,55 @@ void SchurFactor::factor(const Mat& A, const char* function) {
     for (Eigen::Index j = 0; j < n; ++j)
         for (Eigen::Index i = j + 2; i < n; ++i) schur(i, j) = 0.0;
     quasi_triangular_blocks(schur, blocks);
+    quasi_triangular_eigenvalues(schur, blocks, wr, wi);
+    // S' X + X S = C is S~ Z + Z S~' = P C P with S~ = P S' P (P the reversal), again upper
+    // quasi-triangular: one solver serves both kinds of equation.
+    reversed_schur = schur.transpose().reverse();
+    quasi_triangular_blocks(reversed_schur, reversed_blocks);
+}
+
+template <class Matrix, class Vector>
+void quasi_triangular_eigenvalues(const Matrix& S, const std::vector<Eigen::Index>& starts, Vector& wr, Vector& wi) {
+    using Scalar = typename Matrix::Scalar;
+    const Eigen::Index n = S.rows();
     wr.resize(n);
     wi.resize(n);
-    for (std::size_t b = 0; b + 1 < blocks.size(); ++b) {
-        const Eigen::Index i = blocks[b];
-        if (blocks[b + 1] - i == 1) {
-            wr[i] = schur(i, i);
-            wi[i] = 0.0;
+    for (std::size_t b = 0; b + 1 < starts.size(); ++b) {
+        const Eigen::Index i = starts[b];
+        if (starts[b + 1] - i == 1) {
+            wr[i] = S(i, i);
+            wi[i] = Scalar(0);
             continue;
         }
         // [p q; r t]: lambda = (p + t)/2 +- sqrt(((p - t)/2)^2 + q r).
-        const double mean = 0.5 * (schur(i, i) + schur(i + 1, i + 1));
-        const double half_difference = 0.5 * (schur(i, i) - schur(i + 1, i + 1));
-        const double discriminant = half_difference * half_difference + schur(i, i + 1) * schur(i + 1, i);
-        if (discriminant >= 0.0) {
+        const Scalar mean = Scalar(0.5) * (S(i, i) + S(i + 1, i + 1));
+        const Scalar half_difference = Scalar(0.5) * (S(i, i) - S(i + 1, i + 1));
+        const Scalar discriminant = half_difference * half_difference + S(i, i + 1) * S(i + 1, i);
+        if (discriminant >= Scalar(0)) {
             wr[i] = mean + std::sqrt(discriminant);
             wr[i + 1] = mean - std::sqrt(discriminant);
-            wi[i] = wi[i + 1] = 0.0;
+            wi[i] = wi[i + 1] = Scalar(0);
         } else {
             wr[i] = wr[i + 1] = mean;
             wi[i] = std::sqrt(-discriminant);
             wi[i + 1] = -wi[i];
         }
     }
-    // S' X + X S = C is S~ Z + Z S~' = P C P with S~ = P S' P (P the reversal), again upper
-    // quasi-triangular: one solver serves both kinds of equation.
-    reversed_schur = schur.transpose().reverse();
-    quasi_triangular_blocks(reversed_schur, reversed_blocks);
+}
+
+template void quasi_triangular_eigenvalues<Mat, Vec>(const Mat&, const std::vector<Eigen::Index>&, Vec&, Vec&);
+template void quasi_triangular_eigenvalues<LongMat, Eigen::Matrix<long double, Eigen::Dynamic, 1>>(
+    const LongMat&, const std::vector<Eigen::Index>&, Eigen::Matrix<long double, Eigen::Dynamic, 1>&,
+    Eigen::Matrix<long double, Eigen::Dynamic, 1>&);
+
+void SchurFactor::solve_lyapunov(Mat& Y, bool transposed, Mat& row) const {
+    if (transposed) {
+        Y = Y.reverse().eval();
+        solve_quasi_triangular_lyapunov(reversed_schur, reversed_blocks, Y, row);
+        Y = Y.reverse().eval();
+    } else {
+        solve_quasi_triangular_lyapunov(schur, blocks, Y, row);
+    }
 }
 
 double SchurFactor::spectral_abscissa() const {

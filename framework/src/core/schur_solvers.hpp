@@ -31,6 +31,11 @@ void quasi_triangular_blocks(const Matrix& S, std::vector<Eigen::Index>& starts)
 template <class Matrix>
 void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::Index>& starts, Matrix& X, Matrix& row);
 
+/// Eigenvalues wr + i wi of an upper quasi-triangular S with diagonal blocks `starts`, read off
+/// its 1x1 and 2x2 blocks. Instantiated for Mat and LongMat.
+template <class Matrix, class Vector>
+void quasi_triangular_eigenvalues(const Matrix& S, const std::vector<Eigen::Index>& starts, Vector& wr, Vector& wi);
+
 /// Solves P X + X Q' = C in place (C on entry, X on exit; P m x m and Q n x n upper
 /// quasi-triangular with diagonal blocks `p_starts`, `q_starts`). `row` is scratch.
 void solve_quasi_triangular_sylvester(const Mat& P, const std::vector<Eigen::Index>& p_starts, const Mat& Q,
@@ -50,6 +55,9 @@ struct SchurFactor {
     void factor(const Mat& A, const char* function);
     /// max Re(lambda); -infinity for an empty A.
     double spectral_abscissa() const;
+    /// In Schur coordinates: S Y + Y S' = C (`transposed`: S' Y + Y S = C, on the reversed form),
+    /// C symmetric on entry, Y on exit. `row` is scratch.
+    void solve_lyapunov(Mat& Y, bool transposed, Mat& row) const;
 };
 
 }  // namespace flexloc::control::detail
