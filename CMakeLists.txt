@@ -19,6 +19,20 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/static)
 set(FLEXLOC_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/flexloc/plugins)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
+# The plugin SDK's version (framework/include/flexloc/, libflexloc_core.so.<major>, the CMake
+# package flexloc). Major: an incompatible change of the SDK types or interfaces (a plugin must be
+# rebuilt); minor: additions. Part of the ABI tag (docs/design.md, "Plugin ABI").
+set(FLEXLOC_SDK_VERSION_MAJOR 2)
+set(FLEXLOC_SDK_VERSION_MINOR 0)
+set(FLEXLOC_SDK_VERSION ${FLEXLOC_SDK_VERSION_MAJOR}.${FLEXLOC_SDK_VERSION_MINOR})
+# Install layout (fixed: the flexloc binary finds its plugins at <bin>/../lib/flexloc/plugins).
+set(FLEXLOC_INSTALL_BINDIR bin)
+set(FLEXLOC_INSTALL_LIBDIR lib)
+set(FLEXLOC_INSTALL_INCLUDEDIR include)
+set(FLEXLOC_INSTALL_PLUGINDIR lib/flexloc/plugins)
+set(FLEXLOC_INSTALL_DATADIR share/flexloc)
+set(FLEXLOC_INSTALL_CMAKEDIR lib/cmake/flexloc)
+
 # --- dependencies: Debian 12 packages only (DESIGN.md §4) -------------------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -39,6 +53,7 @@ find_library(GFORTRAN_LIBRARY NAMES gfortran libgfortran.so.5 REQUIRED
 add_library(flexloc_xerbla SHARED framework/src/slicot_errors/xerbla.cpp)
 target_include_directories(flexloc_xerbla PRIVATE framework/include framework/src)
 target_link_libraries(flexloc_xerbla PRIVATE fmt::fmt)
+set_target_properties(flexloc_xerbla PROPERTIES VERSION ${FLEXLOC_SDK_VERSION}.0 SOVERSION ${FLEXLOC_SDK_VERSION_MAJOR})
 add_library(flexloc_slicot INTERFACE)
 target_link_libraries(flexloc_slicot INTERFACE flexloc_xerbla ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} ${GFORTRAN_LIBRARY})
 
@@ -65,6 +80,7 @@ endforeach()
 if(FLEXLOC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+include(cmake/FlexlocInstall.cmake)
 if(FLEXLOC_BUILD_BENCH)
   find_package(benchmark)
   if(benchmark_FOUND)

@@ -6,10 +6,20 @@ file(GLOB core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.
 add_library(flexloc_core SHARED ${core_sources})
 # Error-free transformations (TwoSum, TwoProduct by FMA): no compiler-contracted a * b + c.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/core/double_double.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-target_include_directories(flexloc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+# The generated flexloc/sdk_abi.hpp: SDK version and the hash of the SDK headers (ABI tag).
+set(FLEXLOC_GENERATED_INCLUDE_DIR ${CMAKE_BINARY_DIR}/generated/include)
+flexloc_write_sdk_abi_header(${CMAKE_CURRENT_SOURCE_DIR}/include ${FLEXLOC_GENERATED_INCLUDE_DIR})
+set(FLEXLOC_SDK_HEADERS_HASH ${FLEXLOC_SDK_HEADERS_HASH} PARENT_SCOPE)
+target_include_directories(flexloc_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                               $<BUILD_INTERFACE:${FLEXLOC_GENERATED_INCLUDE_DIR}>
+                                               $<INSTALL_INTERFACE:${FLEXLOC_INSTALL_INCLUDEDIR}>
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(flexloc_core PUBLIC cxx_std_20)
 target_link_libraries(flexloc_core PUBLIC Eigen3::Eigen fmt::fmt PRIVATE flexloc_slicot)
-set_target_properties(flexloc_core PROPERTIES BUILD_RPATH "$ORIGIN")
+# libflexloc_core.so.<SDK major>: a plugin records the SDK generation it was linked against.
+set_target_properties(flexloc_core PROPERTIES BUILD_RPATH "$ORIGIN" INSTALL_RPATH "$ORIGIN"
+                      VERSION ${FLEXLOC_SDK_VERSION}.0 SOVERSION ${FLEXLOC_SDK_VERSION_MAJOR} EXPORT_NAME core)
+add_library(flexloc::core ALIAS flexloc_core)
 flexloc_warnings(flexloc_core)
 
 # flexloc_engine: the host (config, plugin host, pipeline, run recording). Not part of the SDK.
@@ -45,7 +55,7 @@ add_executable(flexloc ${cli_sources})
 target_link_libraries(flexloc PRIVATE flexloc_engine CLI11::CLI11)
 # Where the plot scripts live (scripts/plots/ of this source tree), see cli/cmd_plot.cpp.
 target_compile_definitions(flexloc PRIVATE FLEXLOC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-set_target_properties(flexloc PROPERTIES BUILD_RPATH "$ORIGIN/../lib")
+set_target_properties(flexloc PROPERTIES BUILD_RPATH "$ORIGIN/../lib" INSTALL_RPATH "$ORIGIN/../lib")
 add_dependencies(flexloc flexloc_plugins)
 flexloc_warnings(flexloc)
 

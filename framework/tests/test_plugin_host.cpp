@@ -1,4 +1,5 @@
 #include "flexloc/engine/plugin_host.hpp"
+#include "engine/plugin_abi.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <unistd.h>
 
@@ -22,6 +24,7 @@ namespace fs = std::filesystem;
 
 const std::string kFixtures = std::string(FLEXLOC_BINARY_DIR) + "/tests/fixtures/plugins";
 const std::string kExtra = std::string(FLEXLOC_BINARY_DIR) + "/tests/fixtures/extra";
+const std::string kAbi = std::string(FLEXLOC_BINARY_DIR) + "/tests/fixtures/abi";
 
 std::string fixture(const std::string& name, const std::string& dir = kFixtures) {
     return dir + "/libflexloc_fixture_" + name + ".so";
@@ -108,8 +111,8 @@ TEST(PluginHost, EachBrokenLibraryIsAFailureAndTheGoodOnesStillLoad) {
         std::string library, symbol, reason_part;
     };
     const std::vector<Expected> expected = {
-        {"wrong_abi", "flexloc_abi_tag", "ABI mismatch: the library was built as 'flexloc-sdk-0;some other compiler"},
-        {"no_symbols", "flexloc_abi_tag", "undefined symbol: flexloc_abi_tag"},
+        {"wrong_abi", "flexloc_abi_tag", "ABI mismatch: SDK version differs (plugin '1.0', this flexloc '" FLEXLOC_SDK_VERSION "')"},
+        {"no_symbols", "flexloc_abi_tag", "not a flexloc plugin: no .flexloc_abi section"},
         {"no_descriptor", "flexloc_plugin", "undefined symbol: flexloc_plugin"},
         {"throwing_descriptor", "flexloc_plugin", "fixture describe failed on purpose"},
         {"undefined_symbol", "dlopen", "undefined symbol: fixture_symbol_nobody_defines"},
@@ -121,9 +124,14 @@ TEST(PluginHost, EachBrokenLibraryIsAFailureAndTheGoodOnesStillLoad) {
         EXPECT_EQ(failure->symbol, e.symbol) << e.library;
         EXPECT_NE(failure->reason.find(e.reason_part), std::string::npos) << e.library << ": " << failure->reason;
     }
-    // The ABI mismatch names the tag the host wanted, too.
-    EXPECT_NE(failure_for(host, fixture("wrong_abi"))->reason.find(flexloc::engine::host_abi_tag()),
-              std::string::npos);
+    // The ABI mismatch names every part that differs, with the host's value.
+    const std::string& wrong = failure_for(host, fixture("wrong_abi"))->reason;
+    for (const std::string part : {"SDK headers (hash of include/flexloc/*.hpp) differs (plugin '0000000000000000', "
+                                   "this flexloc '" FLEXLOC_SDK_HEADERS_HASH "')",
+                                   "compiler differs (plugin 'some other compiler'",
+                                   "C++ standard library ABI (_GLIBCXX_USE_CXX11_ABI) differs (plugin 'libstdc++ cxx11abi=0'",
+                                   "Eigen version differs (plugin '3.3.7'"})
+        EXPECT_NE(wrong.find(part), std::string::npos) << part << " in " << wrong;
 }
 
 TEST(PluginHost, FileThatIsNotALibrary) {
@@ -285,4 +293,88 @@ TEST(PluginHost, RelativeExecutableUsesProcSelfExe) {
     EXPECT_EQ(PluginHost::default_directories("framework_test_plugin_host").at(0), expected);
     EXPECT_EQ(PluginHost::default_directories("./tests/x").at(0), expected);
     EXPECT_EQ(PluginHost::default_directories("").at(0), expected);
+}
+
+TEST(PluginAbi, HostTagHasEveryPart) {
+    const std::string tag = flexloc::engine::host_abi_tag();
+    EXPECT_EQ(tag.rfind("sdk=" FLEXLOC_SDK_VERSION ";headers=" FLEXLOC_SDK_HEADERS_HASH ";compiler=gcc ", 0), 0u) << tag;
+    EXPECT_NE(tag.find(";stdlib=libstdc++ cxx11abi=1;eigen=3.4."), std::string::npos) << tag;
+    EXPECT_EQ(std::string(FLEXLOC_SDK_HEADERS_HASH).size(), 16u);
+}
+
+TEST(PluginAbi, TagIsReadFromTheFileWithoutLoadingIt) {
+    using Status = flexloc::engine::AbiTagRead::Status;
+    const std::string path = fixture("good_structure");
+    const auto good = flexloc::engine::read_abi_tag(path);
+    EXPECT_EQ(good.status, Status::tag) << good.detail;
+    EXPECT_EQ(good.tag, flexloc::engine::host_abi_tag());
+
+    const auto plain = flexloc::engine::read_abi_tag(fixture("no_symbols"));
+    EXPECT_EQ(plain.status, Status::no_tag);
+    EXPECT_EQ(plain.detail, "no .flexloc_abi section");
+
+    const fs::path dir = fs::temp_directory_path() / ("flexloc_test_abi_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    std::ofstream((dir / "text.so").string()) << "not an ELF file at all\n";
+    const auto text = flexloc::engine::read_abi_tag((dir / "text.so").string());
+    EXPECT_EQ(text.status, Status::not_elf);
+    EXPECT_EQ(text.detail, "not an ELF file");
+    // A truncated copy of a real plugin: the section table lies beyond the end of the file.
+    {
+        std::ifstream in(path, std::ios::binary);
+        std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        std::ofstream((dir / "truncated.so").string(), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    }
+    const auto truncated = flexloc::engine::read_abi_tag((dir / "truncated.so").string());
+    EXPECT_EQ(truncated.status, Status::not_elf);
+    EXPECT_EQ(truncated.detail, "no readable section table");
+    EXPECT_EQ(flexloc::engine::read_abi_tag((dir / "missing.so").string()).detail, "cannot open the file");
+    fs::remove_all(dir);
+}
+
+TEST(PluginAbi, DifferencesArePerPart) {
+    using flexloc::engine::abi_differences;
+    EXPECT_TRUE(abi_differences("sdk=2.0;eigen=3.4.0", "sdk=2.0;eigen=3.4.0").empty());
+    const auto d = abi_differences("sdk=2.0;eigen=3.3.9;extra=1", "sdk=2.0;headers=ab;eigen=3.4.0");
+    ASSERT_EQ(d.size(), 3u);
+    EXPECT_EQ(d[0].key, "headers");
+    EXPECT_EQ(d[0].plugin, "(missing)");
+    EXPECT_EQ(d[1].key, "eigen");
+    EXPECT_EQ(d[1].what, "Eigen version");
+    EXPECT_EQ(d[1].plugin, "3.3.9");
+    EXPECT_EQ(d[1].host, "3.4.0");
+    EXPECT_EQ(d[2].key, "extra");
+    EXPECT_EQ(d[2].host, "(missing)");
+    // An SDK 1 style tag without key=value parts still differs.
+    EXPECT_FALSE(abi_differences("flexloc-sdk-1;12.2.0;cxx11abi=1", "sdk=2.0").empty());
+}
+
+TEST(PluginAbi, StaleSdkAndOtherLibraryAbiAreRefusedBeforeLoading) {
+    // Both fixtures abort in a static constructor: loading them would end this test.
+    const PluginHost host({kAbi});
+    EXPECT_TRUE(host.plugins().empty());
+    ASSERT_EQ(host.failures().size(), 2u);
+
+    const std::string stale = kAbi + "/libflexloc_fixture_stale_sdk.so";
+    const LoadFailure* stale_failure = failure_for(host, stale);
+    ASSERT_NE(stale_failure, nullptr);
+    EXPECT_EQ(stale_failure->symbol, "flexloc_abi_tag");
+    EXPECT_NE(stale_failure->reason.find("ABI mismatch: SDK headers (hash of include/flexloc/*.hpp) differs (plugin '"),
+              std::string::npos)
+        << stale_failure->reason;
+    EXPECT_NE(stale_failure->reason.find("this flexloc '" FLEXLOC_SDK_HEADERS_HASH "')"), std::string::npos);
+    EXPECT_EQ(stale_failure->reason.find("compiler differs"), std::string::npos) << stale_failure->reason;
+    EXPECT_NE(stale_failure->reason.find("rebuild the plugin against this flexloc's SDK"), std::string::npos);
+    EXPECT_FALSE(is_loaded(stale));
+
+    const std::string cxx03 = kAbi + "/libflexloc_fixture_cxx03_abi.so";
+    const LoadFailure* cxx03_failure = failure_for(host, cxx03);
+    ASSERT_NE(cxx03_failure, nullptr);
+    EXPECT_EQ(cxx03_failure->symbol, "flexloc_abi_tag");
+    EXPECT_NE(cxx03_failure->reason.find("ABI mismatch: C++ standard library ABI (_GLIBCXX_USE_CXX11_ABI) differs "
+                                         "(plugin 'libstdc++ cxx11abi=0', this flexloc 'libstdc++ cxx11abi=1')"),
+              std::string::npos)
+        << cxx03_failure->reason;
+    EXPECT_EQ(cxx03_failure->reason.find("SDK headers"), std::string::npos) << cxx03_failure->reason;
+    EXPECT_FALSE(is_loaded(cxx03));
 }

@@ -7,7 +7,7 @@
 namespace flexloc {
 
 /// A dynamic output-feedback controller x_K' = A_K x_K + B_K y, u = C_K x_K (D_K = 0),
-/// with derivatives with respect to the design vector.
+/// with exactly plant.design_size() derivatives each (zeros where K ignores x; plugin.hpp, "Contract").
 struct ControllerMatrices {
     DMat AK, BK, CK;
 };

@@ -46,8 +46,8 @@ public:
     virtual ~ControllerObjective() = default;
     /// True when evaluate() wants the block-diagonalized plant of Thm 2.6.1.
     virtual bool needs_block_diagonal_plant() const { return true; }
-    /// Throws NumericalError naming the failed condition (no stabilizing ARE solution,
-    /// unstable closed loop, infeasible gamma...).
+    /// J finite; with request.gradient, one finite dJ/dx_k per design variable (plugin.hpp, "Contract"). Throws
+    /// NumericalError naming the failed condition (no stabilizing ARE solution, unstable closed loop, infeasible gamma...).
     virtual Evaluation evaluate(const EvaluationContext& context, const EvaluationRequest& request) const = 0;
 };
 

@@ -21,7 +21,7 @@ struct ModalStateSpace {
     DMat A, B1, B2, C1, C2;
 };
 
-/// First modal form of a modal plant (2.47)-(2.50); conventions in DESIGN.md §2.
+/// First modal form of a modal plant (2.47)-(2.50); conventions in docs/design.md, "Conventions".
 ModalStateSpace first_modal_form(const ModalPlant& plant);
 
 /// Real modal realization of a stable SISO transfer function: real poles as 1x1 states,
@@ -32,7 +32,7 @@ StateSpace realize_modal(const TransferFunction& tf);
 /// The modal blocks of a realization made by realize_modal (1x1 or 2x2, in state order).
 std::vector<ModalBlock> modal_blocks_of(const Mat& A, BlockOrigin origin, int channel, int offset);
 
-/// Block diagonalization of Thm 2.6.1 without eigenvectors (DESIGN.md §2): A_g is block
+/// Block diagonalization of Thm 2.6.1 without eigenvectors (docs/design.md): A_g is block
 /// triangular (weight states -> plant -> error-filter states), so x = T x_g with T unit block
 /// triangular from Sylvester equations per block pair, A = T A_g T^-1 = blockdiag, B = T B_g,
 /// C = C_g T^-1. Derivatives follow from differentiated Sylvester equations.

@@ -1,9 +1,12 @@
 // flexloc SDK: how a shared library declares its plugin.
 //
-// A plugin library exports two C symbols, written by FLEXLOC_PLUGIN:
-//   flexloc_abi_tag()  -> the SDK version and compiler it was built with; the host refuses a
-//                         library whose tag differs from its own before touching any C++ type;
-//   flexloc_plugin()   -> the PluginDescriptor: what the plugin is, its parameters, its factory.
+// FLEXLOC_PLUGIN(describe) writes what a plugin library carries:
+//   the ABI tag     -> a string in the ELF section ".flexloc_abi" (and the C symbol
+//                      flexloc_abi_tag): SDK version, hash of the SDK headers, compiler, C++
+//                      library ABI, Eigen version. The host reads it from the file before
+//                      loading the library and refuses a mismatch naming the part that differs,
+//                      so no code of a mismatched library ever runs (docs/design.md, "Plugin ABI");
+//   flexloc_plugin() -> the PluginDescriptor: what the plugin is, its parameters, its factory.
 //
 //   static flexloc::PluginDescriptor describe() {
 //       flexloc::PluginDescriptor d;
@@ -13,12 +16,35 @@
 //       return d;
 //   }
 //   FLEXLOC_PLUGIN(describe)
+//
+// A plugin is built with the same compiler (and version), standard library ABI and Eigen as the
+// host, against the headers of the host's SDK: the CMake package (find_package(flexloc) and
+// flexloc_add_plugin, docs/writing-plugins.md) takes care of that.
+//
+// Contract: what plugins return (docs/design.md, "Derivative contract"). The host checks it and
+// reports a plugin that breaks it by name and rule (Error, exit 1; a NaN/Inf is a
+// NumericalError "plugin_value_not_finite", exit 3), never a crash or a silently lost gradient.
+// - Derivatives (types.hpp, Differentiable): when requested, every `d` list holds exactly one
+//   entry per design variable, of the value's shape; a value that does not depend on x carries
+//   zero matrices - an empty list never means zero. When not requested, `d` is empty.
+// - StructureModel: n = design_variables().size() > 0; design_bounds() and initial_design() of
+//   size n. modal_plant(x, derivatives): N > 0 modes with omega > 0, zeta >= 0 (size N);
+//   disturbance_input N x n_d, control_input N x n_u, sensor_output n_u x N, error_output
+//   n_e x N; labels empty or one per channel; all finite; with `derivatives`, omega and the four
+//   matrices carry n derivatives each.
+// - ControllerObjective::evaluate: J finite; with request.gradient, `gradient` has n finite
+//   entries (without, it is empty). Signs: the plant measures y = -(measured rate + noise)
+//   (eq. 2.56, docs/design.md "Conventions"), so u = k y with k > 0 is damping rate feedback.
+// - ControllerMatrices given to close_loop / evaluate_observer_closed_loop: A_K nk x nk, B_K
+//   nk x n_y, C_K n_u x nk, each with exactly plant.design_size() derivatives.
+// flexloc/testing/plugin_checks.hpp checks derivatives against finite differences.
 #pragma once
 
 #include "flexloc/constraints.hpp"
 #include "flexloc/controller.hpp"
 #include "flexloc/optimizer.hpp"
 #include "flexloc/parameters.hpp"
+#include "flexloc/sdk_abi.hpp"  // FLEXLOC_SDK_VERSION, FLEXLOC_SDK_HEADERS_HASH (generated)
 #include "flexloc/structure.hpp"
 
 #include <functional>
@@ -26,12 +52,42 @@
 #include <string>
 #include <vector>
 
-#define FLEXLOC_SDK_VERSION "1"
 #define FLEXLOC_STRINGIFY_(x) #x
 #define FLEXLOC_STRINGIFY(x) FLEXLOC_STRINGIFY_(x)
-/// SDK version + compiler + C++ library ABI: plugins must match the host exactly.
-#define FLEXLOC_ABI_TAG \
-    "flexloc-sdk-" FLEXLOC_SDK_VERSION ";" __VERSION__ ";cxx11abi=" FLEXLOC_STRINGIFY(_GLIBCXX_USE_CXX11_ABI)
+
+#if defined(__clang__)
+#define FLEXLOC_ABI_COMPILER_ "clang " __clang_version__
+#elif defined(__GNUC__)
+#define FLEXLOC_ABI_COMPILER_ "gcc " __VERSION__
+#else
+#define FLEXLOC_ABI_COMPILER_ "unknown " __VERSION__
+#endif
+#if defined(_GLIBCXX_USE_CXX11_ABI)
+#define FLEXLOC_ABI_STDLIB_ "libstdc++ cxx11abi=" FLEXLOC_STRINGIFY(_GLIBCXX_USE_CXX11_ABI)
+#elif defined(_LIBCPP_VERSION)
+#define FLEXLOC_ABI_STDLIB_ "libc++ " FLEXLOC_STRINGIFY(_LIBCPP_VERSION)
+#else
+#define FLEXLOC_ABI_STDLIB_ "unknown"
+#endif
+
+/// What a plugin must share with the host, as `key=value;...`, evaluated where it is expanded (in
+/// the plugin's compilation, with the plugin's compiler and flags):
+///   sdk      FLEXLOC_SDK_VERSION
+///   headers  FLEXLOC_SDK_HEADERS_HASH: the SDK headers' content the plugin was compiled against
+///   compiler compiler and version
+///   stdlib   C++ standard library and its ABI (_GLIBCXX_USE_CXX11_ABI)
+///   eigen    Eigen version (the SDK's types hold Eigen matrices)
+#define FLEXLOC_ABI_TAG                                                                           \
+    "sdk=" FLEXLOC_SDK_VERSION ";headers=" FLEXLOC_SDK_HEADERS_HASH ";compiler=" FLEXLOC_ABI_COMPILER_ \
+    ";stdlib=" FLEXLOC_ABI_STDLIB_ ";eigen=" FLEXLOC_STRINGIFY(EIGEN_WORLD_VERSION) "."          \
+    FLEXLOC_STRINGIFY(EIGEN_MAJOR_VERSION) "." FLEXLOC_STRINGIFY(EIGEN_MINOR_VERSION)
+
+/// The section of a plugin file that holds its ABI tag (read by the host without loading it).
+#define FLEXLOC_ABI_SECTION ".flexloc_abi"
+/// Defines the tag (FLEXLOC_PLUGIN does; the host's tests use it to forge mismatched tags).
+#define FLEXLOC_DEFINE_ABI_TAG_(text)                                                          \
+    extern "C" __attribute__((visibility("default"), used, section(FLEXLOC_ABI_SECTION)))    \
+    const char flexloc_abi_tag[] = text;
 
 namespace flexloc {
 
@@ -85,12 +141,10 @@ PluginDescriptor controller_plugin(std::string name, std::string version, std::s
 
 }  // namespace flexloc
 
-#define FLEXLOC_PLUGIN(describe_function)                                                   \
-    extern "C" __attribute__((visibility("default"))) const char* flexloc_abi_tag() {       \
-        return FLEXLOC_ABI_TAG;                                                             \
-    }                                                                                       \
-    extern "C" __attribute__((visibility("default"))) const ::flexloc::PluginDescriptor*    \
-    flexloc_plugin() {                                                                      \
-        static const ::flexloc::PluginDescriptor descriptor = describe_function();          \
-        return &descriptor;                                                                 \
+#define FLEXLOC_PLUGIN(describe_function)                                                    \
+    FLEXLOC_DEFINE_ABI_TAG_(FLEXLOC_ABI_TAG)                                                 \
+    extern "C" __attribute__((visibility("default"))) const ::flexloc::PluginDescriptor*     \
+    flexloc_plugin() {                                                                       \
+        static const ::flexloc::PluginDescriptor descriptor = describe_function();           \
+        return &descriptor;                                                                  \
     }

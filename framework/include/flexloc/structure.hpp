@@ -17,7 +17,7 @@ namespace flexloc {
 /// Modal description of the structure at one design point. N modes, n_d disturbances,
 /// n_u collocated actuator/sensor pairs, n_e displacement performance outputs.
 ///
-/// In the first modal form (DESIGN.md §2) mode i has the state [q_i, qdot_i / omega_i]:
+/// In the first modal form (docs/design.md, "Conventions") mode i has the state [q_i, qdot_i / omega_i]:
 ///   A_i = [0 w; -w -2 zeta w], force input b -> B_i = [0; b / w],
 ///   displacement output c -> C_i = [c 0], rate output c -> C_i = [0 c w].
 struct ModalPlant {
@@ -54,8 +54,8 @@ public:
     virtual Vec initial_design() const = 0;
     /// Box bounds that keep every pair on the structure.
     virtual Bounds design_bounds() const = 0;
-    /// The modal plant at x. With `derivatives`, every DVec/DMat carries n derivatives.
-    /// Throws ConfigError/NumericalError for a design it cannot model (pair off the structure...).
+    /// The modal plant at x (shapes and rules the host checks: plugin.hpp, "Contract"). With `derivatives`, every
+    /// DVec/DMat carries exactly n derivatives. Throws ConfigError/NumericalError for a design it cannot model.
     virtual ModalPlant modal_plant(const Vec& x, bool derivatives) const = 0;
 };
 

@@ -16,7 +16,7 @@ using Mat = Eigen::MatrixXd;
 using Vec = Eigen::VectorXd;
 
 /// A value with its first derivatives with respect to each design variable:
-/// `d[k]` is d(value)/d(x_k). `d` is empty when derivatives were not requested.
+/// `d[k]` is d(value)/d(x_k): n entries when requested (zeros, never none, if x-independent), else empty (plugin.hpp).
 template <class T>
 struct Differentiable {
     T value;

@@ -18,7 +18,7 @@ struct SignalWeights {
 };
 
 /// Builds the generalized plant (2.51)-(2.60) from the first modal form and SISO weights.
-/// z = [W_in u; W_er e], w = [d; n], y = -(measured rate + W_sn n) (DESIGN.md §2).
+/// z = [W_in u; W_er e], w = [d; n], y = -(C_m2 x + W_sn n) (eq. 2.56; docs/design.md, "Conventions").
 class TransferFunctionWeighting : public Weighting {
 public:
     explicit TransferFunctionWeighting(SignalWeights weights);

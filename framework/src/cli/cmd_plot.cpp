@@ -1,9 +1,9 @@
 // flexloc plot DIR, and the plotting every run/sweep/study/simulate does after writing its data.
 //
 // The plots are drawn by scripts/plots/flexloc_plot.py (matplotlib). The script is found, in
-// order, at $FLEXLOC_PLOT_SCRIPT, in the source tree this binary was built from
-// (FLEXLOC_SOURCE_DIR, compiled in), and at <binary>/../../scripts/plots/ (build/bin/flexloc in
-// a source checkout). An installed layout is not supported yet. The interpreter is
+// order, at $FLEXLOC_PLOT_SCRIPT, at <binary>/../share/flexloc/plots/ (an installed flexloc), in
+// the source tree this binary was built from (FLEXLOC_SOURCE_DIR, compiled in), and at
+// <binary>/../../scripts/plots/ (build/bin/flexloc in a source checkout). The interpreter is
 // $FLEXLOC_PYTHON, else /usr/bin/python3 (where Debian's python3-matplotlib is), else python3.
 #include "cli/studies.hpp"
 
@@ -25,12 +25,16 @@ namespace {
 
 fs::path plot_script(const std::string& executable) {
     if (const char* env = std::getenv("FLEXLOC_PLOT_SCRIPT"); env && *env) return env;
+    std::error_code ec;
+    fs::path exe = fs::canonical(executable, ec);
+    if (ec) exe = fs::read_symlink("/proc/self/exe", ec);  // argv[0] found through PATH
+    // An installed flexloc: <prefix>/bin/flexloc and <prefix>/share/flexloc/plots/ (cmake --install).
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "flexloc" / "plots" / "flexloc_plot.py";
+    if (!ec && fs::exists(installed)) return installed;
     const fs::path relative = fs::path("scripts") / "plots" / "flexloc_plot.py";
 #ifdef FLEXLOC_SOURCE_DIR
     if (fs::exists(fs::path(FLEXLOC_SOURCE_DIR) / relative)) return fs::path(FLEXLOC_SOURCE_DIR) / relative;
 #endif
-    std::error_code ec;
-    const fs::path exe = fs::canonical(executable, ec);
     if (!ec && fs::exists(exe.parent_path().parent_path().parent_path() / relative))
         return exe.parent_path().parent_path().parent_path() / relative;
     return {};

@@ -1,6 +1,7 @@
 #include "flexloc/engine/plugin_host.hpp"
 
 #include "flexloc/engine/config.hpp"  // closest_match
+#include "engine/plugin_abi.hpp"
 
 #include <boost/dll/shared_library.hpp>
 #include <dlfcn.h>
@@ -8,7 +9,6 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <set>
 #include <system_error>
@@ -114,6 +114,24 @@ PluginHost::PluginHost(PluginHost&&) noexcept = default;
 PluginHost& PluginHost::operator=(PluginHost&&) noexcept = default;
 
 void PluginHost::load_library(const std::string& path) {
+    // The ABI tag is read from the file before it is loaded, so no code of a mismatched library
+    // runs (dlopen would run its static constructors). A file that is no ELF at all goes on to
+    // dlopen, which says what is wrong with it.
+    const AbiTagRead abi = read_abi_tag(path);
+    if (abi.status == AbiTagRead::Status::no_tag) {
+        failures_.push_back({path, "flexloc_abi_tag",
+                             fmt::format("not a flexloc plugin: {} (FLEXLOC_PLUGIN puts the ABI tag there; a plugin "
+                                         "built for an SDK before 2 must be rebuilt)",
+                                         abi.detail)});
+        return;
+    }
+    if (abi.status == AbiTagRead::Status::tag) {
+        if (const auto differences = abi_differences(abi.tag, host_abi_tag()); !differences.empty()) {
+            failures_.push_back({path, "flexloc_abi_tag", describe_abi_mismatch(differences)});
+            return;
+        }
+    }
+
     auto library = std::make_shared<boost::dll::shared_library>();
     boost::dll::fs::error_code ec;
     ::dlerror();  // clear any stale message so the one we read belongs to this library
@@ -124,29 +142,6 @@ void PluginHost::load_library(const std::string& path) {
     library->load(path, mode, ec);
     if (ec) {
         failures_.push_back({path, "dlopen", last_dl_error(ec.message())});
-        return;
-    }
-
-    if (!library->has("flexloc_abi_tag")) {
-        failures_.push_back({path, "flexloc_abi_tag",
-                             fmt::format("not a flexloc plugin ({})", last_dl_error("symbol not found"))});
-        return;
-    }
-    // The tag is compared before any C++ type from the library is touched.
-    const char* tag = nullptr;
-    try {
-        tag = library->get<const char*()>("flexloc_abi_tag")();
-    } catch (const std::exception& e) {
-        failures_.push_back({path, "flexloc_abi_tag", fmt::format("calling it threw: {}", e.what())});
-        return;
-    }
-    const char* expected = host_abi_tag();
-    if (!tag || std::strcmp(tag, expected) != 0) {
-        failures_.push_back(
-            {path, "flexloc_abi_tag",
-             fmt::format("ABI mismatch: the library was built as '{}', this flexloc expects '{}' (rebuild the "
-                         "plugin with the same flexloc SDK and compiler)",
-                         tag ? tag : "(null)", expected)});
         return;
     }
 

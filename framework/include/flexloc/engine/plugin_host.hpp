@@ -5,9 +5,9 @@
 // (find, the factories) may be called from several threads at once. The objects it creates are
 // independent, but each one belongs to one thread at a time.
 //
-// Each library is checked before any C++ type crosses the boundary: it must export
-// flexloc_abi_tag() returning exactly the host's FLEXLOC_ABI_TAG, then flexloc_plugin() returning
-// its PluginDescriptor. A library that fails any step is recorded as a LoadFailure and skipped; the
+// Each library is checked before it is loaded: its ABI tag, read from the file (plugin_abi.hpp),
+// must equal the host's FLEXLOC_ABI_TAG part by part; once loaded, flexloc_plugin() returns its
+// PluginDescriptor. A library that fails any step is recorded as a LoadFailure and skipped; the
 // others still load. Objects created from a plugin hold a reference to their library, so the
 // library stays loaded while any of its objects lives, even after the PluginHost is gone.
 //
@@ -39,8 +39,8 @@ const char* host_abi_tag();
 /// A library that was found but not loaded as a plugin.
 struct LoadFailure {
     std::string path;    ///< the library file
-    std::string symbol;  ///< the step that failed: "dlopen", "flexloc_abi_tag", "flexloc_plugin"
-    std::string reason;  ///< dlerror text, the mismatching tags, or the exception text
+    std::string symbol;  ///< the step that failed: "flexloc_abi_tag" (read before loading), "dlopen", "flexloc_plugin"
+    std::string reason;  ///< the differing ABI parts, dlerror text, or the exception text
 };
 
 /// When a plugin library may be unmapped.
