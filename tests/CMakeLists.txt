@@ -6,3 +6,7 @@ foreach(src ${e2e_sources})
   add_dependencies(e2e_${name} flexloc)
   target_compile_definitions(e2e_${name} PRIVATE FLEXLOC_CLI="$<TARGET_FILE:flexloc>")
 endforeach()
+# The contract test loads the fixture controller of framework/tests/fixtures/contract.
+if(TARGET e2e_test_plugin_contract)
+  add_dependencies(e2e_test_plugin_contract flexloc_test_fixtures flexloc_plugins)
+endif()

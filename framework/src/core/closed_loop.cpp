@@ -34,11 +34,38 @@ void assemble(const Pieces& v, const Pieces* t, Mat& Ac, Mat& Bc, Mat& Cc) {
     }
 }
 
+// The SDK contract of ControllerMatrices (closed_loop.hpp): shapes that fit the plant, and
+// derivative lists of exactly the plant's length (zero matrices where K does not depend on x).
+// A controller that breaks it gets an Error naming the rule, not out-of-range reads.
+void check_controller_matrices(const GeneralizedPlant& p, const ControllerMatrices& K, const char* function) {
+    const long nk = K.AK.value.rows(), ny = p.C2.value.rows(), nu = p.B2.value.cols();
+    auto shape = [](const Mat& M) { return fmt::format("{} x {}", M.rows(), M.cols()); };
+    if (K.AK.value.cols() != nk || K.BK.value.rows() != nk || K.BK.value.cols() != ny || K.CK.value.rows() != nu ||
+        K.CK.value.cols() != nk)
+        throw Error(fmt::format("{}: controller matrices A_K {}, B_K {}, C_K {} do not fit a plant with {} "
+                                "measurements and {} controls (rule controller_matrices.shape: A_K nk x nk, B_K nk x "
+                                "{}, C_K {} x nk)",
+                                function, shape(K.AK.value), shape(K.BK.value), shape(K.CK.value), ny, nu, ny, nu));
+    const auto n = static_cast<std::size_t>(p.design_size());
+    if (K.AK.d.size() != n || K.BK.d.size() != n || K.CK.d.size() != n)
+        throw Error(fmt::format("{}: the controller matrices carry {}/{}/{} derivatives (A_K/B_K/C_K), the generalized "
+                                "plant {} (rule controller_matrices.derivatives: one per design variable whenever the "
+                                "plant has them, zero matrices where K does not depend on x)",
+                                function, K.AK.d.size(), K.BK.d.size(), K.CK.d.size(), n));
+    for (std::size_t k = 0; k < n; ++k)
+        if (K.AK.d[k].rows() != nk || K.AK.d[k].cols() != nk || K.BK.d[k].rows() != nk || K.BK.d[k].cols() != ny ||
+            K.CK.d[k].rows() != nu || K.CK.d[k].cols() != nk)
+            throw Error(fmt::format("{}: derivative {} of the controller matrices is {}/{}/{}, not the values' shapes "
+                                    "(rule controller_matrices.derivative_shape)",
+                                    function, k, shape(K.AK.d[k]), shape(K.BK.d[k]), shape(K.CK.d[k])));
+}
+
 }  // namespace
 
 DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
     const Pieces v{p.A.value, p.B1.value, p.B2.value, p.C1.value, p.C2.value, p.D11.value,
                    p.D12.value, p.D21.value, K.AK.value, K.BK.value, K.CK.value};
+    check_controller_matrices(p, K, "close_loop");
     DClosedLoop cl;
     assemble(v, nullptr, cl.A.value, cl.B.value, cl.C.value);
     cl.D.value = p.D11.value;
@@ -118,6 +145,7 @@ const Mat& tangent(const DMat& M, std::size_t k) {
 
 Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
                                          const EvaluationRequest& request) {
+    check_controller_matrices(plant, K, "evaluate_observer_closed_loop");
     const long n = plant.states();
     if (K.AK.value.rows() != n)
         throw Error("evaluate_observer_closed_loop: the controller must have the plant's state dimension");

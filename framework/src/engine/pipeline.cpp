@@ -1,6 +1,7 @@
 #include "flexloc/engine/pipeline.hpp"
 
 #include "engine/constraint_union.hpp"
+#include "engine/plugin_contract.hpp"
 
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
@@ -64,11 +65,13 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
     c.variables = c.structure->design_variables();
     c.bounds = c.structure->design_bounds();
     c.x0 = c.structure->initial_design();
+    const int design_size = check_design_space(c.structure_plugin, c.variables, c.bounds, c.x0);
 
     // Weights: one SISO weight per channel; sizes from the modal plant at the start point.
     const ParameterSet ws = config.parameters("weights", weight_specs(), {});
     c.sections.push_back(ws);
     const ModalPlant m0 = c.structure->modal_plant(c.x0, false);
+    check_modal_plant(c.structure_plugin, m0, design_size, false);
     c.weights.disturbance = dist_weights;
     c.weights.error.assign(m0.error_output.value.rows(), ws.transfer_function("error"));
     c.weights.control.assign(m0.control_input.value.cols(), ws.transfer_function("control"));
@@ -194,10 +197,24 @@ PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& re
                                     c.bounds.lower[i], c.bounds.upper[i]));
     }
     PipelineResult r;
+    const int design_size = static_cast<int>(x.size());
     r.modal = c.structure->modal_plant(x, request.gradient);
+    check_modal_plant(c.structure_plugin, r.modal, design_size, request.gradient);
     GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
     r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(g) : std::move(g);
-    r.evaluation = c.controller->evaluate(EvaluationContext{r.modal, r.plant}, request);
+    try {
+        r.evaluation = c.controller->evaluate(EvaluationContext{r.modal, r.plant}, request);
+    } catch (const NumericalError&) {
+        throw;  // a failed condition at this x: an optimizer's line search rejects the step
+    } catch (const ConfigError&) {
+        throw;
+    } catch (const PluginError&) {
+        throw;
+    } catch (const Error& e) {
+        // e.g. close_loop's contract rules: say which plugin broke them.
+        throw Error(fmt::format("controller plugin '{}': {}", c.controller_plugin, e.what()));
+    }
+    check_evaluation(c.controller_plugin, r.evaluation, design_size, request);
     return r;
 }
 

@@ -82,8 +82,9 @@ struct PipelineResult {
     Evaluation evaluation;
 };
 
-/// One evaluation at x. Checks x against the bounds; throws NumericalError/Error with the
-/// failing condition.
+/// One evaluation at x. Checks x against the bounds and what the structure and controller
+/// plugins return against the SDK contract (plugin_contract.hpp); throws NumericalError/Error with
+/// the failing condition.
 PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& request);
 
 /// The Problem the optimizers minimize: counts evaluations and forwards accepted iterates.

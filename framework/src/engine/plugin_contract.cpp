@@ -1,0 +1,143 @@
+#include "engine/plugin_contract.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace flexloc::engine {
+
+namespace {
+
+// "structure plugin 'beam' broke the plugin contract (rule modal_plant.shape): ..."
+[[noreturn]] void broken(const std::string& kind, const std::string& plugin, const std::string& rule,
+                         const std::string& what) {
+    throw Error(fmt::format("{} plugin '{}' broke the plugin contract (rule {}): {} (see the SDK header {}.hpp and "
+                            "docs/design.md, \"Derivative contract\")",
+                            kind, plugin, rule, what, kind));
+}
+
+[[noreturn]] void not_finite(const std::string& kind, const std::string& plugin, const std::string& what) {
+    throw NumericalError("plugin_value_not_finite",
+                         fmt::format("{} plugin '{}' returned a value that is not finite: {}", kind, plugin, what));
+}
+
+std::string shape(Eigen::Index rows, Eigen::Index cols) { return fmt::format("{} x {}", rows, cols); }
+
+struct ModalChecker {
+    const std::string& plugin;
+    int design_size;
+    bool derivatives;
+
+    void fail(const std::string& rule, const std::string& what) const { broken("structure", plugin, rule, what); }
+
+    template <class T>
+    void finite(const T& value, const std::string& name) const {
+        for (Eigen::Index j = 0; j < value.cols(); ++j)
+            for (Eigen::Index i = 0; i < value.rows(); ++i)
+                if (!std::isfinite(value(i, j)))
+                    not_finite("structure", plugin,
+                               value.cols() == 1 ? fmt::format("{}[{}] = {}", name, i, value(i, j))
+                                                 : fmt::format("{}({}, {}) = {}", name, i, j, value(i, j)));
+    }
+
+    template <class T>
+    void value(const Differentiable<T>& v, const std::string& name, Eigen::Index rows, Eigen::Index cols) const {
+        if (v.value.rows() != rows || v.value.cols() != cols)
+            fail("modal_plant.shape", fmt::format("{} is {}, expected {}", name, shape(v.value.rows(), v.value.cols()),
+                                                  shape(rows, cols)));
+        finite(v.value, name);
+        const auto count = static_cast<int>(v.d.size());
+        if (derivatives && count != design_size)
+            fail("modal_plant.derivatives",
+                 fmt::format("{} carries {} derivatives, expected {} (one per design variable; an x-independent "
+                             "quantity carries zero matrices, an empty list is not zero)",
+                             name, count, design_size));
+        if (!derivatives && count != 0 && count != design_size)
+            fail("modal_plant.derivatives",
+                 fmt::format("{} carries {} derivatives, expected none (not requested) or {}", name, count, design_size));
+        for (int k = 0; k < count; ++k) {
+            const std::string dname = fmt::format("d{}/dx{}", name, k);
+            if (v.d[k].rows() != rows || v.d[k].cols() != cols)
+                fail("modal_plant.derivative_shape",
+                     fmt::format("{} is {}, expected {} like {}", dname, shape(v.d[k].rows(), v.d[k].cols()),
+                                 shape(rows, cols), name));
+            finite(v.d[k], dname);
+        }
+    }
+
+    void labels(const std::vector<std::string>& list, const std::string& name, Eigen::Index expected) const {
+        if (!list.empty() && static_cast<Eigen::Index>(list.size()) != expected)
+            fail("modal_plant.labels", fmt::format("{} has {} names for {} channels", name, list.size(), expected));
+    }
+};
+
+}  // namespace
+
+int check_design_space(const std::string& plugin, const std::vector<std::string>& variables, const Bounds& bounds,
+                       const Vec& x0) {
+    const auto n = static_cast<Eigen::Index>(variables.size());
+    auto fail = [&](const std::string& what) { broken("structure", plugin, "design_space", what); };
+    if (n == 0) fail("design_variables() is empty");
+    if (bounds.lower.size() != n || bounds.upper.size() != n)
+        fail(fmt::format("design_bounds() has {} lower and {} upper bounds for {} design variables", bounds.lower.size(),
+                         bounds.upper.size(), n));
+    if (x0.size() != n) fail(fmt::format("initial_design() has {} entries for {} design variables", x0.size(), n));
+    for (Eigen::Index i = 0; i < n; ++i) {
+        if (std::isnan(bounds.lower[i]) || std::isnan(bounds.upper[i]) || !(bounds.lower[i] <= bounds.upper[i]))
+            fail(fmt::format("design_bounds() of {} are [{}, {}]", variables[i], bounds.lower[i], bounds.upper[i]));
+        if (!std::isfinite(x0[i])) not_finite("structure", plugin, fmt::format("initial_design() {} = {}", variables[i], x0[i]));
+    }
+    return static_cast<int>(n);
+}
+
+void check_modal_plant(const std::string& plugin, const ModalPlant& plant, int design_size, bool derivatives) {
+    const ModalChecker check{plugin, design_size, derivatives};
+    const Eigen::Index N = plant.omega.value.size();
+    if (N == 0) check.fail("modal_plant.shape", "omega is empty (no modes)");
+    check.value(plant.omega, "omega", N, 1);
+    for (Eigen::Index i = 0; i < N; ++i)
+        if (!(plant.omega.value[i] > 0.0))
+            check.fail("modal_plant.omega_positive",
+                       fmt::format("omega[{}] = {} (the first modal form divides by omega; rigid-body modes are not "
+                                   "supported)",
+                                   i, plant.omega.value[i]));
+    if (plant.zeta.size() != N)
+        check.fail("modal_plant.shape", fmt::format("zeta has {} entries for {} modes", plant.zeta.size(), N));
+    check.finite(plant.zeta, "zeta");
+    for (Eigen::Index i = 0; i < N; ++i)
+        if (plant.zeta[i] < 0.0) check.fail("modal_plant.zeta_nonnegative", fmt::format("zeta[{}] = {}", i, plant.zeta[i]));
+
+    const Eigen::Index nd = plant.disturbance_input.value.cols();
+    const Eigen::Index nu = plant.control_input.value.cols();
+    const Eigen::Index ne = plant.error_output.value.rows();
+    check.value(plant.disturbance_input, "disturbance_input", N, nd);
+    check.value(plant.control_input, "control_input", N, nu);
+    check.value(plant.sensor_output, "sensor_output", nu, N);
+    check.value(plant.error_output, "error_output", ne, N);
+    check.labels(plant.disturbance_labels, "disturbance_labels", nd);
+    check.labels(plant.pair_labels, "pair_labels", nu);
+    check.labels(plant.error_labels, "error_labels", ne);
+}
+
+void check_evaluation(const std::string& plugin, const Evaluation& evaluation, int design_size,
+                      const EvaluationRequest& request) {
+    if (!std::isfinite(evaluation.J)) not_finite("controller", plugin, fmt::format("J = {}", evaluation.J));
+    const auto size = evaluation.gradient.size();
+    if (request.gradient && size != design_size)
+        broken("controller", plugin, "evaluate.gradient",
+               size == 0 ? fmt::format("the gradient was requested and is empty; expected {} entries, one per design "
+                                       "variable",
+                                       design_size)
+                         : fmt::format("the gradient has {} entries, expected {} (one per design variable)", size,
+                                       design_size));
+    if (!request.gradient && size != 0 && size != design_size)
+        broken("controller", plugin, "evaluate.gradient",
+               fmt::format("the gradient has {} entries, expected none (not requested) or {}", size, design_size));
+    for (Eigen::Index i = 0; i < size; ++i)
+        if (!std::isfinite(evaluation.gradient[i]))
+            not_finite("controller", plugin, fmt::format("dJ/dx{} = {}", i, evaluation.gradient[i]));
+}
+
+}  // namespace flexloc::engine

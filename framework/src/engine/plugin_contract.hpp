@@ -1,0 +1,33 @@
+// flexloc engine: checks what plugins return against the SDK contract (structure.hpp,
+// controller.hpp; docs/design.md, "Derivative contract"), so a plugin that breaks it is reported
+// by name and rule instead of crashing the host or silently losing a gradient.
+//
+// Each check throws flexloc::Error (exit 1) for a broken shape rule, naming the plugin, the rule
+// and the sizes, or flexloc::NumericalError("plugin_value_not_finite") (exit 3) for a NaN/Inf.
+#pragma once
+
+#include "flexloc/controller.hpp"
+#include "flexloc/structure.hpp"
+
+#include <string>
+#include <vector>
+
+namespace flexloc::engine {
+
+/// The structure's design space: n names, bounds of size n with lower <= upper, a start point of
+/// size n. Returns n.
+int check_design_space(const std::string& plugin, const std::vector<std::string>& variables, const Bounds& bounds,
+                       const Vec& x0);
+
+/// A ModalPlant: N > 0 frequencies, all positive; N damping ratios >= 0; disturbance_input
+/// N x n_d, control_input N x n_u, sensor_output n_u x N, error_output n_e x N; labels empty or
+/// of sizes n_d, n_u, n_e; every value finite. With `derivatives`, every derivative list holds
+/// exactly `design_size` entries of its value's shape; without, each list is empty or complete.
+void check_modal_plant(const std::string& plugin, const ModalPlant& plant, int design_size, bool derivatives);
+
+/// An Evaluation: J finite; with request.gradient a gradient of `design_size` finite entries
+/// (without, empty or of that size).
+void check_evaluation(const std::string& plugin, const Evaluation& evaluation, int design_size,
+                      const EvaluationRequest& request);
+
+}  // namespace flexloc::engine
