@@ -4,3 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
 ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 1200
+# The installed SDK: examples/ built against `cmake --install` output only (issue 11).
+scripts/test-install.sh build
