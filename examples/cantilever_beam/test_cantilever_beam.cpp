@@ -61,8 +61,9 @@ int main() {
     const auto derivatives = flexloc::testing::check_modal_plant_derivatives(beam, x);
     std::printf("%s", derivatives.report.c_str());
     if (!derivatives.passed) ++failures;
-    // At the bounds the stencil moves inside the beam.
-    const auto at_tip = flexloc::testing::check_modal_plant_derivatives(beam, (flexloc::Vec(2) << 0.0, 1.0).finished());
+    // At a bound (the tip) the stencil moves inside the beam. (Not at the clamp: there every
+    // slope vanishes like s, so any difference quotient is only O(h) accurate relative to it.)
+    const auto at_tip = flexloc::testing::check_modal_plant_derivatives(beam, (flexloc::Vec(2) << 0.5, 1.0).finished());
     std::printf("%s", at_tip.report.c_str());
     if (!at_tip.passed) ++failures;
 

@@ -35,7 +35,7 @@ struct DerivativeCheck {
 
 struct CheckOptions {
     double tolerance = 1e-6;  ///< largest accepted relative error
-    double step = 1e-5;       ///< relative finite-difference step (near eps^(1/3): truncation and rounding balance)
+    double step = 1e-6;       ///< relative finite-difference step
     /// Differences smaller than this times the largest value's norm count as zero (a derivative
     /// that is exactly zero is compared absolutely).
     double floor = 1e-9;
