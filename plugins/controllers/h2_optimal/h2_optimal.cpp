@@ -107,9 +107,10 @@ Design design(const GeneralizedPlant& g, GradientMethod method, bool derivatives
     if (!derivatives || nd == 0) return d;
     if (method == GradientMethod::envelope) {
         // The controller is held fixed (see GradientMethod): zero derivatives, one per variable.
-        K.AK.d.assign(nd, Mat());
-        K.BK.d.assign(nd, Mat());
-        K.CK.d.assign(nd, Mat());
+        // Zero matrices of the values' shapes: an empty matrix never means zero (plugin.hpp, "Contract").
+        K.AK.d.assign(nd, Mat::Zero(K.AK.value.rows(), K.AK.value.cols()));
+        K.BK.d.assign(nd, Mat::Zero(K.BK.value.rows(), K.BK.value.cols()));
+        K.CK.d.assign(nd, Mat::Zero(K.CK.value.rows(), K.CK.value.cols()));
         return d;
     }
     for (int k = 0; k < nd; ++k)
