@@ -51,7 +51,8 @@ echo "test-install: the example plugins are listed:"
 grep -E "cantilever_beam|rate_feedback" "$work/plugins.txt"
 
 # The package refuses another Eigen than the one flexloc was built with (a stand-in Eigen 3.3.9).
-# System paths are off so that only the stand-in is considered.
+# System paths are off (after project(), which needs them to find make and the compiler) so that
+# only the stand-in is considered.
 fake_eigen="$work/other_eigen/share/eigen3/cmake"
 mkdir -p "$fake_eigen" "$work/eigen_probe"
 cat > "$fake_eigen/Eigen3Config.cmake" <<'CMAKE'
@@ -67,12 +68,16 @@ CMAKE
 cat > "$work/eigen_probe/CMakeLists.txt" <<'CMAKE'
 cmake_minimum_required(VERSION 3.25)
 project(eigen_probe LANGUAGES CXX)
+set(CMAKE_FIND_USE_CMAKE_SYSTEM_PATH OFF)
+set(CMAKE_FIND_USE_SYSTEM_ENVIRONMENT_PATH OFF)
 find_package(flexloc REQUIRED)
 CMAKE
 if cmake -S "$work/eigen_probe" -B "$work/eigen_probe/build" -DCMAKE_PREFIX_PATH="$prefix;$work/other_eigen" \
-         -DCMAKE_FIND_USE_CMAKE_SYSTEM_PATH=OFF -DCMAKE_FIND_USE_SYSTEM_ENVIRONMENT_PATH=OFF > "$work/probe.log" 2>&1; then
+         > "$work/probe.log" 2>&1; then
   fail "find_package(flexloc) accepted Eigen 3.3.9"
 fi
-grep -q "needs exactly that version; found Eigen: 3.3.9" "$work/probe.log" || { cat "$work/probe.log"; fail "no Eigen version message"; }
-echo "test-install: find_package(flexloc) refuses Eigen 3.3.9 with: $(grep -o 'flexloc [0-9.]* was built with Eigen [0-9.]*' "$work/probe.log")"
+# CMake wraps the message: compare with line breaks and indentation folded to single spaces.
+probe_message=$(tr -s ' \n' '  ' < "$work/probe.log")
+grep -q "needs exactly that version; found Eigen: 3.3.9" <<<"$probe_message" || { cat "$work/probe.log"; fail "no Eigen version message"; }
+echo "test-install: find_package(flexloc) refuses Eigen 3.3.9 with: $(grep -o 'flexloc [0-9.]* was built with Eigen [0-9.]*' <<<"$probe_message")"
 echo "test-install: passed"
