@@ -205,6 +205,20 @@ TEST(HinfCases, BeamRunAtTableNoiseConverges) {
     EXPECT_GE(j["closed_loop_hinf"].get<double>(), j["gamma_min"].get<double>() * (1 - 1e-6));
 }
 
+TEST(HinfCases, BeamWithManyModesEndsInANamedErrorAfterBoundedWork) {
+    // Issue 14 item 6: 90 modes ran 300 s with no output, 40 modes 62 s and then failed: the
+    // filter ARE (sensor noise 1e-5) cannot be solved from its bound up to ~1e4 (SB02OD INFO = 5,
+    // then the long-double Hamiltonian's residual above 1e-10), every failure with all of care's
+    // retries, and the bracket searched up to gamma_max and probed below. Now four successive
+    // unexplained failures end the search (about 1.5 s CPU for 40 modes, 14 s for 90). Not timed:
+    // the condition and the number of verdicts are asserted.
+    const auto r = run_cli("eval configs/thesis/beam_6_1_hinf.toml --set structure.modes=40");
+    EXPECT_EQ(r.exit_code, 3) << r.err;
+    EXPECT_NE(r.err.find("[gamma_min_unresolved]"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("the Y-ARE (4.24) failed at 4 successive gammas"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("SB02OD"), std::string::npos) << r.err;  // the solver's own reason at the last gamma
+}
+
 TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {
     const auto r = run_cli("eval configs/thesis/plate_pzt_6_4_lowauth.toml --tables");
     ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -21,11 +21,15 @@ std::vector<ParameterSpec> parameter_specs(double default_factor) {
                       "relative width of the gamma bisection bracket before the active condition is refined", 0.0, 0.1, true};
     ParameterSpec gmax{"gamma_max", ParamType::real, 1e8, "",
                        "largest gamma tried; no feasible gamma below it is NumericalError(gamma_infeasible)", 0.0, {}, true};
-    return {factor, tol, gmax};
+    ParameterSpec verdicts{"gamma_verdicts", ParamType::integer, 200LL, "",
+                           "most Riccati solves gamma_min may spend (bracket, bisection and root-finder together) before "
+                           "NumericalError(gamma_min_work_limit)", 1.0, 10000.0};
+    return {factor, tol, gmax, verdicts};
 }
 
 Parameters read_parameters(const ParameterSet& set) {
-    return {set.real("gamma_factor"), set.real("gamma_tolerance"), set.real("gamma_max")};
+    return {set.real("gamma_factor"), set.real("gamma_tolerance"), set.real("gamma_max"),
+            static_cast<int>(set.integer("gamma_verdicts"))};
 }
 
 namespace {
@@ -361,51 +365,67 @@ namespace {
 // The X-ARE (Y-ARE) Hamiltonian has an eigenvalue jw exactly when gamma is a singular value of
 // (I - P12 P12^+) P11 (jw) (of P11 (I - P21^+ P21) (jw)), see mnrd::Part; any stabilizing
 // controller has ||T_zw(jw)|| >= both at every w, so each peak is a lower bound on gamma_min.
-// The peak is MNRD's grid + golden-section search, plus w = 0: that grid starts at 0.1 rad/s,
+// The peak is MNRD's grid + Brent search, plus w = 0: that grid starts at 0.1 rad/s,
 // and with rate sensors P21(0) = D21, so the full-control response has a narrow peak at w = 0
 // (0.29 on the Sec. 6.1 beam at (0.327, 0.600), down to half of it at w ~ 1e-5 for noise 1e-5).
-mnrd::Value are_threshold(const GeneralizedPlant& plant, bool x_are, bool derivatives) {
-    const mnrd::OptimisticResponse T(plant, derivatives, x_are ? mnrd::Part::full_information : mnrd::Part::full_control);
-    const mnrd::Value peak = mnrd::optimistic_hinf(T, mnrd::Parameters{}, derivatives);
-    const mnrd::Value dc = mnrd::singular_value_at(T, 0.0, derivatives);  // not finite for a pole at s = 0
+mnrd::Part threshold_part(bool x_are) { return x_are ? mnrd::Part::full_information : mnrd::Part::full_control; }
+mnrd::Value are_threshold(const GeneralizedPlant& plant, bool x_are) {
+    const mnrd::OptimisticResponse T(plant, false, threshold_part(x_are));
+    const mnrd::Value peak = mnrd::optimistic_hinf(T, mnrd::Parameters{}, false);
+    const mnrd::Value dc = mnrd::singular_value_at(T, 0.0, false);  // not finite for a pole at s = 0
     return std::isfinite(dc.value) && dc.value > peak.value ? dc : peak;
 }
-
-// Both bounds; none for a plant with a pole in the closed right half-plane (the frequency
+// d/dx of that threshold: Re(u* dT v) of the top singular value at the peak frequency found above
+// (the frequency's own movement does not change a maximum to first order). The search samples
+// the same values with or without derivatives, so this is what a search on the response with
+// derivatives gives, for one evaluation of dT instead of a search.
+Vec are_threshold_gradient(const GeneralizedPlant& plant, bool x_are, double frequency) {
+    const mnrd::OptimisticResponse T(plant, true, threshold_part(x_are));
+    return mnrd::singular_value_at(T, frequency, true).gradient;
+}
+// One bound; false for a plant with a pole in the closed right half-plane (the frequency
 // responses, and the argument above with a stable Youla parameter, need a stable plant).
-LowerBounds are_lower_bounds(const GeneralizedPlant& plant) {
-    LowerBounds b;
-    mnrd::Value x, y;
+bool are_bound(const GeneralizedPlant& plant, bool x_are, mnrd::Value& out) {
     try {
-        x = are_threshold(plant, true, false);
-        y = are_threshold(plant, false, false);
+        out = are_threshold(plant, x_are);
     } catch (const NumericalError& e) {
         if (e.condition() != "mnrd_unstable_plant") throw;
-        return b;
+        return false;
     }
-    b.x_are = x.value;
-    b.frequency_x = x.frequency;
-    b.y_are = y.value;
-    b.frequency_y = y.frequency;
-    b.available = std::isfinite(b.x_are) && std::isfinite(b.y_are);
-    return b;
+    return std::isfinite(out.value);
+}
+
+// Where a bound L is confirmed as gamma_min: the verdict at L (1 + bound_slack) holds. The same
+// expression everywhere, so that a verdict asked there is found again (gamma_min remembers them).
+constexpr double bound_slack = 1e-6;
+double just_above(double L, const Parameters& p) { return std::min(L * (1.0 + bound_slack), p.gamma_max); }
+
+NumericalError work_limit(const char* where, int verdicts, double lo, double hi, const Check& fail) {
+    return NumericalError("gamma_min_work_limit",
+                          fmt::format("gamma_min: {} after {} Riccati solves (controller.gamma_verdicts), bracket "
+                                      "[{:.10g}, {:.10g}]; the condition failing at the low end: {}",
+                                      where, verdicts, lo, hi, fail.message.empty() ? std::string("none") : fail.message));
 }
 
 }  // namespace
 
 Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, const Parameters& p) {
     Bracket b;
+    const double L = bounds.available ? std::max(bounds.x_are, bounds.y_are) : 0.0;
+    Check bound;  // the verdict the bound L stands for
+    // Bracket [lo, hi]: lo infeasible (or the bound L), hi feasible.
+    double lo = L, hi = 0.0;
+    Check fail;
     auto ask = [&](double g) {
+        if (b.steps >= p.max_verdicts) throw work_limit("no bracket of the relative width gamma_tolerance", b.steps, lo, hi, fail);
         ++b.steps;
         return verdict(g);
     };
-    auto infeasible = [&](const Check& fail) {
+    auto infeasible = [&](const Check& f) {
         return NumericalError("gamma_infeasible",
                               fmt::format("no gamma <= gamma_max = {:.6g} satisfies the conditions of Sec. 4.1.2; "
-                                          "at the largest gamma tried: {}", p.gamma_max, fail.message));
+                                          "at the largest gamma tried: {}", p.gamma_max, f.message));
     };
-    const double L = bounds.available ? std::max(bounds.x_are, bounds.y_are) : 0.0;
-    Check bound;  // the verdict the bound L stands for
     if (L > 0.0) {
         const bool x = bounds.x_are >= bounds.y_are;
         bound.kind = x ? "x_are" : "y_are";
@@ -415,13 +435,58 @@ Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, con
                                    x ? bounds.frequency_x : bounds.frequency_y, x ? "X-ARE (4.23)" : "Y-ARE (4.24)");
         if (L >= p.gamma_max) throw infeasible(bound);
     }
-    Check fail = bound;
-    // Bracket [lo, hi]: lo infeasible (or the bound L), hi feasible.
-    double lo = L, hi = L > 0.0 ? std::min(L * (1.0 + 10.0 * p.gamma_tolerance), p.gamma_max) : std::min(1.0, p.gamma_max);
-    Check c = ask(hi);
+    fail = bound;
+    // An ARE verdict above that ARE's own frequency-domain bound is not explained by an
+    // imaginary-axis eigenvalue (a missing bound, y_are = 0, explains nothing).
+    auto suspect = [&](const Check& f, double g) {
+        return L > 0.0 && ((f.kind == "x_are" && g > bounds.x_are * (1.0 + 1e-6)) ||
+                           (f.kind == "y_are" && g > bounds.y_are * (1.0 + 1e-6)));
+    };
+    // The upward search ends after max_unexplained_failures successive unexplained failures: the
+    // Riccati solver cannot resolve the plant there (the Sec. 6.1 beam with 90 modes at sensor
+    // noise 1e-5: the Y-ARE fails at every gamma from the bound to ~1e4, each verdict seconds).
+    int unexplained = 0;
+    double first_unexplained = 0.0;
+    auto count_failure = [&](const Check& f, double g) {
+        if (!suspect(f, g)) {
+            unexplained = 0;
+            return;
+        }
+        if (unexplained++ == 0) first_unexplained = g;
+        if (unexplained == max_unexplained_failures) {
+            const bool x = f.kind == "x_are";
+            throw NumericalError("gamma_min_unresolved",
+                                 fmt::format("gamma_min: the {} failed at {} successive gammas from {:.10g} to {:.10g}, "
+                                             "all above its frequency-domain bound {:.10g}, where an imaginary-axis "
+                                             "eigenvalue does not explain it: the Riccati solver cannot resolve this plant "
+                                             "(a larger sensor-noise or control weight, or fewer modes, condition it "
+                                             "better); at gamma = {:.10g}: {}",
+                                             x ? "X-ARE (4.23)" : "Y-ARE (4.24)", unexplained, first_unexplained, g,
+                                             x ? bounds.x_are : bounds.y_are, g, f.message));
+        }
+    };
+    Check c;
+    if (L > 0.0) {
+        // Where a Riccati existence condition sets gamma_min it is L itself: one verdict just
+        // above it, and the check below it, give the bracket.
+        const double tight = just_above(L, p);
+        c = ask(tight);
+        if (c.ok()) {
+            hi = tight;
+        } else {
+            lo = tight;
+            fail = c;
+            count_failure(c, tight);
+        }
+    }
+    if (hi == 0.0) {
+        hi = L > 0.0 ? std::min(L * (1.0 + 10.0 * p.gamma_tolerance), p.gamma_max) : std::min(1.0, p.gamma_max);
+        c = ask(hi);
+    }
     if (!c.ok()) {
         lo = hi;
         fail = c;
+        count_failure(c, hi);
         for (;;) {
             if (hi >= p.gamma_max) throw infeasible(fail);
             hi = std::min(4.0 * hi, p.gamma_max);
@@ -429,6 +494,7 @@ Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, con
             if (c.ok()) break;
             lo = hi;
             fail = c;
+            count_failure(c, hi);
         }
     } else if (L == 0.0) {
         for (;;) {
@@ -446,12 +512,14 @@ Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, con
                 return b;
             }
         }
-    } else {
+    } else if (lo == L) {
         // The bound is the infeasible end: a feasible verdict just below it contradicts it.
         const double below = L * (1.0 - 10.0 * p.gamma_tolerance);
         if (ask(below).ok()) {
             LowerBounds none;
-            Bracket again = bracket_gamma_min(verdict, none, p);
+            Parameters rest = p;
+            rest.max_verdicts = p.max_verdicts - b.steps;
+            Bracket again = bracket_gamma_min(verdict, none, rest);
             again.steps += b.steps;
             again.warnings.insert(again.warnings.begin(),
                                   fmt::format("every condition of Sec. 4.1.2 holds at gamma = {:.10g}, below the frequency-domain "
@@ -462,20 +530,16 @@ Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, con
     auto bisect = [&] {
         while (hi / lo - 1.0 > p.gamma_tolerance) {
             const double mid = std::sqrt(lo * hi);
+            if (!(mid > lo && mid < hi)) break;  // the tolerance is below the spacing of doubles
             c = ask(mid);
             if (c.ok()) hi = mid;
             else { lo = mid; fail = c; }
         }
     };
     bisect();
-    // An ARE verdict above that ARE's own frequency-domain bound is not explained by an
-    // imaginary-axis eigenvalue: try points between L and lo. On the Sec. 6.1 beam at sensor
+    // An unexplained verdict at lo: try points between L and lo. On the Sec. 6.1 beam at sensor
     // noise 1e-5 the filter ARE failed (SB02OD INFO = 5) at gamma = 4, 16, 64, 256 and passed at
     // 1024, and gamma_min came out 267 where 2.67 is attainable.
-    auto suspect = [&](const Check& f, double g) {
-        return L > 0.0 && ((f.kind == "x_are" && g > bounds.x_are * (1.0 + 1e-6)) ||
-                                    (f.kind == "y_are" && g > bounds.y_are * (1.0 + 1e-6)));
-    };
     const int probes = 6, rounds = 8;
     for (int round = 0; suspect(fail, lo); ++round) {
         if (round == rounds) {
@@ -519,15 +583,47 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     GammaMin out;
     const int nd = plant.design_size();
     Riccati r;
-    // Pass/fail verdicts of the bisection need no refined X, Y; the Illinois iteration on
-    // rho(X Y) / g^2 - 1 does (it must be smooth in g and x).
-    auto check = [&](double g, Accuracy accuracy = Accuracy::verdict) {
+    double lo = 0.0, hi = 0.0;
+    Check fail;
+    // Every Riccati solve of this gamma_min counts against p.max_verdicts.
+    auto count = [&](const char* where) {
+        if (out.bisection_steps >= p.max_verdicts) throw work_limit(where, out.bisection_steps, lo, hi, fail);
         ++out.bisection_steps;
-        return solve(plant, s, method, g, r, accuracy);
     };
-    const LowerBounds bounds = method == Method::exact ? are_lower_bounds(plant) : LowerBounds{};
-    const Bracket bracket = bracket_gamma_min([&](double g) { return solve(plant, s, method, g, r, Accuracy::verdict); }, bounds, p);
-    out.bisection_steps = bracket.steps;
+    // Pass/fail verdicts of the bracket need no refined X, Y (and are remembered: the bound's
+    // confirmation asks the bracket's first gamma again); the Illinois iteration on
+    // rho(X Y) / g^2 - 1 needs them (it must be smooth in g and x).
+    std::vector<std::pair<double, Check>> asked;
+    auto verdict = [&](double g) {
+        for (const auto& [h, c] : asked)
+            if (h == g) return c;
+        count("bracketing gamma_min");
+        const Check c = solve(plant, s, method, g, r, Accuracy::verdict);
+        asked.emplace_back(g, c);
+        return c;
+    };
+    auto check_refined = [&](double g) {
+        count("refining the coupling condition");
+        return solve(plant, s, method, g, r, Accuracy::refined);
+    };
+    // The frequency-domain bounds (exact method). The Y-ARE's is needed only when the verdict
+    // just above the X-ARE's fails (on the thesis' beams and plates the X-ARE's is gamma_min).
+    LowerBounds bounds;
+    mnrd::Value x_bound, y_bound;
+    if (method == Method::exact && are_bound(plant, true, x_bound)) {
+        bounds.x_are = x_bound.value;
+        bounds.frequency_x = x_bound.frequency;
+        bounds.available = true;
+        if (x_bound.value >= p.gamma_max || !verdict(just_above(x_bound.value, p)).ok()) {
+            if (are_bound(plant, false, y_bound)) {
+                bounds.y_are = y_bound.value;
+                bounds.frequency_y = y_bound.frequency;
+            } else {
+                bounds = LowerBounds{};
+            }
+        }
+    }
+    const Bracket bracket = bracket_gamma_min(verdict, bounds, p);
     out.warnings = bracket.warnings;
     if (bracket.fail.kind == "none") {
         out.value = bracket.hi;
@@ -536,8 +632,9 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         out.warnings.push_back("gamma_min below 1e-12: every condition holds down to there");
         return out;
     }
-    double lo = bracket.lo, hi = bracket.hi;
-    const Check fail = bracket.fail;
+    lo = bracket.lo;
+    hi = bracket.hi;
+    fail = bracket.fail;
     out.active = fail.kind;
     out.d = Vec::Zero(nd);
     // Refinement: gamma_min is the root of the active condition. Solving it to ~1e-13 makes
@@ -561,7 +658,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         // phi(g) = rho(X Y) / g^2 - 1 changes sign in [lo, hi]; Illinois regula falsi keeps the
         // bracket. An iterate where X or Y fails counts as phi > 0 (infeasible side).
         auto phi = [&](double g, bool& valid) {
-            const Check c = check(g, Accuracy::refined);
+            const Check c = check_refined(g);
             valid = c.ok() || c.kind == "coupling";
             return valid ? r.rho / (g * g) - 1.0 : 1.0;
         };
@@ -571,6 +668,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         for (int it = 0; it < 100 && hi / lo - 1.0 > 1e-14; ++it) {
             double g = (flo > 0 && fhi < 0 && valid) ? (lo * fhi - hi * flo) / (fhi - flo) : std::sqrt(lo * hi);
             if (!(g > lo && g < hi)) g = std::sqrt(lo * hi);
+            if (!(g > lo && g < hi)) break;  // lo and hi adjacent doubles
             const double f = phi(g, valid);
             if (f == 0.0) { lo = hi = g; break; }
             if (f > 0) {
@@ -600,36 +698,54 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     // (of P11 (I - P21^+ P21)), see mnrd::Part: a smooth function of x (away from a peak switch)
     // with gradient Re(u* dT v) at the peak, far better resolved than a Riccati solver's
     // pass/fail near coalescing imaginary-axis eigenvalues. Used when the bisection bracket
-    // confirms it and the AREs hold just above it.
+    // confirms it and the AREs hold just above it (the bracket's first verdict, when it held).
     if (method == Method::exact && (fail.kind == "x_are" || fail.kind == "y_are")) {
-        const mnrd::Value peak = are_threshold(plant, fail.kind == "x_are", derivatives);
-        Riccati above;
-        const double slack = 1e-6;
-        if (peak.value > lo * (1.0 - slack) && peak.value <= hi * (1.0 + slack) &&
-            solve(plant, s, method, peak.value * (1.0 + slack), above, Accuracy::verdict).ok()) {
+        const bool x = fail.kind == "x_are";
+        const mnrd::Value& known = x ? x_bound : y_bound;
+        const mnrd::Value peak = known.value > 0.0 ? known : are_threshold(plant, x);
+        if (peak.value > lo * (1.0 - bound_slack) && peak.value <= hi * (1.0 + bound_slack) &&
+            just_above(peak.value, p) > peak.value && verdict(just_above(peak.value, p)).ok()) {
             out.value = peak.value;
             out.frequency = peak.frequency;
-            if (derivatives) out.d = peak.gradient;
+            if (derivatives) out.d = are_threshold_gradient(plant, x, peak.frequency);
             return out;
         }
         out.warnings.push_back(fmt::format("the {} threshold {:.10g} (peak at w = {:.6g}) disagrees with the bisection "
                                            "bracket [{:.10g}, {:.10g}]: gamma_min refined by bisection",
                                            fail.kind, peak.value, peak.frequency, lo, hi));
     }
-    // Otherwise (X or Y not >= 0, or no frequency-domain confirmation): keep bisecting to full accuracy.
-    auto refine = [&](const GeneralizedPlant& q, const ScaledPlant& sq, double a, double b) {
+    // Otherwise (X or Y not >= 0, or no frequency-domain confirmation): keep bisecting to full
+    // accuracy. Each loop is capped, and `solves` (this call's Riccati solves) at `cap`.
+    auto refine = [&](const GeneralizedPlant& q, const ScaledPlant& sq, double a, double b, int& solves, int cap) {
         Riccati rq;
-        // Widen [a, b] until a is infeasible and b feasible, then bisect to ~1e-13.
-        for (int i = 0; i < 60 && solve(q, sq, method, b, rq, Accuracy::verdict).ok() == false; ++i) b *= 1.01;
-        for (int i = 0; i < 60 && solve(q, sq, method, a, rq, Accuracy::verdict).ok(); ++i) a /= 1.01;
-        while (b / a - 1.0 > 1e-13) {
+        auto feasible = [&](double g) {
+            if (solves >= cap) throw work_limit("refining gamma_min by bisection", out.bisection_steps + solves, a, b, fail);
+            ++solves;
+            return solve(q, sq, method, g, rq, Accuracy::verdict).ok();
+        };
+        // Widen [a, b] until a is infeasible and b feasible (at most 10 steps of 1 % each: the
+        // bracket's ends were verdicts already, a shifted plant moves gamma_min by ~1e-4), then
+        // bisect to ~1e-13 (about 30 steps from the bracket's 1e-4; at most 64).
+        constexpr int widen_steps = 10, bisection_cap = 64;
+        int i = 0;
+        for (; i < widen_steps && !feasible(b); ++i) b *= 1.01;
+        int j = 0;
+        for (; j < widen_steps && feasible(a); ++j) a /= 1.01;
+        if (i == widen_steps || j == widen_steps)
+            throw NumericalError("gamma_min_refinement",
+                                 fmt::format("gamma_min refinement of the {} condition: no {} gamma within 1.01^{} of "
+                                             "{:.10g}", fail.kind, i == widen_steps ? "feasible" : "infeasible",
+                                             widen_steps, i == widen_steps ? b : a));
+        for (int step = 0; step < bisection_cap && b / a - 1.0 > 1e-13; ++step) {
             const double mid = std::sqrt(a * b);
-            ++out.bisection_steps;
-            if (solve(q, sq, method, mid, rq, Accuracy::verdict).ok()) b = mid; else a = mid;
+            if (!(mid > a && mid < b)) break;
+            if (feasible(mid)) b = mid; else a = mid;
         }
         return b;
     };
-    out.value = refine(plant, s, lo, hi);
+    int solves = 0;
+    out.value = refine(plant, s, lo, hi, solves, p.max_verdicts - out.bisection_steps);
+    out.bisection_steps += solves;
     if (derivatives) {
         // No analytic sensitivity of the Hamiltonian's imaginary-axis eigenvalue pair is
         // implemented: d gamma_min / dx_k is the central difference of gamma_min along the plant's
@@ -637,6 +753,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
         // reproducible to ~1e-8 relative (SB02OD near a coalescing imaginary eigenvalue pair of the
         // Hamiltonian), so this derivative is good to ~1e-3 and J's gradient to ~1-2 % (open issue).
         const double h = 1e-4;
+        constexpr int widen_cap_and_bisection = 2 * 10 + 64;  // the loops of `refine`, per shifted plant
         auto shifted = [&](int k, double t) {
             GeneralizedPlant q = plant;
             for (DMat* m : {&q.A, &q.B1, &q.B2, &q.C1, &q.C2, &q.D11, &q.D12, &q.D21, &q.D22}) {
@@ -644,7 +761,11 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
                 m->d.clear();
             }
             const ScaledPlant sq = scale(q);
-            return refine(q, sq, out.value * (1.0 - 1e-3), out.value * (1.0 + 1e-3));
+            int shifted_solves = 0;
+            const double v = refine(q, sq, out.value * (1.0 - 1e-3), out.value * (1.0 + 1e-3), shifted_solves,
+                                    widen_cap_and_bisection);
+            out.bisection_steps += shifted_solves;
+            return v;
         };
         for (int k = 0; k < nd; ++k) out.d[k] = (shifted(k, h) - shifted(k, -h)) / (2.0 * h);
         out.warnings.push_back(fmt::format("gamma_min = {:.8g} is set by {} (not the coupling condition): "

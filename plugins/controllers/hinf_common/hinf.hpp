@@ -21,6 +21,7 @@ struct Parameters {
     double gamma_factor = 1.01;     ///< gamma = gamma_factor * gamma_min
     double gamma_tolerance = 1e-4;  ///< relative width of the bisection bracket
     double gamma_max = 1e8;         ///< largest gamma tried before "gamma_infeasible"
+    int max_verdicts = 200;         ///< Riccati solves per gamma_min, all loops together, before "gamma_min_work_limit"
 };
 std::vector<ParameterSpec> parameter_specs(double default_factor);
 Parameters read_parameters(const ParameterSet& set);
@@ -80,7 +81,9 @@ struct Bracket {
     int steps = 0;  ///< verdicts asked for
     std::vector<std::string> warnings;
 };
-/// Reliable lower bounds for the bisection (exact method; all zero for the diagonal one).
+/// Reliable lower bounds for the bisection (exact method; all zero for the diagonal one; a zero
+/// y_are next to a positive x_are means "not computed": gamma_min needs the Y-ARE bound only when
+/// the verdict just above the X-ARE bound fails).
 struct LowerBounds {
     double x_are = 0.0;  ///< gamma at or below which the X-ARE (4.23) Hamiltonian has an imaginary-axis eigenvalue
     double y_are = 0.0;  ///< the same for the Y-ARE (4.24)
@@ -89,13 +92,20 @@ struct LowerBounds {
 };
 /// Bisection on `verdict` to the relative `p.gamma_tolerance`, assuming feasibility is monotone
 /// in gamma, and checking that assumption where a verdict may be a solver artefact:
-/// - gamma_min >= max(b.x_are, b.y_are) = L, so lo starts at L (never below it) when L > 0;
+/// - gamma_min >= max(b.x_are, b.y_are) = L, so lo starts at L (never below it) when L > 0; the
+///   first verdict is asked at L (1 + 1e-6): when it holds (and one below L fails), the bracket is
+///   [L, L (1 + 1e-6)] after two verdicts, the case where a Riccati existence condition is active;
 /// - an infeasible "x_are" / "y_are" verdict at lo above that ARE's own bound is not explained by
 ///   an imaginary-axis eigenvalue (it may be X, Y growing unbounded, or SB02OD failing), so points
 ///   between L and lo are tried; a feasible one makes the verdicts non-monotone: that is a warning
 ///   naming both verdicts, and the bisection goes on below the feasible point (up to 8 rounds; an
 ///   inconsistency left after them is a warning too).
-/// Throws NumericalError("gamma_infeasible") when nothing up to p.gamma_max is feasible.
+/// Bounded work: every loop has a cap. Throws NumericalError("gamma_infeasible") when nothing up
+/// to p.gamma_max is feasible, "gamma_min_unresolved" when an ARE fails at
+/// `max_unexplained_failures` successive gammas of the upward search above its own bound (a
+/// solver that cannot resolve the plant, not an imaginary-axis eigenvalue), and
+/// "gamma_min_work_limit" after p.max_verdicts verdicts; each names the condition and the gamma.
+constexpr int max_unexplained_failures = 4;
 Bracket bracket_gamma_min(const Verdict& verdict, const LowerBounds& bounds, const Parameters& p);
 
 struct GammaMin {
@@ -103,7 +113,7 @@ struct GammaMin {
     Vec d;                   ///< d gamma_min / dx
     std::string active;      ///< the condition that sets gamma_min
     double frequency = 0.0;  ///< [rad/s] where the active ARE's Hamiltonian meets the imaginary axis (0: not used)
-    int bisection_steps = 0;
+    int bisection_steps = 0;  ///< Riccati solves of gamma_min, all loops together (<= p.max_verdicts)
     std::vector<std::string> warnings;
 };
 /// Bisection on feasibility to the relative tolerance, then refinement of the active condition

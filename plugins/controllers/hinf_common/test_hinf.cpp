@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 using namespace flexloc;
@@ -316,13 +317,76 @@ TEST(HinfBracket, TheBoundIsTheInfeasibleEndAndAContradictionIsNamed) {
     EXPECT_LE(b.hi, 3.0 * (1.0 + 10.0 * p.gamma_tolerance));
     EXPECT_EQ(b.fail.kind, "x_are");
     EXPECT_NE(b.fail.message.find("full-information bound"), std::string::npos) << b.fail.message;
-    EXPECT_LE(b.steps, 8);  // the bracket, the check below the bound, 4 bisection steps
+    // One verdict just above the bound and the check below it (8 before the first verdict moved
+    // from L (1 + 10 gamma_tolerance) to L (1 + 1e-6): that bracket needed 4 bisection steps).
+    EXPECT_EQ(b.steps, 2);
+    EXPECT_LE(b.hi, 3.0 * (1.0 + 1e-6));
     // A feasible verdict below the bound: the bound is dropped, with a warning.
     const auto low = [](double g) { return g <= 1.0 ? verdict_kind("x_are", g) : hinf::Check{}; };
     const hinf::Bracket c = hinf::bracket_gamma_min(low, bounds(3.0, 1.0), p);
     EXPECT_LE(c.hi, 1.0 * (1.0 + p.gamma_tolerance));
     EXPECT_GT(c.hi, 1.0);
     EXPECT_TRUE(any_warning_contains(c.warnings, "below the frequency-domain lower bound")) << ::testing::PrintToString(c.warnings);
+}
+
+TEST(HinfBracket, UnexplainedFailuresEndTheUpwardSearchWithANamedError) {
+    // The shape of the Sec. 6.1 beam with 90 modes at sensor noise 1e-5: the Y-ARE solver fails
+    // (SB02OD INFO = 5, then the long-double Hamiltonian's residual) at every gamma from the
+    // bound to ~1e4, each verdict seconds; the old search went on to gamma_max and then probed
+    // below (300 s). Now four successive failures above the Y-ARE's own bound end it.
+    int asked = 0;
+    const auto verdict = [&](double g) {
+        ++asked;
+        return g < 1e4 ? verdict_kind("y_are", g) : hinf::Check{};
+    };
+    try {
+        hinf::bracket_gamma_min(verdict, bounds(3.0, 0.27), hinf::Parameters{});
+        FAIL() << "expected gamma_min_unresolved";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "gamma_min_unresolved");
+        const std::string m = e.what();
+        EXPECT_NE(m.find("Y-ARE (4.24) failed at 4 successive gammas from 3.000003"), std::string::npos) << m;
+        EXPECT_NE(m.find("bound 0.27"), std::string::npos) << m;
+        EXPECT_NE(m.find("y_are fails at 48.0"), std::string::npos) << m;  // the last verdict's own message
+    }
+    EXPECT_EQ(asked, hinf::max_unexplained_failures);  // L (1 + 1e-6), L (1 + 1e-3), 4x, 16x
+    // Failures the bound explains (below it, or the coupling condition) do not count.
+    asked = 0;
+    const auto coupling = [&](double g) {
+        ++asked;
+        return g < 1e3 ? verdict_kind("coupling", g) : hinf::Check{};
+    };
+    const hinf::Bracket b = hinf::bracket_gamma_min(coupling, bounds(3.0, 0.27), hinf::Parameters{});
+    EXPECT_GE(b.hi, 1e3);
+    EXPECT_EQ(b.fail.kind, "coupling");
+}
+
+TEST(HinfBracket, EveryLoopIsCapped) {
+    // The whole bracket, probes included, stops at p.max_verdicts with a named error.
+    const auto spurious = [](double g) {
+        if (g <= 2.0) return verdict_kind("coupling", g);
+        if (g >= 3.5 && g <= 300.0) return verdict_kind("y_are", g);
+        return hinf::Check{};
+    };
+    hinf::Parameters p;
+    p.max_verdicts = 10;
+    int asked = 0;
+    try {
+        hinf::bracket_gamma_min([&](double g) { ++asked; return spurious(g); }, bounds(1.5, 0.3), p);
+        FAIL() << "expected gamma_min_work_limit";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "gamma_min_work_limit");
+        EXPECT_NE(std::string(e.what()).find("after 10 Riccati solves"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(asked, 10);
+    // A tolerance below the spacing of doubles: the bisection stops at adjacent doubles.
+    p = hinf::Parameters{};
+    p.gamma_tolerance = 1e-300;
+    const auto coupling = [](double g) { return g <= 2.0 ? verdict_kind("coupling", g) : hinf::Check{}; };
+    const hinf::Bracket b = hinf::bracket_gamma_min(coupling, hinf::LowerBounds{}, p);
+    EXPECT_GT(b.hi, 2.0);
+    EXPECT_LE(b.hi, 2.0 * (1.0 + 4 * std::numeric_limits<double>::epsilon()));
+    EXPECT_LT(b.steps, 70);
 }
 
 TEST(HinfBadInput, RankDeficientWeightsAreNamed) {
