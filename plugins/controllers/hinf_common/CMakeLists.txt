@@ -6,3 +6,6 @@ target_link_libraries(flexloc_hinf_common PUBLIC flexloc_core mnrd_impl)  # mnrd
 set_target_properties(flexloc_hinf_common PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON POSITION_INDEPENDENT_CODE ON)
 flexloc_warnings(flexloc_hinf_common)
 flexloc_add_test(hinf_common_test SOURCES test_hinf.cpp LIBS flexloc_hinf_common flexloc_engine flexloc_slicot flexloc_test_support)
+if(TARGET hinf_common_test)
+  add_dependencies(hinf_common_test flexloc_plugins)  # the thesis-beam test loads beam_modal
+endif()

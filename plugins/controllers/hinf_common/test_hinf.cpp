@@ -6,6 +6,9 @@
 #include "synthetic_plant.hpp"
 
 #include "core/slicot.hpp"
+#include "flexloc/engine/config.hpp"
+#include "flexloc/engine/pipeline.hpp"
+#include "flexloc/engine/plugin_host.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
@@ -252,6 +255,66 @@ TEST(HinfExact, GammaMinAgreesWithSb10fdAdmissibility) {
                 EXPECT_GE(gm.value, hi * (1 - 1e-9)) << "ours must not accept what SB10FD rejects";
             }
         }
+}
+
+TEST(HinfExact, BeamGradientNearTheFilterBumpIsACancellationOfTwoAccurateTerms) {
+    // Issue 15 3b: check-gradient of beam_6_1_hinf.toml at x = (0.21, 0.58) gives 1e-5 norm-wise
+    // (4e-5 in dJ/dx1), 1e-7 at x1 = 0.205 or 0.19 and at sensor noise 1e-4. Not the finite
+    // differences (Ridders from steps 2e-3 .. 1e-4 and Richardson on h = 8e-5 .. 1e-5 agree on
+    // -2.19137 +- 2e-5) and not gamma_min (its gradient agrees with differences to 1e-8): J has a
+    // smooth bump at x1 ~ 0.2155 (+1.1 %, half-width ~1e-3, the filter Y grows 15-fold), and there
+    // dJ/dx = dJ/dx|_gamma + dJ/dgamma * dgamma/dx is the small difference of two large terms.
+    // Each is accurate to ~5e-8 (checked here); their cancellation (x380 in dJ/dx1) leaves
+    // ~1e-5 in the sum, the same size as the gradient's change between single- and multi-threaded
+    // BLAS (5e-5 absolute). hinf_exact/README.md, "The gradient near the filter bump".
+    const engine::PluginHost host({std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"});
+    const engine::Case c =
+        engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1_hinf.toml"), host);
+    const Vec x = (Vec(2) << 0.21, 0.58).finished();
+    EvaluationRequest with_gradient, value_only;
+    value_only.gradient = false;
+    const engine::PipelineResult base = engine::evaluate(c, x, with_gradient);
+    const double gamma = base.evaluation.scalars.at("gamma");
+    const Vec dgamma = (Vec(2) << base.evaluation.scalars.at("d_gamma_min_dx1"), base.evaluation.scalars.at("d_gamma_min_dx2")).finished() *
+                       (gamma / base.evaluation.scalars.at("gamma_min"));
+    // J and its gradient at fixed gamma (the controller's own dependence on x only).
+    auto fixed_gamma = [&](const Vec& y, bool gradient, double g) {
+        const GeneralizedPlant q = gradient ? base.plant : engine::evaluate(c, y, value_only).plant;
+        const hinf::ScaledPlant sq = hinf::scale(q);
+        hinf::Riccati r;
+        EXPECT_TRUE(hinf::solve(q, sq, hinf::Method::exact, g, r).ok());
+        std::vector<Mat> dX, dY;
+        if (gradient) {
+            hinf::differentiate(q, sq, hinf::Method::exact, r);
+            dX = r.dX;
+            dY = r.dY;
+        }
+        EvaluationRequest req;
+        req.gradient = gradient;
+        return evaluate_closed_loop(hinf::central_closed_loop(q, sq, g, r.X, r.Y, dX, dY, Vec::Zero(gradient ? 2 : 0)), req);
+    };
+    const Evaluation partial = fixed_gamma(x, true, gamma);
+    for (int k = 0; k < 2; ++k) {
+        // Richardson on central differences at h and h / 3 (their h^2 error is large here: J's
+        // third derivative near the bump).
+        auto central = [&](double h) {
+            Vec xp = x, xm = x;
+            xp[k] += h;
+            xm[k] -= h;
+            return (fixed_gamma(xp, false, gamma).J - fixed_gamma(xm, false, gamma).J) / (2 * h);
+        };
+        const double fd = (9.0 * central(1e-5) - central(3e-5)) / 8.0;
+        EXPECT_NEAR(partial.gradient[k], fd, 1e-6 * std::abs(fd)) << "dJ/dx" << k + 1 << " at fixed gamma";  // measured 2-6e-8
+    }
+    // dJ/dgamma implied by each component of the total gradient, against differences in gamma.
+    const double h = 1e-6 * gamma;
+    const double dJ_dgamma = (fixed_gamma(x, false, gamma + h).J - fixed_gamma(x, false, gamma - h).J) / (2 * h);
+    for (int k = 0; k < 2; ++k) {
+        const double implied = (base.evaluation.gradient[k] - partial.gradient[k]) / dgamma[k];
+        EXPECT_NEAR(implied, dJ_dgamma, 1e-6 * std::abs(dJ_dgamma)) << k;  // measured 4e-8
+    }
+    // The cancellation: |dJ/dx1|_gamma| ~ 840 against |dJ/dx1| ~ 2.19.
+    EXPECT_GT(std::abs(partial.gradient[0]), 100.0 * std::abs(base.evaluation.gradient[0]));
 }
 
 // bracket_gamma_min on synthetic verdicts: true gamma_min 2 (coupling below it), so every
