@@ -610,12 +610,15 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     // just above the X-ARE's fails (on the thesis' beams and plates the X-ARE's is gamma_min).
     LowerBounds bounds;
     mnrd::Value x_bound, y_bound;
+    bool have_x = false, have_y = false;  // computed (a bound may be 0: no disturbance reaches z that way)
     if (method == Method::exact && are_bound(plant, true, x_bound)) {
+        have_x = true;
         bounds.x_are = x_bound.value;
         bounds.frequency_x = x_bound.frequency;
         bounds.available = true;
-        if (x_bound.value >= p.gamma_max || !verdict(just_above(x_bound.value, p)).ok()) {
+        if (!(x_bound.value > 0.0) || x_bound.value >= p.gamma_max || !verdict(just_above(x_bound.value, p)).ok()) {
             if (are_bound(plant, false, y_bound)) {
+                have_y = true;
                 bounds.y_are = y_bound.value;
                 bounds.frequency_y = y_bound.frequency;
             } else {
@@ -701,8 +704,7 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     // confirms it and the AREs hold just above it (the bracket's first verdict, when it held).
     if (method == Method::exact && (fail.kind == "x_are" || fail.kind == "y_are")) {
         const bool x = fail.kind == "x_are";
-        const mnrd::Value& known = x ? x_bound : y_bound;
-        const mnrd::Value peak = known.value > 0.0 ? known : are_threshold(plant, x);
+        const mnrd::Value peak = x && have_x ? x_bound : !x && have_y ? y_bound : are_threshold(plant, x);
         if (peak.value > lo * (1.0 - bound_slack) && peak.value <= hi * (1.0 + bound_slack) &&
             just_above(peak.value, p) > peak.value && verdict(just_above(peak.value, p)).ok()) {
             out.value = peak.value;
