@@ -25,11 +25,12 @@ struct CliResult {
 };
 
 /// Runs `flexloc <args>` from the source directory; stderr goes to a temporary file.
-inline CliResult run_cli(const std::string& args) {
+/// `shell_prefix` (e.g. "ulimit -v 4000000 && ") runs in the same shell first.
+inline CliResult run_cli(const std::string& args, const std::string& shell_prefix = "") {
     static int counter = 0;
     const std::string err_file = std::string(FLEXLOC_BINARY_DIR) + "/tests/cli_stderr_" + std::to_string(::getpid()) + "_" +
                                  std::to_string(counter++) + ".txt";
-    const std::string cmd = std::string("cd '") + FLEXLOC_SOURCE_DIR + "' && '" + FLEXLOC_CLI + "' " + args + " 2>'" + err_file + "'";
+    const std::string cmd = shell_prefix + "cd '" + FLEXLOC_SOURCE_DIR + "' && '" + FLEXLOC_CLI + "' " + args + " 2>'" + err_file + "'";
     CliResult r;
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (!pipe) throw std::runtime_error("popen failed");

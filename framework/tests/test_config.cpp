@@ -300,6 +300,32 @@ TEST_F(ConfigTest, OutOfRange) {
     }
 }
 
+TEST_F(ConfigTest, IntegersAreCheckedAsTheir64BitValue) {
+    // 2^53 + 1 rounds to 2^53 as a double; against a max of 2^53 it must still be refused.
+    std::vector<ParameterSpec> specs = controller_specs();
+    for (ParameterSpec& s : specs)
+        if (s.name == "iterations") s.max = 9007199254740992.0;
+    const Config above = load("[controller]\nalpha = 1\niterations = 9007199254740993\n");
+    const ConfigError e = expect_config_error([&] { above.parameters("controller", specs); });
+    EXPECT_NE(e.problem().find("9007199254740993 is out of range: must be <= 9007199254740992"), std::string::npos)
+        << e.problem();
+    const Config at = load("[controller]\nalpha = 1\niterations = 9007199254740992\n");
+    EXPECT_EQ(at.parameters("controller", specs).integer("iterations"), 9007199254740992LL);
+    // A whole-number real beyond 2^63 is no integer of any plugin.
+    const Config huge = load("[controller]\nalpha = 1\niterations = 1e19\n");
+    const ConfigError h = expect_config_error([&] { huge.parameters("controller", specs); });
+    EXPECT_NE(h.problem().find("beyond the 64-bit integer range"), std::string::npos) << h.problem();
+}
+
+TEST_F(ConfigTest, AnEndlessOrHugeFileIsRefusedAtOnce) {
+    const ConfigError e = expect_config_error([] { Config::load("/dev/zero"); });
+    EXPECT_NE(e.problem().find("larger than 1 MiB"), std::string::npos) << e.problem();
+    std::string big = "[controller]\nalpha = 1\n";
+    big += "# " + std::string(1u << 20, 'x') + "\n";
+    const ConfigError b = expect_config_error([&] { load(big); });
+    EXPECT_NE(b.problem().find("larger than 1 MiB"), std::string::npos) << b.problem();
+}
+
 TEST_F(ConfigTest, ChoicesWithSuggestion) {
     const Config config = load("[controller]\nalpha = 1\nmethod = \"exakt\"\n");
     const ConfigError e = expect_config_error([&] { config.parameters("controller", controller_specs()); });

@@ -110,3 +110,24 @@ TEST(ParamType, ToString) {
     EXPECT_STREQ(flexloc::to_string(ParamType::real_list), "real_list");
     EXPECT_STREQ(flexloc::to_string(ParamType::transfer_function), "transfer_function");
 }
+
+TEST(ParameterSet, IntegerAsIntRefusesWhatDoesNotFitInsteadOfWrapping) {
+    ParameterSet set("structure", SourceLocation{"run.toml", 1, 1});
+    set.set("elements_x", 4294967302LL, SourceLocation{"run.toml", 4, 1});  // 2^32 + 6 once acted as 6
+    set.set("modes", 2147483648LL, SourceLocation{"run.toml", 5, 1});       // 2^31 once became -2^31
+    set.set("lowest", -2147483648LL);
+    set.set("highest", 2147483647LL);
+    EXPECT_EQ(set.integer_as_int("lowest"), -2147483647 - 1);
+    EXPECT_EQ(set.integer_as_int("highest"), 2147483647);
+    for (const char* name : {"elements_x", "modes"}) {
+        try {
+            (void)set.integer_as_int(name);
+            ADD_FAILURE() << name << " was narrowed silently";
+        } catch (const ConfigError& e) {
+            EXPECT_EQ(e.key(), std::string("structure.") + name);
+            EXPECT_GT(e.where().line, 3);
+            EXPECT_NE(e.problem().find(std::to_string(set.integer(name))), std::string::npos) << e.problem();
+            EXPECT_NE(e.problem().find("32-bit"), std::string::npos) << e.problem();
+        }
+    }
+}

@@ -179,3 +179,90 @@ TEST(SweepJournal, OneWriterPerDirectory) {
     SweepJournal second(dir, "identity A");
     EXPECT_THROW(second.open(true), Error);
 }
+
+TEST(SweepJournal, AGarbageLineIsNamedNotAStollError) {
+    const fs::path dir = fresh_dir("garbage");
+    {
+        SweepJournal journal(dir, "identity A");
+        journal.open(false);
+        journal.append({{0, "0,a"}});
+    }
+    {
+        std::ofstream out(dir / "sweep.journal", std::ios::app | std::ios::binary);
+        out << "not a row\n1,b\n";
+    }
+    SweepJournal resumed(dir, "identity A");
+    try {
+        resumed.open(true);
+        ADD_FAILURE() << "a garbage journal line was accepted";
+    } catch (const Error& e) {
+        const std::string message = e.what();
+        EXPECT_NE(message.find("line 3"), std::string::npos) << message;
+        EXPECT_NE(message.find("not a row"), std::string::npos) << message;
+        EXPECT_NE(message.find("--resume"), std::string::npos) << message;
+    }
+    // An index far beyond the grid is refused when the sweep ends, naming the journal.
+    const fs::path beyond = fresh_dir("beyond");
+    SweepJournal journal(beyond, "identity A");
+    journal.open(false);
+    EXPECT_THROW(journal.finish("index,v", {{0, "0,a"}, {99999999999, "99999999999,z"}}, 2), Error);
+}
+
+TEST(GridAxis, HugePositionalIndexIsOutOfRangeNotAnException) {
+    EXPECT_NE(message_of("x99999999999999999999=0:1:3").find("out of range"), std::string::npos);
+}
+
+TEST(Scheduler, OneProcessCollectsEveryPointAsItFinishes) {
+    // The journal gets each point before the next one starts (one thread), and each on its own:
+    // a kill loses at most the points in flight (issue 14 item 8).
+    std::vector<std::int64_t> pending;
+    for (int i = 0; i < 150; ++i) pending.push_back(i);
+    std::vector<std::int64_t> collected;
+    std::size_t calls = 0;
+    run_distributed(
+        Cluster::instance(), pending, 1, 64,
+        [&](int, std::int64_t k) {
+            EXPECT_EQ(collected.size(), static_cast<std::size_t>(k)) << "point " << k << " started before the last was collected";
+            return std::to_string(k);
+        },
+        [&](const std::map<std::int64_t, std::string>& batch) {
+            ++calls;
+            EXPECT_EQ(batch.size(), 1u);
+            for (const auto& [k, line] : batch) {
+                EXPECT_EQ(line, std::to_string(k));
+                collected.push_back(k);
+            }
+        });
+    EXPECT_EQ(calls, pending.size());
+    EXPECT_EQ(collected.size(), pending.size());
+
+    // On several threads every point is still collected exactly once, one call per point.
+    std::map<std::int64_t, std::string> all;
+    calls = 0;
+    run_distributed(
+        Cluster::instance(), pending, 3, 64, [](int, std::int64_t k) { return std::to_string(2 * k); },
+        [&](const std::map<std::int64_t, std::string>& batch) {
+            ++calls;
+            all.insert(batch.begin(), batch.end());
+        });
+    EXPECT_EQ(calls, pending.size());
+    ASSERT_EQ(all.size(), pending.size());
+    for (const auto& [k, line] : all) EXPECT_EQ(line, std::to_string(2 * k));
+}
+
+TEST(Scheduler, AFailingCollectStopsTheRun) {
+    // A journal write that fails (disk full) must end the sweep, not be lost.
+    std::vector<std::int64_t> pending = {0, 1, 2, 3, 4, 5};
+    int computed = 0;
+    EXPECT_THROW(run_distributed(
+                     Cluster::instance(), pending, 1, 64,
+                     [&](int, std::int64_t k) {
+                         ++computed;
+                         return std::to_string(k);
+                     },
+                     [](const std::map<std::int64_t, std::string>& batch) {
+                         if (batch.begin()->first == 2) throw Error("cannot write sweep.journal: No space left on device");
+                     }),
+                 Error);
+    EXPECT_EQ(computed, 3);
+}

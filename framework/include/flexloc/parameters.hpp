@@ -54,6 +54,10 @@ public:
 
     double real(const std::string& name) const;
     long long integer(const std::string& name) const;
+    /// The integer as an int, for counts and sizes. The config's value is checked as the 64-bit
+    /// integer it holds; one outside the int range is a ConfigError naming the key, never a
+    /// silent wrap into another, valid-looking value.
+    int integer_as_int(const std::string& name) const;
     bool boolean(const std::string& name) const;
     const std::string& string(const std::string& name) const;
     const std::vector<double>& real_list(const std::string& name) const;

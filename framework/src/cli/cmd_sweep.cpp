@@ -29,8 +29,8 @@ using nlohmann::json;
 
 namespace {
 
-// Points per rank between two journal writes: about 0.1 s of work at ~1 ms per point, so an
-// interruption loses little and the gather costs nothing next to the evaluations.
+// Under MPI, at most this many points per rank in one round between two journal writes (a round
+// lasts about engine::kRoundSeconds); in one process every point is journaled as it finishes.
 constexpr std::int64_t kBatchPerRank = 64;
 
 }  // namespace

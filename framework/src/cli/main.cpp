@@ -9,6 +9,23 @@
 
 #include <cstdio>
 
+namespace {
+
+// The first option of the chosen command given an empty value (--x "", -o ""): such a value
+// would otherwise read as "not given" and be silently ignored.
+const CLI::Option* option_with_empty_value(const CLI::App& app) {
+    for (const CLI::App* command : app.get_subcommands()) {
+        for (const CLI::Option* option : command->get_options())
+            if (option->get_type_size_min() > 0)
+                for (const std::string& value : option->results())
+                    if (value.empty()) return option;
+        if (const CLI::Option* nested = option_with_empty_value(*command)) return nested;
+    }
+    return nullptr;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
     using namespace flexloc::cli;
     flexloc::engine::tune_process();  // one OpenBLAS thread, malloc keeps large blocks
@@ -73,6 +90,11 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : kExitUsage;
+    }
+    if (const CLI::Option* empty = option_with_empty_value(app)) {
+        std::fprintf(stderr, "flexloc: %s: the value is empty (give a value, or leave the option out)\n",
+                     empty->get_name().c_str());
+        return kExitUsage;
     }
     try {
         if (const auto rc = dispatch_study_commands(app, opt, study_opt)) return *rc;

@@ -115,6 +115,7 @@ std::vector<json> run_batch(const engine::Cluster& cluster, const engine::Plugin
     for (std::size_t k = 0; k < items.size(); ++k) indices.push_back(static_cast<std::int64_t>(k));
     std::atomic<std::int64_t> finished{0};
     std::vector<json> rows;
+    std::map<std::int64_t, json> by_index;
     // One batch: every rank takes every size()-th item and its threads take the next free item,
     // so a long run does not hold up the others. Each result crosses ranks as one line of JSON
     // (dump() escapes newlines inside strings).
@@ -126,8 +127,10 @@ std::vector<json> run_batch(const engine::Cluster& cluster, const engine::Plugin
             return row.dump();
         },
         [&](const std::map<std::int64_t, std::string>& batch) {
-            for (const auto& [k, line] : batch) rows.push_back(json::parse(line));
+            // Results arrive as they finish (one at a time in one process): keep them in item order.
+            for (const auto& [k, line] : batch) by_index.emplace(k, json::parse(line));
         });
+    for (auto& [k, row] : by_index) rows.push_back(std::move(row));
     return rows;
 }
 

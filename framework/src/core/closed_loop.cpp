@@ -2,6 +2,7 @@
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -119,14 +120,30 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
         if (e.condition() != "closed_loop_unstable") throw;
         const double abscissa = control::spectral_abscissa(loop.A.value);
         const double size = std::max(1.0, loop.A.value.cwiseAbs().maxCoeff());
+        // How damped the rightmost eigenvalue is relative to its own size: ~0 for an undamped mode
+        // the actuators do not reach, O(1) for a well-damped one that only the roundoff margin
+        // (which scales with ||A_c||) could not tell from the axis.
+        const Eigen::VectorXcd eigenvalues = Eigen::EigenSolver<Mat>(loop.A.value, false).eigenvalues();
+        Eigen::Index rightmost = 0;
+        if (eigenvalues.size() > 0) eigenvalues.real().maxCoeff(&rightmost);
+        const double relative_damping =
+            eigenvalues.size() > 0 ? std::abs(eigenvalues(rightmost).real()) / std::max(std::abs(eigenvalues(rightmost)), 1e-300) : 0.0;
+        if (abscissa < 0.0 && relative_damping > 1e-9)
+            throw NumericalError("closed_loop_unstable",
+                                 fmt::format("closed-loop stability cannot be established: max Re(lambda(A_c)) = {:.6g} "
+                                             "is negative but within the roundoff margin of a closed loop whose largest "
+                                             "entry is {:.3g} ({}); the model's time scales span too many orders of "
+                                             "magnitude: check extreme material, geometry or weight values",
+                                             abscissa, size, e.what()));
         const std::string why =
-            std::abs(abscissa) <= 1e-9 * size
+            abscissa < 0.0 || std::abs(abscissa) <= 1e-9 * size
                 ? "marginally stable: a mode is neither damped nor reached by any actuator (e.g. every pair on "
                   "a node of an undamped mode), so the H2 norm is infinite; move the pairs or add damping"
                 : "the controller does not stabilize the plant at this design point (approximate ARE solutions "
                   "do not guarantee stability): try another start point, a smaller alpha or a larger beta";
         throw NumericalError("closed_loop_unstable",
-                             fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} >= 0; {}", abscissa, why));
+                             fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} {}; {}", abscissa,
+                                         abscissa < 0.0 ? "is within roundoff of 0" : ">= 0", why));
     }
     return finished_evaluation(ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value}, h2.J,
                                std::move(h2.gradient), h2.spectral_abscissa, request);

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <limits>
+
 namespace flexloc {
 
 namespace {
@@ -65,6 +67,16 @@ double ParameterSet::real(const std::string& name) const {
 
 long long ParameterSet::integer(const std::string& name) const {
     return typed<long long>(get(name), section_, name, ParamType::integer);
+}
+
+int ParameterSet::integer_as_int(const std::string& name) const {
+    const long long value = integer(name);
+    constexpr long long lowest = std::numeric_limits<int>::min(), highest = std::numeric_limits<int>::max();
+    if (value < lowest || value > highest)
+        throw error(name, fmt::format("{} is out of range: it does not fit in a 32-bit integer", value),
+                    value > highest ? fmt::format("use a value of at most {}", highest)
+                                    : fmt::format("use a value of at least {}", lowest));
+    return static_cast<int>(value);
 }
 
 bool ParameterSet::boolean(const std::string& name) const {

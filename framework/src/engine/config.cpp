@@ -290,9 +290,24 @@ Config Config::load(const std::string& path) {
                           fmt::format("cannot read the configuration file ({})", std::strerror(error_number)),
                           "check the path; give the TOML file of the run, e.g. configs/thesis/beam_6_1.toml");
     }
-    std::ostringstream text;
-    text << in.rdbuf();
-    return parse(text.str(), path);
+    // A case file is a few kilobytes; reading stops at the cap, so /dev/zero or a huge file is
+    // refused at once rather than read until memory runs out.
+    constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
+    std::string text(kMaxConfigBytes + 1, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    if (in.bad()) {
+        const int error_number = errno;
+        throw ConfigError(SourceLocation{path, 0, 0}, "config",
+                          fmt::format("cannot read the configuration file ({})", std::strerror(error_number)),
+                          "check the file");
+    }
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxConfigBytes)
+        throw ConfigError(SourceLocation{path, 0, 0}, "config",
+                          fmt::format("the configuration file is larger than {} MiB (a case file is a few kB)",
+                                      kMaxConfigBytes >> 20),
+                          "give the TOML file of the run, e.g. configs/thesis/beam_6_1.toml");
+    return parse(text, path);
 }
 
 // ---- lookups -----------------------------------------------------------------------------------
@@ -613,14 +628,31 @@ private:
         } else if (auto f = node.as_floating_point()) {
             // A real is accepted only when it is exactly an integer (e.g. 1e3).
             const double x = f->get();
-            if (!std::isfinite(x) || std::floor(x) != x || std::fabs(x) > 9.0e15)
+            if (!std::isfinite(x) || std::floor(x) != x)
                 fail(fmt::format("wrong type: {} is not an integer", describe_node(node)));
+            constexpr double two_to_63 = 9223372036854775808.0;
+            if (!(x >= -two_to_63 && x < two_to_63))
+                fail(fmt::format("{} is out of range: beyond the 64-bit integer range", describe_node(node)));
             n = static_cast<long long>(x);
         } else {
             wrong_type(node);
         }
-        check_range(static_cast<double>(n), "");
+        check_integer_range(n);
         return n;
+    }
+
+    // The 64-bit value against the declared range, compared exactly (long double holds every
+    // 64-bit integer; a double would round 2^53 + 1) and printed as the integer it is.
+    void check_integer_range(long long n) const {
+        const long double x = static_cast<long double>(n);
+        if (spec_.min) {
+            const long double lo = *spec_.min;
+            if (spec_.min_exclusive ? !(x > lo) : x < lo)
+                fail(fmt::format("{} is out of range: must be {} {}", n, spec_.min_exclusive ? ">" : ">=",
+                                 format_number(*spec_.min)));
+        }
+        if (spec_.max && x > static_cast<long double>(*spec_.max))
+            fail(fmt::format("{} is out of range: must be <= {}", n, format_number(*spec_.max)));
     }
 
     ParameterValue boolean(const toml::node& node) const {

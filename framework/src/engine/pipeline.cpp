@@ -2,6 +2,7 @@
 
 #include "engine/constraint_union.hpp"
 #include "engine/plugin_contract.hpp"
+#include "engine/model_limits.hpp"
 
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
@@ -9,6 +10,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <cmath>
 #include <sstream>
 
@@ -61,7 +64,8 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
         c.sections.push_back(w);
         dist_weights.push_back(w.transfer_function("weight"));
     }
-    c.structure = host.create_structure(c.structure_plugin, c.setup);
+    c.structure = in_stage(fmt::format("building the structure model ({})", c.structure_plugin),
+                           [&] { return host.create_structure(c.structure_plugin, c.setup); });
     c.variables = c.structure->design_variables();
     c.bounds = c.structure->design_bounds();
     c.x0 = c.structure->initial_design();
@@ -70,17 +74,27 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
     // Weights: one SISO weight per channel; sizes from the modal plant at the start point.
     const ParameterSet ws = config.parameters("weights", weight_specs(), {});
     c.sections.push_back(ws);
-    const ModalPlant m0 = c.structure->modal_plant(c.x0, false);
+    const ModalPlant m0 = in_stage("the modal analysis at the start point", [&] { return c.structure->modal_plant(c.x0, false); });
     check_modal_plant(c.structure_plugin, m0, design_size, false);
     c.weights.disturbance = dist_weights;
     c.weights.error.assign(m0.error_output.value.rows(), ws.transfer_function("error"));
     c.weights.control.assign(m0.control_input.value.cols(), ws.transfer_function("control"));
     c.weights.sensor_noise.assign(m0.sensor_output.value.rows(), ws.transfer_function("sensor_noise"));
+    refuse_oversized_plant(config, c.weights, m0, design_size);
     if (static_cast<int>(dist_weights.size()) != m0.disturbance_input.value.cols())
         throw Error(fmt::format("structure '{}' reports {} disturbances for {} [[disturbance]] entries",
                                 c.structure_plugin, m0.disturbance_input.value.cols(), dist_weights.size()));
     // Realize every weight now so a bad one is reported with its key before any evaluation.
     auto check_weight = [&](const TransferFunction& tf, const std::string& key) {
+        // A weight sizes a signal; a negated one (every coefficient of num of the opposite sign to
+        // den's leading one, e.g. error = -1) gives the same norms as its positive twin, so it is
+        // a slip in the config rather than a different case.
+        const double den_sign = tf.den.front() > 0.0 ? 1.0 : -1.0;
+        const bool any_negative = std::any_of(tf.num.begin(), tf.num.end(), [&](double v) { return den_sign * v < 0.0; });
+        const bool any_positive = std::any_of(tf.num.begin(), tf.num.end(), [&](double v) { return den_sign * v > 0.0; });
+        if (any_negative && !any_positive)
+            throw config.error(key, "the weight is negative; a weight sizes a signal, and its sign would not change J",
+                               "write it positive (e.g. error = 1 rather than -1)");
         try {
             realize_modal(tf);
         } catch (const NumericalError& e) {
@@ -128,6 +142,8 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
         const PluginDescriptor& od = host.find(c.optimizer_plugin, PluginKind::optimizer);
         c.optimizer_parameters = config.parameters("optimizer", od.info.parameters);
         c.sections.push_back(c.optimizer_parameters);
+        // Created once here so that the plugin's own checks (e.g. a count beyond int) fail at load.
+        (void)host.create_optimizer(c.optimizer_plugin, c.optimizer_parameters);
     }
     return c;
 }
@@ -136,15 +152,16 @@ Vec Case::parse_design(const std::string& text) const {
     std::vector<double> values;
     std::stringstream ss(text);
     std::string item;
+    const std::string expected = fmt::format("give {} comma-separated values: {}", variables.size(), fmt::join(variables, ", "));
     while (std::getline(ss, item, ',')) {
-        try {
-            size_t used = 0;
-            values.push_back(std::stod(item, &used));
-            if (item.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(item);
-        } catch (const std::exception&) {
-            throw UsageError(fmt::format("--x: '{}' is not a number (give {} comma-separated values: {})", item,
-                                    variables.size(), fmt::join(variables, ", ")));
-        }
+        char* end = nullptr;
+        errno = 0;
+        const double value = std::strtod(item.c_str(), &end);
+        if (end == item.c_str() || item.find_first_not_of(" \t", static_cast<size_t>(end - item.c_str())) != std::string::npos)
+            throw UsageError(fmt::format("--x: '{}' is not a number ({})", item, expected));
+        if (errno == ERANGE && std::abs(value) > 1.0)
+            throw UsageError(fmt::format("--x: '{}' is beyond the range of a double (|x| <= 1.8e308) ({})", item, expected));
+        values.push_back(value);  // an underflow to 0 or a subnormal is a number; bounds checks follow
     }
     if (values.size() != variables.size())
         throw UsageError(fmt::format("--x: {} values given, the design vector has {} ({})", values.size(), variables.size(),
@@ -198,22 +215,26 @@ PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& re
     }
     PipelineResult r;
     const int design_size = static_cast<int>(x.size());
-    r.modal = c.structure->modal_plant(x, request.gradient);
+    r.modal = in_stage("the modal analysis", [&] { return c.structure->modal_plant(x, request.gradient); });
     check_modal_plant(c.structure_plugin, r.modal, design_size, request.gradient);
-    GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
-    r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(g) : std::move(g);
-    try {
-        r.evaluation = c.controller->evaluate(EvaluationContext{r.modal, r.plant}, request);
-    } catch (const NumericalError&) {
-        throw;  // a failed condition at this x: an optimizer's line search rejects the step
-    } catch (const ConfigError&) {
-        throw;
-    } catch (const PluginError&) {
-        throw;
-    } catch (const Error& e) {
-        // e.g. close_loop's contract rules: say which plugin broke them.
-        throw Error(fmt::format("controller plugin '{}': {}", c.controller_plugin, e.what()));
-    }
+    in_stage("building the generalized plant", [&] {
+        GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
+        r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(g) : std::move(g);
+    });
+    r.evaluation = in_stage(fmt::format("evaluating the controller ({})", c.controller_plugin), [&] {
+        try {
+            return c.controller->evaluate(EvaluationContext{r.modal, r.plant}, request);
+        } catch (const NumericalError&) {
+            throw;  // a failed condition at this x: an optimizer's line search rejects the step
+        } catch (const ConfigError&) {
+            throw;
+        } catch (const PluginError&) {
+            throw;
+        } catch (const Error& e) {
+            // e.g. close_loop's contract rules: say which plugin broke them.
+            throw Error(fmt::format("controller plugin '{}': {}", c.controller_plugin, e.what()));
+        }
+    });
     check_evaluation(c.controller_plugin, r.evaluation, design_size, request);
     return r;
 }

@@ -2,6 +2,7 @@
 
 #include "flexloc/engine/config.hpp"  // closest_match
 #include "engine/plugin_abi.hpp"
+#include "engine/elf_check.hpp"
 
 #include <boost/dll/shared_library.hpp>
 #include <dlfcn.h>
@@ -114,6 +115,8 @@ PluginHost::PluginHost(PluginHost&&) noexcept = default;
 PluginHost& PluginHost::operator=(PluginHost&&) noexcept = default;
 
 void PluginHost::load_library(const std::string& path) {
+    // A truncated library would be mapped past its end and kill the process with SIGBUS in dlopen.
+    if (auto problem = elf_layout_problem(path)) return failures_.push_back({path, "elf", *problem});
     // The ABI tag is read from the file before it is loaded, so no code of a mismatched library
     // runs (dlopen would run its static constructors). A file that is no ELF at all goes on to
     // dlopen, which says what is wrong with it.

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -19,7 +20,7 @@ int resolve_jobs(int requested) {
 }
 
 std::map<std::int64_t, std::string> run_threads(const std::vector<std::int64_t>& indices, int jobs, const WorkFunction& work,
-                                                const std::function<void()>& on_item) {
+                                                const std::function<void()>& on_item, const ResultFunction& on_result) {
     std::map<std::int64_t, std::string> results;
     std::mutex results_mutex;
     std::atomic<size_t> next{0};
@@ -33,6 +34,7 @@ std::map<std::int64_t, std::string> run_threads(const std::vector<std::int64_t>&
                 std::string line = work(id, indices[k]);
                 {
                     std::lock_guard lock(results_mutex);
+                    if (on_result) on_result(indices[k], line);
                     results.emplace(indices[k], std::move(line));
                 }
                 if (on_item) on_item();
@@ -83,31 +85,50 @@ std::map<std::int64_t, std::string> decode(const std::string& text) {
 void run_distributed(const Cluster& cluster, const std::vector<std::int64_t>& pending, int jobs, std::int64_t batch_per_rank,
                      const WorkFunction& work, const std::function<void(const std::map<std::int64_t, std::string>&)>& collect,
                      const std::function<void()>& on_item) {
+    if (!cluster.distributed()) {
+        // One process: every result is collected as soon as it is finished (the sweep journals it
+        // then), while the threads keep taking the next items.
+        run_threads(pending, jobs, work, on_item,
+                    [&](std::int64_t index, const std::string& line) { collect({{index, line}}); });
+        return;
+    }
     const std::int64_t ranks = cluster.size();
-    const std::int64_t batch = std::max<std::int64_t>(1, batch_per_rank) * ranks;
     const std::int64_t total = static_cast<std::int64_t>(pending.size());
-    for (std::int64_t first = 0; first < total; first += batch) {
-        const std::int64_t last = std::min(total, first + batch);
-        std::vector<std::int64_t> mine;
-        for (std::int64_t k = first + cluster.rank(); k < last; k += ranks) mine.push_back(pending[static_cast<size_t>(k)]);
+    std::vector<std::int64_t> mine;  // every ranks-th item, from this rank's position
+    for (std::int64_t k = cluster.rank(); k < total; k += ranks) mine.push_back(pending[static_cast<size_t>(k)]);
+    const std::int64_t most = std::max<std::int64_t>(1, batch_per_rank);
+    std::int64_t chunk = std::min<std::int64_t>(most, std::max(1, jobs));
+    size_t cursor = 0;
+    // Rounds until every rank is done: each rank computes its next chunk, rank 0 collects what all
+    // ranks finished. A rank that is done still takes part in the gathers (with no results).
+    while (!cluster.all_ok(cursor >= mine.size())) {
+        const size_t end = std::min(mine.size(), cursor + static_cast<size_t>(chunk));
+        const std::vector<std::int64_t> slice(mine.begin() + static_cast<std::ptrdiff_t>(cursor),
+                                              mine.begin() + static_cast<std::ptrdiff_t>(end));
+        cursor = end;
+        const auto start = std::chrono::steady_clock::now();
         std::string error;
         std::map<std::int64_t, std::string> results;
         try {
-            results = run_threads(mine, jobs, work, on_item);
+            results = run_threads(slice, jobs, work, on_item);
         } catch (const std::exception& e) {
             error = e.what();
         }
-        // Every rank learns whether the batch failed anywhere, so none waits in a gather forever.
+        // Every rank learns whether the round failed anywhere, so none waits in a gather forever.
         if (!cluster.all_ok(error.empty())) {
             if (!error.empty()) throw Error(error);
             throw Error(fmt::format("another MPI rank failed (see its message); stopping rank {}", cluster.rank()));
         }
-        if (!cluster.distributed()) {
-            collect(results);
-            continue;
-        }
         const std::string all = cluster.gather_text(encode(results));
         if (cluster.root()) collect(decode(all));
+        // Size the next chunk for about kRoundSeconds of work at this round's pace, so an
+        // interruption loses little whatever an item costs.
+        if (!slice.empty()) {
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            const double per_item = seconds / static_cast<double>(slice.size());
+            const double wanted = per_item > 0.0 ? kRoundSeconds / per_item : static_cast<double>(most);
+            chunk = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min(wanted, static_cast<double>(most))), 1, most);
+        }
     }
 }
 

@@ -19,16 +19,26 @@ namespace flexloc::engine {
 /// copy of non-thread-safe state (a Case with its plugin objects).
 using WorkFunction = std::function<std::string(int worker, std::int64_t index)>;
 
-/// Runs `work` for every index on `jobs` threads (dynamic scheduling: the next free thread takes
-/// the next index). `on_item` (may be empty) is called after each item, from the worker thread.
-/// An exception from `work` stops the run and is rethrown here.
-std::map<std::int64_t, std::string> run_threads(const std::vector<std::int64_t>& indices, int jobs, const WorkFunction& work,
-                                                const std::function<void()>& on_item = {});
+/// Called with each finished item's result, one call at a time.
+using ResultFunction = std::function<void(std::int64_t index, const std::string& line)>;
 
-/// Splits `pending` into batches of `batch_per_rank * ranks` items; rank r takes every
-/// ranks-th item of a batch, computes it on `jobs` threads, and rank 0 receives the batch's
-/// results through `collect` (called on rank 0 only, once per batch, in batch order), so it can
-/// journal them before the next batch starts. All ranks must call this with the same `pending`.
+/// Runs `work` for every index on `jobs` threads (dynamic scheduling: the next free thread takes
+/// the next index). `on_item` (may be empty) is called after each item, from the worker thread;
+/// `on_result` (may be empty) too, with the result, serialized by a lock. An exception from
+/// `work` or `on_result` stops the run and is rethrown here.
+std::map<std::int64_t, std::string> run_threads(const std::vector<std::int64_t>& indices, int jobs, const WorkFunction& work,
+                                                const std::function<void()>& on_item = {},
+                                                const ResultFunction& on_result = {});
+
+/// Seconds of work per round between two gathers across MPI ranks.
+inline constexpr double kRoundSeconds = 0.5;
+
+/// Computes every pending item and hands the results to `collect` on rank 0 as they finish, so
+/// it can journal them. In one process `collect` gets each item alone as soon as it is done
+/// (from the worker thread, one call at a time). Across MPI ranks, rank r takes every ranks-th
+/// item and the ranks meet in rounds: each computes its next chunk on `jobs` threads (at most
+/// `batch_per_rank` items, sized for about kRoundSeconds of work) and rank 0 collects the round.
+/// All ranks must call this with the same `pending`.
 void run_distributed(const Cluster& cluster, const std::vector<std::int64_t>& pending, int jobs, std::int64_t batch_per_rank,
                      const WorkFunction& work, const std::function<void(const std::map<std::int64_t, std::string>&)>& collect,
                      const std::function<void()>& on_item = {});

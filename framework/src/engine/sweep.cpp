@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fcntl.h>
@@ -84,7 +85,8 @@ GridAxis parse_grid_axis(const std::string& spec, const std::vector<std::string>
     if (known != variables.end()) {
         axis.index = static_cast<int>(known - variables.begin());
     } else if (name.size() > 1 && name[0] == 'x' && name.find_first_not_of("0123456789", 1) == std::string::npos) {
-        const int position = std::stoi(name.substr(1));
+        // More digits than any design vector has entries: out of range without parsing (no overflow).
+        const int position = name.size() > 7 ? 0 : std::stoi(name.substr(1));
         if (position < 1 || position > static_cast<int>(variables.size()))
             throw UsageError(fmt::format("--grid {}: {} is out of range, the case has {} design variables ({})", spec, name,
                                     variables.size(), fmt::join(variables, ", ")));
@@ -260,14 +262,21 @@ std::map<std::int64_t, std::string> SweepJournal::read_and_reopen(bool resume) {
                                     "directory or drop --resume",
                                     path.string()));
         size_t pos = eol + 1;
-        while (pos < text.size()) {
+        for (int line_number = 2; pos < text.size(); ++line_number) {
             const size_t end = text.find('\n', pos);
             if (end == std::string::npos) break;  // torn by an interruption: recomputed
             const std::string line = text.substr(pos, end - pos);
-            const std::int64_t index = std::stoll(line.substr(0, line.find(',')));
+            std::int64_t index = -1;
+            const char* first = line.data();
+            const char* last = line.data() + line.size();
+            const auto [after, ec] = std::from_chars(first, last, index);
+            if (ec != std::errc() || after == first || after == last || *after != ',' || index < 0)
+                throw Error(fmt::format("--resume: line {} of {} is not a sweep row (\"{}\"): the file was edited or "
+                                        "damaged; delete it to start the sweep again, or drop --resume",
+                                        line_number, path.string(), line.size() > 60 ? line.substr(0, 60) + "..." : line));
             rows[index] = line;
             pos = end + 1;
-            }
+        }
     }
     fs::create_directories(dir_);
     write_text_atomic(dir_ / "sweep.identity", tag + "\n");
@@ -289,6 +298,10 @@ void SweepJournal::append(const std::vector<SweepRow>& rows) {
 }
 
 void SweepJournal::finish(const std::string& header, const std::map<std::int64_t, std::string>& rows, std::int64_t grid_size) {
+    if (!rows.empty() && rows.rbegin()->first >= grid_size)
+        throw Error(fmt::format("sweep: {} holds row {} of a grid of {} points: the file was edited or damaged; delete "
+                                "it to start the sweep again",
+                                journal_path().string(), rows.rbegin()->first, grid_size));
     if (static_cast<std::int64_t>(rows.size()) != grid_size)
         throw Error(fmt::format("sweep: {} of {} points finished", rows.size(), grid_size));
     std::string text = header + "\n";

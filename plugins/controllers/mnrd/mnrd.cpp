@@ -33,7 +33,7 @@ Parameters read_parameters(const ParameterSet& set) {
     p.objective = set.string("objective") == "hinf" ? Objective::hinf : Objective::h2;
     p.w_min = set.real("w_min");
     p.w_max = set.real("w_max");
-    p.grid_points = static_cast<int>(set.integer("grid_points"));
+    p.grid_points = set.integer_as_int("grid_points");
     p.h2_tolerance = set.real("h2_tolerance");
     if (!(p.w_max > p.w_min)) throw set.error("w_max", "w_max must exceed w_min", "set w_max > w_min");
     return p;

@@ -42,7 +42,7 @@ GradientDescentOptions gradient_descent_options(const ParameterSet& parameters) 
     o.initial_step = parameters.real("initial_step");
     o.step_tolerance = parameters.real("step_tolerance");
     o.min_step = parameters.real("min_step");
-    o.max_iterations = static_cast<int>(parameters.integer("max_iterations"));
+    o.max_iterations = parameters.integer_as_int("max_iterations");
     // Open intervals the declared (closed) max cannot express.
     if (!(o.alpha_hat < 0.5)) throw parameters.error("alpha_hat", "must be < 0.5", "use e.g. 0.3");
     if (!(o.beta_hat < 1.0)) throw parameters.error("beta_hat", "must be < 1", "use e.g. 0.5");

@@ -217,11 +217,11 @@ IpoptOptions ipopt_options(const ParameterSet& ps) {
     o.tolerance = ps.real("tolerance");
     o.acceptable_tolerance = ps.real("acceptable_tolerance");
     o.constraint_tolerance = ps.real("constraint_tolerance");
-    o.max_iterations = static_cast<int>(ps.integer("max_iterations"));
-    o.limited_memory_history = static_cast<int>(ps.integer("limited_memory_history"));
+    o.max_iterations = ps.integer_as_int("max_iterations");
+    o.limited_memory_history = ps.integer_as_int("limited_memory_history");
     o.mu_strategy = ps.string("mu_strategy");
     o.scale_objective = ps.boolean("scale_objective");
-    o.print_level = static_cast<int>(ps.integer("print_level"));
+    o.print_level = ps.integer_as_int("print_level");
     return o;
 }
 

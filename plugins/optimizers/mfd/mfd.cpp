@@ -61,7 +61,7 @@ MfdOptions mfd_options(const ParameterSet& ps) {
     o.eps2 = ps.real("eps2");
     o.eps3 = ps.real("eps3");
     o.min_step = ps.real("min_step");
-    o.max_iterations = static_cast<int>(ps.integer("max_iterations"));
+    o.max_iterations = ps.integer_as_int("max_iterations");
     o.keep_element_counts = ps.boolean("keep_element_counts");
     if (!(o.alpha_hat < 0.5)) throw ps.error("alpha_hat", "must be < 0.5", "use e.g. 0.3");
     if (!(o.beta_hat < 1.0)) throw ps.error("beta_hat", "must be < 1", "use e.g. 0.5");

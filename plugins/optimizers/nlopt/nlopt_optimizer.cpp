@@ -156,10 +156,10 @@ NloptOptions nlopt_options(const ParameterSet& ps) {
     o.xtol_rel = ps.real("xtol_rel");
     o.ftol_rel = ps.real("ftol_rel");
     o.scale_objective = ps.string("scale_objective");
-    o.max_evaluations = static_cast<int>(ps.integer("max_evaluations"));
+    o.max_evaluations = ps.integer_as_int("max_evaluations");
     o.constraint_tolerance = ps.real("constraint_tolerance");
     o.seed = ps.integer("seed");
-    o.population = static_cast<int>(ps.integer("population"));
+    o.population = ps.integer_as_int("population");
     return o;
 }
 

@@ -116,7 +116,7 @@ BeamSpec spec_from_setup(const StructureSetup& setup) {
     spec.length = s.real("length");
     spec.EI = s.real("EI");
     spec.rhoA = s.real("rhoA");
-    spec.modes = static_cast<int>(s.integer("modes"));
+    spec.modes = s.integer_as_int("modes");
     spec.damping = s.real("damping");
     spec.edge_margin = s.real("edge_margin") * spec.length;
     if (2.0 * spec.edge_margin >= spec.length)

@@ -39,8 +39,8 @@ const char* host_abi_tag();
 /// A library that was found but not loaded as a plugin.
 struct LoadFailure {
     std::string path;    ///< the library file
-    std::string symbol;  ///< the step that failed: "flexloc_abi_tag" (read before loading), "dlopen", "flexloc_plugin"
-    std::string reason;  ///< the differing ABI parts, dlerror text, or the exception text
+    std::string symbol;  ///< the step that failed: "elf" (layout vs file size), "flexloc_abi_tag" (read before loading), "dlopen", "flexloc_plugin"
+    std::string reason;  ///< what is wrong with the file, the differing ABI parts, dlerror text, or the exception text
 };
 
 /// When a plugin library may be unmapped.

@@ -1,9 +1,12 @@
 // Config keys of beam_fe and their checks (README.md lists them).
+#include "fe_common/model_size.hpp"
 #include "fe_common/parameter_specs.hpp"
+#include "flexloc/model_size.hpp"
 #include "beam_fe/beam_model.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace flexloc::fe {
@@ -12,6 +15,35 @@ namespace {
 using spec::choice;
 using spec::integer;
 using spec::real;
+// The memory estimate of the mesh the config asks for, refused before anything is built when it
+// cannot fit (names elements, or the [[actuator]] count when the pairs dominate).
+void refuse_oversized_beam(const BeamConfig& c, const StructureSetup& setup) {
+    double pins = static_cast<double>(c.disturbances.size());
+    for (const BeamPair& pair : c.pairs) pins += pair.is_patch ? pair.patch.elements + 1.0 : 1.0;
+    FeModelSize size;
+    size.elements = mesh_elements_bound(c.elements, pins);
+    size.dofs = 2.0 * (size.elements + 1.0);
+    size.element_dofs = 4;
+    size.row_entries = 6.0;       // 3 neighbouring nodes x 2 DOFs
+    size.factor_bandwidth = 6.0;  // a banded 1-D problem has no fill beyond its band
+    size.moving_elements = std::min(size.elements, 2.0 * (c.elements / (pins + 1.0) + 2.0));
+    size.pairs = static_cast<double>(c.pairs.size());
+    size.design_size = size.pairs;
+    size.observations = 2.0 * size.pairs + static_cast<double>(c.disturbances.size());
+    size.modes = c.modes;
+    size.dense = c.modal.path == EigenPath::dense || (c.modal.path == EigenPath::automatic && size.dofs <= c.modal.dense_limit);
+    const std::string what = fmt::format("a mesh of up to {}", size.describe());
+    if (size.pair_bytes() > size.mesh_bytes() && !setup.pairs.empty()) {
+        const std::string problem = model_size_problem(size.bytes(), what);
+        if (!problem.empty())
+            throw ConfigError(setup.pairs.back().where("position"), "actuator",
+                              fmt::format("{} [[actuator]] entries: {}", setup.pairs.size(), problem),
+                              "use fewer [[actuator]] entries (each adds mesh nodes and a design variable)");
+    }
+    require_model_fits(setup.structure, "elements", size.bytes(), what,
+                       "use fewer elements, fewer modes, or eigen_solver = \"sparse\"");
+}
+
 }  // namespace
 
 std::vector<ParameterSpec> beam_parameters() {
@@ -66,14 +98,14 @@ BeamConfig beam_config_from(const StructureSetup& setup) {
     c.width = s.real("width");
     c.EI = s.given("EI") ? s.real("EI") : s.real("E") * c.width * std::pow(c.thickness, 3) / 12.0;
     c.rhoA = s.given("rhoA") ? s.real("rhoA") : s.real("rho") * c.width * c.thickness;
-    c.modes = static_cast<int>(s.integer("modes"));
+    c.modes = s.integer_as_int("modes");
     c.damping = s.real("damping");
-    c.elements = static_cast<int>(s.integer("elements"));
+    c.elements = s.integer_as_int("elements");
     c.left = support_from(s.string("left"));
     c.right = support_from(s.string("right"));
     const std::string& solver = s.string("eigen_solver");
     c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
-    c.modal.dense_limit = static_cast<int>(s.integer("dense_limit"));
+    c.modal.dense_limit = s.integer_as_int("dense_limit");
 
     if (setup.pairs.empty()) throw s.error("plugin", "beam_fe needs at least one [[actuator]] entry", "add an [[actuator]] with a position");
     for (std::size_t i = 0; i < setup.pairs.size(); ++i) {
@@ -85,7 +117,7 @@ BeamConfig beam_config_from(const StructureSetup& setup) {
         if (pair.is_patch) {
             BeamPatch& patch = pair.patch;
             patch.length = p.real("patch_length");
-            patch.elements = static_cast<int>(p.integer("patch_elements"));
+            patch.elements = p.integer_as_int("patch_elements");
             patch.thickness = p.real("patch_thickness");
             patch.width = p.real("patch_width");
             patch.E = p.real("patch_E");
@@ -126,6 +158,7 @@ BeamConfig beam_config_from(const StructureSetup& setup) {
         c.disturbances.push_back(dist);
     }
     // Enough DOFs for the requested modes at the start design?
+    refuse_oversized_beam(c, setup);
     const BeamModel probe(c);
     const int dofs = probe.free_dofs(probe.initial_design());
     if (dofs < c.modes)

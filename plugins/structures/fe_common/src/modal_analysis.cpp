@@ -370,10 +370,37 @@ ModalResult modal_analysis(const FeSystem& unscaled, int modes, bool derivatives
             system.sign_reference(i) = std::sin(1.2345 * static_cast<double>(i) + 0.5) + 0.1;
     }
 
+    // A material, geometry or coupling value far out of scale (E = 1e300, e31 = 1e300) overflows
+    // K or M; an underflowing one (E = 1e-300) leaves a numerically singular pencil. Name that
+    // condition rather than let the eigensolver fail on it with its own words.
+    const auto all_finite = [](const SparseMatrix& A) {
+        return Eigen::Map<const Vec>(A.valuePtr(), A.nonZeros()).allFinite();
+    };
+    if (!all_finite(system.stiffness) || !all_finite(system.mass))
+        throw NumericalError("non_finite_model",
+                             fmt::format("the {}-DOF model's {} matrix has Inf or NaN entries: a material, geometry or "
+                                         "coupling value of the config is out of scale (e.g. E, rho, thickness, e31)",
+                                         n, all_finite(system.stiffness) ? "mass" : "stiffness"));
     bool sparse = options.path == EigenPath::sparse || (options.path == EigenPath::automatic && n > options.dense_limit);
     if (sparse && modes + 2 >= n) sparse = false;  // Lanczos needs room; such a model is small anyway
-    ModalResult result =
-        sparse ? sparse_path(system, modes, derivatives, options) : dense_path(system, modes, derivatives, options);
+    ModalResult result;
+    try {
+        result = sparse ? sparse_path(system, modes, derivatives, options) : dense_path(system, modes, derivatives, options);
+    } catch (const NumericalError&) {
+        throw;
+    } catch (const std::exception& e) {
+        // Spectra and Eigen report a failed factorization or tridiagonal solve as a plain exception.
+        throw NumericalError("eigen_solver_failed",
+                             fmt::format("the {} eigensolver failed on the {}-DOF model ({}): K or M is too "
+                                         "ill-conditioned, usually because a material, geometry or coupling value of "
+                                         "the config is out of scale (e.g. E, rho, thickness, e31)",
+                                         sparse ? "sparse shift-invert" : "dense", n, e.what()));
+    }
+    if (!result.omega.allFinite())
+        throw NumericalError("non_finite_model",
+                             fmt::format("the {}-DOF model has a non-finite natural frequency: a material, geometry "
+                                         "or coupling value of the config is out of scale (e.g. E, rho, thickness)",
+                                         n));
     result.modes = d.asDiagonal() * result.modes;
     return result;
 }

@@ -1,9 +1,12 @@
 // Config keys of plate_fe and their checks (README.md lists them).
+#include "fe_common/model_size.hpp"
 #include "fe_common/parameter_specs.hpp"
+#include "flexloc/model_size.hpp"
 #include "plate_fe/plate_model.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace flexloc::fe {
@@ -12,6 +15,44 @@ namespace {
 using spec::choice;
 using spec::integer;
 using spec::real;
+// The memory estimate of the mesh the config asks for, refused before anything is built when it
+// cannot fit (names elements_x/elements_y, or the [[actuator]] count when the pairs dominate).
+void refuse_oversized_plate(const PlateConfig& c, const StructureSetup& setup) {
+    double pins_x = static_cast<double>(c.disturbances.size()), pins_y = pins_x;
+    for (const PlatePair& pair : c.pairs) {
+        pins_x += pair.is_patch ? pair.patch.elements_x + 1.0 : 1.0;
+        pins_y += pair.is_patch ? pair.patch.elements_y + 1.0 : 1.0;
+    }
+    const double ex = mesh_elements_bound(c.elements_x, pins_x), ey = mesh_elements_bound(c.elements_y, pins_y);
+    FeModelSize size;
+    size.elements = ex * ey;
+    size.dofs = 3.0 * (ex + 1.0) * (ey + 1.0);
+    size.element_dofs = 12;
+    size.row_entries = 27.0;  // 9 neighbouring nodes x 3 DOFs
+    // A fill-reducing ordering keeps a 2-D grid's factor near n log n; never above the band of
+    // the shorter side.
+    size.factor_bandwidth = std::min(3.0 * std::min(ex, ey) + 27.0, 3.0 * 8.0 * std::log2(size.dofs + 2.0) + 27.0);
+    // One design variable stretches the elements of the two spans beside its pins, across the plate.
+    size.moving_elements = std::min(size.elements, std::max(2.0 * (c.elements_x / (pins_x + 1.0) + 2.0) * ey,
+                                                            2.0 * (c.elements_y / (pins_y + 1.0) + 2.0) * ex));
+    size.pairs = static_cast<double>(c.pairs.size());
+    size.design_size = 2.0 * size.pairs;
+    size.observations = 2.0 * size.pairs + static_cast<double>(c.disturbances.size());
+    size.modes = c.modes;
+    size.dense = c.modal.path == EigenPath::dense || (c.modal.path == EigenPath::automatic && size.dofs <= c.modal.dense_limit);
+    const std::string what = fmt::format("a mesh of up to {} x {} elements: {}", ex, ey, size.describe());
+    if (size.pair_bytes() > size.mesh_bytes() && !setup.pairs.empty()) {
+        const std::string problem = model_size_problem(size.bytes(), what);
+        if (!problem.empty())
+            throw ConfigError(setup.pairs.back().where("x"), "actuator",
+                              fmt::format("{} [[actuator]] entries: {}", setup.pairs.size(), problem),
+                              "use fewer [[actuator]] entries (each adds mesh lines and design variables)");
+    }
+    require_model_fits(setup.structure, c.elements_x >= c.elements_y ? "elements_x" : "elements_y", size.bytes(), what,
+                       "use fewer elements (the memory grows with elements_x * elements_y), fewer modes, or "
+                       "eigen_solver = \"sparse\"");
+}
+
 }  // namespace
 
 std::vector<ParameterSpec> plate_parameters() {
@@ -82,17 +123,17 @@ PlateConfig plate_config_from(const StructureSetup& setup) {
     c.nu = s.real("nu");
     if (!(c.nu < 0.5))
         throw s.error("nu", fmt::format("Poisson's ratio {} is outside (-1, 0.5)", c.nu), "use a value in (-1, 0.5)");
-    c.modes = static_cast<int>(s.integer("modes"));
+    c.modes = s.integer_as_int("modes");
     c.damping = s.real("damping");
-    c.elements_x = static_cast<int>(s.integer("elements_x"));
-    c.elements_y = static_cast<int>(s.integer("elements_y"));
+    c.elements_x = s.integer_as_int("elements_x");
+    c.elements_y = s.integer_as_int("elements_y");
     c.left = support_from(s.string("left"));
     c.right = support_from(s.string("right"));
     c.bottom = support_from(s.string("bottom"));
     c.top = support_from(s.string("top"));
     const std::string& solver = s.string("eigen_solver");
     c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
-    c.modal.dense_limit = static_cast<int>(s.integer("dense_limit"));
+    c.modal.dense_limit = s.integer_as_int("dense_limit");
     c.modal.repeated = s.string("repeated_modes") == "degenerate_pair" ? RepeatedModes::degenerate_pair : RepeatedModes::refuse;
 
     if (setup.pairs.empty())
@@ -109,8 +150,8 @@ PlateConfig plate_config_from(const StructureSetup& setup) {
             PlatePatch& q = pair.patch;
             q.length_x = p.real("patch_length_x");
             q.length_y = p.real("patch_length_y");
-            q.elements_x = static_cast<int>(p.integer("patch_elements_x"));
-            q.elements_y = static_cast<int>(p.integer("patch_elements_y"));
+            q.elements_x = p.integer_as_int("patch_elements_x");
+            q.elements_y = p.integer_as_int("patch_elements_y");
             q.thickness = p.real("patch_thickness");
             q.rho = p.real("patch_rho");
             q.c11 = p.real("c11");
@@ -164,6 +205,7 @@ PlateConfig plate_config_from(const StructureSetup& setup) {
         }
         c.disturbances.push_back(dist);
     }
+    refuse_oversized_plate(c, setup);
     const PlateModel probe(c);
     const int dofs = probe.free_dofs(probe.initial_design());
     if (dofs < c.modes)

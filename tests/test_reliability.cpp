@@ -1,0 +1,149 @@
+// Hostile input that once crashed, wrapped silently or ran out of memory (issue 14): each case now
+// ends in one message naming what is wrong, and the exit code of its class.
+#include "cli_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+using flexloc::e2e::CliResult;
+using flexloc::e2e::fresh_dir;
+using flexloc::e2e::run_cli;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kPlate = "configs/thesis/plate_pzt_6_4.toml";
+const std::string kBeam = "configs/thesis/beam_6_1.toml";
+const std::string kBeamFe = "configs/thesis/beam_6_1_fem.toml";
+
+// Virtual memory capped at 4 GB: a command that tried to build one of the size bombs below would
+// end in std::bad_alloc here instead of being refused from its config.
+const std::string kMemoryCap = "ulimit -v 4000000 && ";
+
+void expect_failure(const CliResult& r, int code, std::initializer_list<std::string> parts) {
+    EXPECT_EQ(r.exit_code, code) << r.err;
+    for (const std::string& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << "missing '" << p << "' in: " << r.err;
+    for (const char* never : {"bad_alloc", "terminate", "stoll", "stoi"})
+        EXPECT_EQ(r.err.find(never), std::string::npos) << r.err;
+}
+
+std::string read_source(const std::string& relative) {
+    std::ifstream in(std::string(FLEXLOC_SOURCE_DIR) + "/" + relative, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string write_config(const std::string& name, const std::string& text) {
+    const fs::path path = fs::path(FLEXLOC_BINARY_DIR) / "tests" / "reliability" / name;
+    fs::create_directories(path.parent_path());
+    std::ofstream(path, std::ios::binary) << text;
+    return path.string();
+}
+
+// --- item 1: a truncated plugin library --------------------------------------------------------
+
+TEST(Reliability, TruncatedPluginLibraryIsSkippedWithItsName) {
+    const std::string library = std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins/libflexloc_beam_modal.so";
+    std::ifstream in(library, std::ios::binary);
+    const std::vector<char> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    ASSERT_GT(bytes.size(), 20000u);
+    for (std::size_t size : {1000, 4096, 5000, 20000}) {
+        const fs::path dir = fresh_dir("reliability", "truncated_" + std::to_string(size));
+        fs::create_directories(dir);
+        std::ofstream(dir / "libx.so", std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(size));
+        ::setenv("FLEXLOC_PLUGIN_PATH", dir.c_str(), 1);
+        const CliResult validate = run_cli("validate " + kBeam);
+        const CliResult plugins = run_cli("plugins");
+        ::unsetenv("FLEXLOC_PLUGIN_PATH");
+        EXPECT_EQ(validate.exit_code, 0) << size << ": " << validate.err;  // was SIGBUS
+        EXPECT_NE(validate.out.find("valid"), std::string::npos);
+        EXPECT_EQ(plugins.exit_code, 0) << plugins.err;
+        EXPECT_NE(plugins.err.find((dir / "libx.so").string()), std::string::npos) << plugins.err;
+        EXPECT_NE(plugins.err.find("truncated"), std::string::npos) << plugins.err;
+    }
+}
+
+// --- item 2: integers beyond 32 bits -----------------------------------------------------------
+
+TEST(Reliability, IntegersBeyond32BitsAreRefusedNotWrapped) {
+    // 2^32 + 6 once acted as 6, 2^31 as 1 (or -2^31 modes), 2^32 + 10 modes as 10.
+    for (const char* value : {"4294967302", "2147483648"})
+        expect_failure(run_cli("validate " + kPlate + " --set structure.elements_x=" + value), 2,
+                       {"structure.elements_x", value, "out of range"});
+    for (const char* value : {"4294967306", "2147483648"}) {
+        const CliResult r = run_cli("validate " + kPlate + " --set structure.modes=" + value);
+        expect_failure(r, 2, {"structure.modes", value});
+        EXPECT_EQ(r.err.find("-2147483648"), std::string::npos) << r.err;
+    }
+    expect_failure(run_cli("validate " + kBeam + " --set structure.modes=4294967306"), 2,
+                   {"structure.modes", "4294967306 is out of range: must be <= 200"});
+    // A real that is a whole number is accepted as an integer only inside the 64-bit range.
+    expect_failure(run_cli("validate " + kBeam + " --set structure.modes=1e20"), 2,
+                   {"structure.modes", "beyond the 64-bit integer range"});
+    expect_failure(run_cli("validate " + kBeam + " --set optimizer.max_iterations=9223372036854775807"), 2,
+                   {"optimizer.max_iterations", "9223372036854775807", "32-bit"});
+}
+
+// --- item 3: models too large to build ---------------------------------------------------------
+
+TEST(Reliability, SizeBombsAreRefusedFromTheConfig) {
+    expect_failure(run_cli("validate " + kPlate + " --set structure.elements_x=1000000000", kMemoryCap), 2,
+                   {"structure.elements_x", "would need about", "GB", "DOFs"});
+    expect_failure(run_cli("validate " + kPlate + " --set structure.elements_x=50000 --set structure.elements_y=50000",
+                           kMemoryCap),
+                   2, {"structure.elements", "would need about"});
+    expect_failure(run_cli("validate " + kBeamFe + " --set structure.elements=1e9", kMemoryCap), 2,
+                   {"structure.elements", "would need about"});
+    // 2000 point pairs on the plate: 2000 mesh lines each way and 4000 design variables.
+    std::string text = read_source(kPlate);
+    text = text.substr(0, text.find("[[actuator]]"));
+    for (int i = 0; i < 2000; ++i)
+        text += "[[actuator]]\nx = " + std::to_string(0.0013 + 0.0011 * i) + "\ny = " + std::to_string(0.002 + 0.0011 * i) +
+                "\n";
+    const std::string rest = read_source(kPlate);
+    text += rest.substr(rest.find("[[disturbance]]"));
+    text = text.substr(0, text.find("[[constraints]]"));
+    expect_failure(run_cli("validate " + write_config("pairs_2000.toml", text), kMemoryCap), 2,
+                   {"actuator", "2000 [[actuator]] entries", "would need about"});
+    // An endless "file".
+    expect_failure(run_cli("validate /dev/zero", kMemoryCap), 2, {"/dev/zero", "larger than 1 MiB"});
+}
+
+TEST(Reliability, TheThesisCasesStillFitUnderTheCap) {
+    for (const std::string& config : {kPlate, kBeam, kBeamFe, std::string("configs/thesis/plate_2pzt_6_5.toml")}) {
+        const CliResult r = run_cli("validate " + config, kMemoryCap);
+        EXPECT_EQ(r.exit_code, 0) << config << ": " << r.err;
+    }
+}
+
+// --- item 7: messages that contradicted themselves or named nothing ----------------------------
+
+TEST(Reliability, ExtremeValuesNameTheirCondition) {
+    // EI = 1e300: stable by sign, but within the roundoff margin of a closed loop of that scale.
+    const CliResult stiff = run_cli("eval " + kBeam + " --set structure.EI=1e300");
+    EXPECT_EQ(stiff.exit_code, 3) << stiff.err;
+    EXPECT_EQ(stiff.err.find(">= 0"), std::string::npos) << "a negative abscissa printed as >= 0: " << stiff.err;
+    // An underflowing modulus and an overflowing coupling: a named numerical condition, exit 3.
+    for (const char* set : {"structure.E=1e-300", "actuator[1].e31=1e300"}) {
+        const CliResult r = run_cli("eval " + kPlate + " --set " + set);
+        EXPECT_EQ(r.exit_code, 3) << set << ": " << r.err;
+        EXPECT_NE(r.err.find("numerical failure ["), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("out of scale"), std::string::npos) << r.err;
+    }
+}
+
+TEST(Reliability, DesignPointAndOptionValuesAreChecked) {
+    expect_failure(run_cli("eval " + kBeam + " --x 1e400,0.5"), 1, {"--x", "1e400", "beyond the range of a double"});
+    expect_failure(run_cli("eval " + kBeam + " --x ''"), 2, {"--x", "empty"});
+    const fs::path dir = fresh_dir("reliability", "empty_output");
+    expect_failure(run_cli("run " + kBeam + " -o ''"), 2, {"--output", "empty"});
+    expect_failure(run_cli("eval " + kBeam + " --set weights.error=-1"), 2, {"weights.error", "negative"});
+}
+
+}  // namespace
