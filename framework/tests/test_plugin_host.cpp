@@ -143,8 +143,9 @@ TEST(PluginHost, FileThatIsNotALibrary) {
     const PluginHost host({dir.string(), kFixtures});
     const LoadFailure* failure = failure_for(host, garbage);
     ASSERT_NE(failure, nullptr);
-    EXPECT_EQ(failure->symbol, "dlopen");
-    EXPECT_NE(failure->reason.find(garbage), std::string::npos) << failure->reason;  // dlerror names the file
+    // Refused by the ELF layout check before dlopen is tried (engine/elf_check).
+    EXPECT_EQ(failure->symbol, "elf");
+    EXPECT_NE(failure->reason.find("ELF header"), std::string::npos) << failure->reason;
     EXPECT_EQ(host.failures().size(), 7u);  // the fixture failures plus this one; readme.txt not tried
     EXPECT_EQ(host.plugins().size(), 2u);
     fs::remove_all(dir);
