@@ -74,7 +74,7 @@ target_link_libraries(flexloc_test_support INTERFACE flexloc_core)
 # Fixture plugin libraries for the plugin host test (kept out of the real plugin directory).
 if(FLEXLOC_BUILD_TESTS)
   add_subdirectory(tests/fixtures)
-  foreach(fixture_user framework_test_plugin_host framework_test_elf_check)
+  foreach(fixture_user framework_test_plugin_host framework_test_elf_file)
     if(TARGET ${fixture_user})
       add_dependencies(${fixture_user} flexloc_test_fixtures)
     endif()

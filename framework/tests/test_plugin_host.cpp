@@ -143,7 +143,7 @@ TEST(PluginHost, FileThatIsNotALibrary) {
     const PluginHost host({dir.string(), kFixtures});
     const LoadFailure* failure = failure_for(host, garbage);
     ASSERT_NE(failure, nullptr);
-    // Refused by the ELF layout check before dlopen is tried (engine/elf_check).
+    // Refused by the ELF layout check before dlopen is tried (engine/elf_file).
     EXPECT_EQ(failure->symbol, "elf");
     EXPECT_NE(failure->reason.find("ELF header"), std::string::npos) << failure->reason;
     EXPECT_EQ(host.failures().size(), 7u);  // the fixture failures plus this one; readme.txt not tried
@@ -318,8 +318,8 @@ TEST(PluginAbi, TagIsReadFromTheFileWithoutLoadingIt) {
     fs::create_directories(dir);
     std::ofstream((dir / "text.so").string()) << "not an ELF file at all\n";
     const auto text = flexloc::engine::read_abi_tag((dir / "text.so").string());
-    EXPECT_EQ(text.status, Status::not_elf);
-    EXPECT_EQ(text.detail, "not an ELF file");
+    EXPECT_EQ(text.status, Status::not_loadable);
+    EXPECT_EQ(text.detail, "not a shared library: 23 bytes, shorter than an ELF header (64 bytes)");
     // A truncated copy of a real plugin: the section table lies beyond the end of the file.
     {
         std::ifstream in(path, std::ios::binary);
@@ -327,9 +327,9 @@ TEST(PluginAbi, TagIsReadFromTheFileWithoutLoadingIt) {
         std::ofstream((dir / "truncated.so").string(), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
     }
     const auto truncated = flexloc::engine::read_abi_tag((dir / "truncated.so").string());
-    EXPECT_EQ(truncated.status, Status::not_elf);
-    EXPECT_EQ(truncated.detail, "no readable section table");
-    EXPECT_EQ(flexloc::engine::read_abi_tag((dir / "missing.so").string()).detail, "cannot open the file");
+    EXPECT_EQ(truncated.status, Status::not_loadable);
+    EXPECT_NE(truncated.detail.find("truncated: the "), std::string::npos) << truncated.detail;
+    EXPECT_EQ(flexloc::engine::read_abi_tag((dir / "missing.so").string()).detail, "cannot open it: No such file or directory");
     fs::remove_all(dir);
 }
 

@@ -1,14 +1,14 @@
 #include "engine/plugin_abi.hpp"
 
+#include "engine/elf_file.hpp"
+
 #include "flexloc/plugin.hpp"  // FLEXLOC_ABI_SECTION
 
-#include <elf.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <utility>
 
@@ -18,14 +18,6 @@ namespace {
 
 // A tag is short; a section far larger than this is not one of ours.
 constexpr std::uint64_t kMaxTagSize = 4096;
-
-// Reads `size` bytes at `offset` into `out`; false when the file is shorter.
-bool read_at(std::ifstream& in, std::uint64_t offset, void* out, std::uint64_t size) {
-    in.clear();
-    in.seekg(static_cast<std::streamoff>(offset));
-    in.read(static_cast<char*>(out), static_cast<std::streamsize>(size));
-    return in.good() || (in.eof() && static_cast<std::uint64_t>(in.gcount()) == size);
-}
 
 std::vector<std::pair<std::string, std::string>> split_tag(const std::string& tag) {
     std::vector<std::pair<std::string, std::string>> parts;
@@ -61,68 +53,20 @@ std::string meaning_of(const std::string& key) {
 
 AbiTagRead read_abi_tag(const std::string& path) {
     AbiTagRead result;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        result.detail = "cannot open the file";
+    const ElfFile file(path);
+    if (file.layout_problem()) {
+        result.detail = *file.layout_problem();
         return result;
     }
-    in.seekg(0, std::ios::end);
-    const auto file_size = static_cast<std::uint64_t>(in.tellg());
-
-    Elf64_Ehdr header{};
-    if (file_size < sizeof header || !read_at(in, 0, &header, sizeof header) ||
-        std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0) {
-        result.detail = "not an ELF file";
+    ElfSection section = file.section(FLEXLOC_ABI_SECTION, kMaxTagSize);
+    if (section.status != ElfSection::Status::found) {
+        result.status = AbiTagRead::Status::no_tag;
+        result.detail = section.detail;
         return result;
     }
-    if (header.e_ident[EI_CLASS] != ELFCLASS64 || header.e_ident[EI_DATA] != ELFDATA2LSB) {
-        result.detail = "not a 64-bit little-endian ELF file";
-        return result;
-    }
-    const std::uint64_t table_size = std::uint64_t{header.e_shnum} * sizeof(Elf64_Shdr);
-    if (header.e_shentsize != sizeof(Elf64_Shdr) || header.e_shnum == 0 || header.e_shstrndx >= header.e_shnum ||
-        header.e_shoff > file_size || table_size > file_size - header.e_shoff) {
-        result.detail = "no readable section table";
-        return result;
-    }
-    std::vector<Elf64_Shdr> sections(header.e_shnum);
-    if (!read_at(in, header.e_shoff, sections.data(), table_size)) {
-        result.detail = "truncated section table";
-        return result;
-    }
-    const Elf64_Shdr& names = sections[header.e_shstrndx];
-    if (names.sh_offset > file_size || names.sh_size > file_size - names.sh_offset) {
-        result.detail = "truncated section name table";
-        return result;
-    }
-    std::string name_table(names.sh_size, '\0');
-    if (!read_at(in, names.sh_offset, name_table.data(), names.sh_size)) {
-        result.detail = "truncated section name table";
-        return result;
-    }
-
-    for (const Elf64_Shdr& section : sections) {
-        if (section.sh_name >= name_table.size()) continue;
-        if (std::strcmp(name_table.c_str() + section.sh_name, FLEXLOC_ABI_SECTION) != 0) continue;
-        if (section.sh_size > kMaxTagSize || section.sh_offset > file_size ||
-            section.sh_size > file_size - section.sh_offset || section.sh_type == SHT_NOBITS) {
-            result.status = AbiTagRead::Status::no_tag;
-            result.detail = fmt::format("its {} section is malformed ({} bytes)", FLEXLOC_ABI_SECTION, section.sh_size);
-            return result;
-        }
-        std::string text(section.sh_size, '\0');
-        if (!read_at(in, section.sh_offset, text.data(), section.sh_size)) {
-            result.status = AbiTagRead::Status::no_tag;
-            result.detail = fmt::format("its {} section is truncated", FLEXLOC_ABI_SECTION);
-            return result;
-        }
-        text.resize(std::strlen(text.c_str()));  // the tag is one NUL-terminated string
-        result.status = AbiTagRead::Status::tag;
-        result.tag = std::move(text);
-        return result;
-    }
-    result.status = AbiTagRead::Status::no_tag;
-    result.detail = fmt::format("no {} section", FLEXLOC_ABI_SECTION);
+    section.contents.resize(std::strlen(section.contents.c_str()));  // the tag is one NUL-terminated string
+    result.status = AbiTagRead::Status::tag;
+    result.tag = std::move(section.contents);
     return result;
 }
 

@@ -5,6 +5,7 @@
 // eigen=...") in the ELF section FLEXLOC_ABI_SECTION. Reading it from the file's section table
 // runs no code of the library: a plugin built against another SDK, compiler or C++ library ABI is
 // refused before dlopen (which would run its static constructors, or fail on a mangled symbol).
+// The file is parsed once, by the ELF reader that also checks its layout (engine/elf_file.hpp).
 #pragma once
 
 #include <optional>
@@ -16,16 +17,17 @@ namespace flexloc::engine {
 /// What the tag section of a file says.
 struct AbiTagRead {
     enum class Status {
-        tag,      ///< `tag` holds the section's text
-        no_tag,   ///< a valid ELF file without the section: not a flexloc plugin (or an SDK 1 one)
-        not_elf,  ///< not an ELF file we can read (dlopen reports what is wrong with it)
+        tag,            ///< `tag` holds the section's text
+        no_tag,         ///< a loadable ELF file without a readable section: not a flexloc plugin (or an SDK 1 one)
+        not_loadable,   ///< the file fails the ELF layout check (engine/elf_file.hpp): dlopen is not tried
     };
-    Status status = Status::not_elf;
+    Status status = Status::not_loadable;
     std::string tag;
-    std::string detail;  ///< why not_elf / no_tag, for messages
+    std::string detail;  ///< why not_loadable / no_tag, for messages
 };
 
-/// Reads the FLEXLOC_ABI_SECTION of an ELF shared object (64-bit, native byte order).
+/// Reads the FLEXLOC_ABI_SECTION of a shared object through the ELF reader (engine/elf_file.hpp),
+/// which first checks the file's layout against its size.
 AbiTagRead read_abi_tag(const std::string& path);
 
 /// One part of the tag that differs between a plugin and the host.

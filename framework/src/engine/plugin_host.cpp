@@ -2,7 +2,6 @@
 
 #include "flexloc/engine/config.hpp"  // closest_match
 #include "engine/plugin_abi.hpp"
-#include "engine/elf_check.hpp"
 
 #include <boost/dll/shared_library.hpp>
 #include <dlfcn.h>
@@ -115,12 +114,11 @@ PluginHost::PluginHost(PluginHost&&) noexcept = default;
 PluginHost& PluginHost::operator=(PluginHost&&) noexcept = default;
 
 void PluginHost::load_library(const std::string& path) {
-    // A truncated library would be mapped past its end and kill the process with SIGBUS in dlopen.
-    if (auto problem = elf_layout_problem(path)) return failures_.push_back({path, "elf", *problem});
-    // The ABI tag is read from the file before it is loaded, so no code of a mismatched library
-    // runs (dlopen would run its static constructors). A file that is no ELF at all goes on to
-    // dlopen, which says what is wrong with it.
+    // The file is read before it is loaded: its ELF layout against its size (a truncated library
+    // would be mapped past its end and kill the process with SIGBUS in dlopen), then its ABI tag,
+    // so no code of a mismatched library runs (dlopen would run its static constructors).
     const AbiTagRead abi = read_abi_tag(path);
+    if (abi.status == AbiTagRead::Status::not_loadable) return failures_.push_back({path, "elf", abi.detail});
     if (abi.status == AbiTagRead::Status::no_tag) {
         failures_.push_back({path, "flexloc_abi_tag",
                              fmt::format("not a flexloc plugin: {} (FLEXLOC_PLUGIN puts the ABI tag there; a plugin "
@@ -128,11 +126,9 @@ void PluginHost::load_library(const std::string& path) {
                                          abi.detail)});
         return;
     }
-    if (abi.status == AbiTagRead::Status::tag) {
-        if (const auto differences = abi_differences(abi.tag, host_abi_tag()); !differences.empty()) {
-            failures_.push_back({path, "flexloc_abi_tag", describe_abi_mismatch(differences)});
-            return;
-        }
+    if (const auto differences = abi_differences(abi.tag, host_abi_tag()); !differences.empty()) {
+        failures_.push_back({path, "flexloc_abi_tag", describe_abi_mismatch(differences)});
+        return;
     }
 
     auto library = std::make_shared<boost::dll::shared_library>();

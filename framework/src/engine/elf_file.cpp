@@ -1,15 +1,15 @@
-#include "engine/elf_check.hpp"
+#include "engine/elf_file.hpp"
 
 #include <fmt/format.h>
 
 #include <cerrno>
-#include <cstdint>
 #include <cstring>
 #include <elf.h>
 #include <fcntl.h>
 #include <limits>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <vector>
 
 namespace flexloc::engine {
 
@@ -18,10 +18,12 @@ namespace {
 #if UINTPTR_MAX == 0xffffffffffffffffu
 using ElfHeader = Elf64_Ehdr;
 using ProgramHeader = Elf64_Phdr;
+using SectionHeader = Elf64_Shdr;
 constexpr unsigned char kHostClass = ELFCLASS64;
 #else
 using ElfHeader = Elf32_Ehdr;
 using ProgramHeader = Elf32_Phdr;
+using SectionHeader = Elf32_Shdr;
 constexpr unsigned char kHostClass = ELFCLASS32;
 #endif
 
@@ -32,14 +34,6 @@ constexpr unsigned char host_byte_order() {
     return ELFDATA2MSB;
 #endif
 }
-
-// Closes the descriptor on every return path.
-struct FileDescriptor {
-    int fd;
-    ~FileDescriptor() {
-        if (fd >= 0) ::close(fd);
-    }
-};
 
 // Reads exactly `size` bytes at `offset`; false on a short read or an error (errno kept).
 bool read_at(int fd, void* out, std::size_t size, std::uint64_t offset) {
@@ -73,17 +67,26 @@ const char* segment_name(std::uint32_t type) {
 
 }  // namespace
 
-std::optional<std::string> elf_layout_problem(const std::string& path) {
-    const FileDescriptor file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
-    if (file.fd < 0) return fmt::format("cannot open it: {}", std::strerror(errno));
+ElfFile::ElfFile(const std::string& path) : fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC)) {
+    if (fd_ < 0)
+        problem_ = fmt::format("cannot open it: {}", std::strerror(errno));
+    else
+        problem_ = check_layout();
+}
+
+ElfFile::~ElfFile() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+std::optional<std::string> ElfFile::check_layout() {
     struct stat info {};
-    if (::fstat(file.fd, &info) != 0) return fmt::format("cannot stat it: {}", std::strerror(errno));
+    if (::fstat(fd_, &info) != 0) return fmt::format("cannot stat it: {}", std::strerror(errno));
     if (!S_ISREG(info.st_mode)) return std::string("not a regular file");
-    const auto file_size = static_cast<std::uint64_t>(info.st_size);
+    file_size_ = static_cast<std::uint64_t>(info.st_size);
 
     ElfHeader header{};
-    if (file_size < sizeof header || !read_at(file.fd, &header, sizeof header, 0))
-        return fmt::format("not a shared library: {} bytes, shorter than an ELF header ({} bytes)", file_size,
+    if (file_size_ < sizeof header || !read_at(fd_, &header, sizeof header, 0))
+        return fmt::format("not a shared library: {} bytes, shorter than an ELF header ({} bytes)", file_size_,
                            sizeof header);
     if (std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0) return std::string("not an ELF file (no ELF magic number)");
     if (header.e_ident[EI_CLASS] != kHostClass)
@@ -94,31 +97,79 @@ std::optional<std::string> elf_layout_problem(const std::string& path) {
     if (header.e_phnum == 0) return std::string("no program headers: nothing to load");
     if (header.e_phentsize != sizeof(ProgramHeader))
         return fmt::format("program header entries of {} bytes (expected {})", header.e_phentsize, sizeof(ProgramHeader));
+    if (header.e_shoff != 0 && header.e_shnum != 0 && header.e_shentsize != sizeof(SectionHeader))
+        return fmt::format("section header entries of {} bytes (expected {})", header.e_shentsize, sizeof(SectionHeader));
 
     const auto truncated = [&](const std::string& what, std::uint64_t end) {
-        return fmt::format("truncated: the {} ends at byte {} but the file has {} bytes", what, end, file_size);
+        return fmt::format("truncated: the {} ends at byte {} but the file has {} bytes", what, end, file_size_);
     };
-    if (!table_fits(header.e_phoff, header.e_phnum, header.e_phentsize, file_size))
+    if (!table_fits(header.e_phoff, header.e_phnum, header.e_phentsize, file_size_))
         return truncated("program header table",
                          static_cast<std::uint64_t>(header.e_phoff) + std::uint64_t{header.e_phnum} * header.e_phentsize);
-    if (header.e_shoff != 0 && !table_fits(header.e_shoff, header.e_shnum, header.e_shentsize, file_size))
+    if (header.e_shoff != 0 && !table_fits(header.e_shoff, header.e_shnum, header.e_shentsize, file_size_))
         return truncated("section header table",
                          static_cast<std::uint64_t>(header.e_shoff) + std::uint64_t{header.e_shnum} * header.e_shentsize);
 
     for (unsigned k = 0; k < header.e_phnum; ++k) {
         ProgramHeader segment{};
         errno = 0;
-        if (!read_at(file.fd, &segment, sizeof segment, header.e_phoff + std::uint64_t{k} * sizeof segment))
+        if (!read_at(fd_, &segment, sizeof segment, header.e_phoff + std::uint64_t{k} * sizeof segment))
             return fmt::format("cannot read program header {}: {}", k, errno ? std::strerror(errno) : "short read");
         if (segment.p_filesz == 0) continue;
-        if (!table_fits(segment.p_offset, 1, segment.p_filesz, file_size)) {
+        if (!table_fits(segment.p_offset, 1, segment.p_filesz, file_size_)) {
             const std::uint64_t end = segment.p_offset > std::numeric_limits<std::uint64_t>::max() - segment.p_filesz
                                           ? std::numeric_limits<std::uint64_t>::max()
                                           : std::uint64_t{segment.p_offset} + segment.p_filesz;
             return truncated(fmt::format("{} {}", segment_name(segment.p_type), k), end);
         }
     }
+    if (header.e_shoff != 0) {
+        section_table_offset_ = header.e_shoff;
+        section_count_ = header.e_shnum;
+        section_names_index_ = header.e_shstrndx;
+    }
     return std::nullopt;
+}
+
+ElfSection ElfFile::section(const std::string& name, std::uint64_t max_size) const {
+    ElfSection result;
+    if (problem_) {
+        result.detail = *problem_;
+        return result;
+    }
+    const auto malformed = [&](const std::string& why) {
+        result.status = ElfSection::Status::malformed;
+        result.detail = why;
+        return result;
+    };
+    if (section_count_ == 0) {
+        result.detail = "no section table";
+        return result;
+    }
+    if (section_names_index_ >= section_count_) return malformed("no section name table");
+    // The table lies inside the file (check_layout).
+    std::vector<SectionHeader> sections(section_count_);
+    if (!read_at(fd_, sections.data(), sections.size() * sizeof(SectionHeader), section_table_offset_))
+        return malformed("cannot read the section table");
+    const SectionHeader& names = sections[section_names_index_];
+    if (!table_fits(names.sh_offset, 1, names.sh_size, file_size_)) return malformed("truncated section name table");
+    std::string name_table(names.sh_size, '\0');
+    if (!read_at(fd_, name_table.data(), name_table.size(), names.sh_offset))
+        return malformed("cannot read the section name table");
+
+    for (const SectionHeader& s : sections) {
+        if (s.sh_name >= name_table.size() || name_table.compare(s.sh_name, name.size() + 1, name.c_str(), name.size() + 1) != 0)
+            continue;
+        if (s.sh_type == SHT_NOBITS || s.sh_size > max_size || !table_fits(s.sh_offset, 1, s.sh_size, file_size_))
+            return malformed(fmt::format("its {} section is malformed ({} bytes)", name, s.sh_size));
+        result.contents.assign(s.sh_size, '\0');
+        if (!read_at(fd_, result.contents.data(), result.contents.size(), s.sh_offset))
+            return malformed(fmt::format("its {} section cannot be read", name));
+        result.status = ElfSection::Status::found;
+        return result;
+    }
+    result.detail = fmt::format("no {} section", name);
+    return result;
 }
 
 }  // namespace flexloc::engine
