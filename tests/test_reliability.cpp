@@ -1,15 +1,26 @@
 // Hostile input that once crashed, wrapped silently or ran out of memory (issue 14): each case now
 // ends in one message naming what is wrong, and the exit code of its class.
 #include "cli_runner.hpp"
+#include "engine/files.hpp"
+#include "small_filesystem.hpp"
+
+#include <fmt/format.h>
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <thread>
 #include <vector>
+#include <fcntl.h>
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 using flexloc::e2e::CliResult;
 using flexloc::e2e::fresh_dir;
@@ -144,6 +155,163 @@ TEST(Reliability, DesignPointAndOptionValuesAreChecked) {
     const fs::path dir = fresh_dir("reliability", "empty_output");
     expect_failure(run_cli("run " + kBeam + " -o ''"), 2, {"--output", "empty"});
     expect_failure(run_cli("eval " + kBeam + " --set weights.error=-1"), 2, {"weights.error", "negative"});
+}
+
+// --- item 4: write errors ----------------------------------------------------------------------
+
+std::vector<fs::path> temporary_files(const fs::path& dir) {
+    std::vector<fs::path> found;
+    std::error_code ec;
+    for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+        if (it->path().extension() == ".tmp") found.push_back(it->path());
+    return found;
+}
+
+nlohmann::json read_json(const fs::path& path) {
+    std::ifstream in(path);
+    return nlohmann::json::parse(in);
+}
+
+std::string read_text(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::size_t count_lines(const fs::path& path) {
+    std::ifstream in(path);
+    std::size_t n = 0;
+    for (std::string line; std::getline(in, line);) ++n;
+    return n;
+}
+
+TEST(Reliability, RunOnAFullDiskFailsWithTheReasonAndLeavesNoTemporaryFile) {
+    // A run writes status.json, config.toml, history.csv, result.json and status.json again, each
+    // within one page: with 0 to 4 free pages one of them does not fit.
+    int failures = 0;
+    bool succeeded = false;
+    for (std::size_t free_pages = 0; free_pages <= 8 && !succeeded; ++free_pages) {
+        const fs::path disk = fresh_dir("reliability", "full_disk_" + std::to_string(free_pages));
+        const std::string why = flexloc::testing::mount_tmpfs_with_free_pages(disk, free_pages);
+        ASSERT_EQ(why, "") << "this test needs a small tmpfs (root, or unprivileged user namespaces)";
+        const fs::path out = disk / "out";
+        const CliResult r = run_cli("run " + kBeam + " --no-plots -o '" + out.string() + "'");
+        EXPECT_EQ(temporary_files(disk), std::vector<fs::path>()) << free_pages << " free pages";
+        if (r.exit_code == 0) {
+            succeeded = true;
+            const nlohmann::json result = read_json(out / "result.json");
+            EXPECT_EQ(count_lines(out / "history.csv"), result["iterations"].get<std::size_t>() + 2);  // header, start
+            EXPECT_EQ(read_json(out / "status.json")["state"], "complete");
+        } else {
+            ++failures;
+            expect_failure(r, 1, {"cannot write", "No space left on device"});
+            if (fs::exists(out / "status.json")) {
+                EXPECT_NE(read_json(out / "status.json")["state"], "complete") << free_pages << " free pages";
+            }
+        }
+        ::umount2(disk.c_str(), MNT_DETACH);
+    }
+    EXPECT_TRUE(succeeded) << "the run never fitted";
+    EXPECT_GE(failures, 4) << "each of the five files should have failed once";
+}
+
+TEST(Reliability, FullStandardOutputIsAnError) {
+    const CliResult r = run_cli("eval " + kBeam + " --json > /dev/full");
+    expect_failure(r, 1, {"cannot write to standard output", "No space left on device"});
+}
+
+// --- item 5: interrupted reruns ----------------------------------------------------------------
+
+// Starts `flexloc <args>` (from the source directory, output discarded) and returns its pid.
+pid_t start_cli(const std::vector<std::string>& args) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        if (::chdir(FLEXLOC_SOURCE_DIR) != 0) ::_exit(127);
+        const int null = ::open("/dev/null", O_WRONLY);
+        ::dup2(null, 1);
+        ::dup2(null, 2);
+        std::vector<char*> argv = {const_cast<char*>(FLEXLOC_CLI)};
+        for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        ::execv(FLEXLOC_CLI, argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+// Waits until `dir`/status.json says "running" with a config hash other than `old_hash` and
+// `dir`/config.toml is that new config, then kills the command with SIGKILL. False if it ended
+// first or did not get there within a minute.
+bool kill_while_running(pid_t pid, const fs::path& dir, const std::string& old_hash) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    bool seen = false;
+    while (!seen && std::chrono::steady_clock::now() < deadline) {
+        int status = 0;
+        if (::waitpid(pid, &status, WNOHANG) == pid) return false;
+        try {
+            if (fs::exists(dir / "status.json")) {
+                const nlohmann::json s = read_json(dir / "status.json");
+                seen = s["state"] == "running" && s["config_hash"] != old_hash &&
+                       fmt::format("{:016x}", flexloc::engine::content_hash(read_text(dir / "config.toml"))) ==
+                           s["config_hash"].get<std::string>();
+            }
+        } catch (const std::exception&) {
+            // read while a file was being replaced: try again
+        }
+        if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return seen && WIFSIGNALED(status);
+}
+
+TEST(Reliability, KilledRerunLeavesADirectoryThatSaysItIsIncomplete) {
+    const fs::path dir = fresh_dir("reliability", "rerun");
+    ASSERT_EQ(run_cli("run " + kBeam + " --no-plots -o '" + dir.string() + "'").exit_code, 0);
+    const nlohmann::json first = read_json(dir / "status.json");
+    EXPECT_EQ(first["state"], "complete");
+    EXPECT_EQ(first["command"], "run");
+    EXPECT_EQ(run_cli("plot '" + dir.string() + "'", "FLEXLOC_PLOT_SCRIPT=/bin/true ").exit_code, 0);
+
+    // A rerun of another case (a finer plate mesh: seconds per run) killed after its history began.
+    const pid_t pid = start_cli({"run", "configs/thesis/plate_2pzt_6_5.toml", "--set", "structure.elements_x=18", "--set",
+                                 "structure.elements_y=18", "--no-plots", "-o", dir.string()});
+    ASSERT_TRUE(kill_while_running(pid, dir, first["config_hash"]));
+    // The old result.json is still there beside the new config.toml, but the directory says so.
+    EXPECT_NE(read_text(dir / "config.toml").find("elements_x = 18"), std::string::npos);
+    EXPECT_TRUE(fs::exists(dir / "result.json"));
+    EXPECT_EQ(read_json(dir / "status.json")["state"], "running");
+    expect_failure(run_cli("plot '" + dir.string() + "'", "FLEXLOC_PLOT_SCRIPT=/bin/true "), 1,
+                   {"is incomplete", "flexloc run", "has not finished"});
+    expect_failure(run_cli("simulate '" + dir.string() + "' --no-plots -o '" + (dir.string() + "_sim") + "'"), 1,
+                   {"simulate:", "is incomplete"});
+
+    // A hand-edited config.toml of a complete directory is stale.
+    ASSERT_EQ(run_cli("run " + kBeam + " --no-plots -o '" + dir.string() + "'").exit_code, 0);
+    EXPECT_EQ(run_cli("plot '" + dir.string() + "'", "FLEXLOC_PLOT_SCRIPT=/bin/true ").exit_code, 0);
+    std::ofstream(dir / "config.toml", std::ios::app) << "# edited\n";
+    expect_failure(run_cli("plot '" + dir.string() + "'", "FLEXLOC_PLOT_SCRIPT=/bin/true "), 1,
+                   {"is stale", "config.toml"});
+}
+
+TEST(Reliability, KilledSweepRerunIsNotPlotted) {
+    const fs::path dir = fresh_dir("reliability", "sweep_rerun");
+    const std::string small = "sweep " + kBeam + " --grid x1=0.1:0.9:5 --grid x2=0.1:0.9:5 -q --no-plots -o '" + dir.string() + "'";
+    ASSERT_EQ(run_cli(small).exit_code, 0);
+    const nlohmann::json first = read_json(dir / "status.json");
+    EXPECT_EQ(first["state"], "complete");
+    EXPECT_EQ(first["command"], "sweep");
+    // Another config over a grid of 40000 points (tens of seconds), killed once it journals.
+    const pid_t pid = start_cli({"sweep", kBeam, "--set", "controller.alpha=30", "--grid", "x1=0.05:0.95:200", "--grid",
+                                 "x2=0.05:0.95:200", "-q", "--no-plots", "-o", dir.string()});
+    ASSERT_TRUE(kill_while_running(pid, dir, first["config_hash"]));
+    EXPECT_TRUE(fs::exists(dir / "sweep.csv"));  // the first sweep's table, stale now
+    expect_failure(run_cli("plot '" + dir.string() + "'", "FLEXLOC_PLOT_SCRIPT=/bin/true "), 1,
+                   {"is incomplete", "flexloc sweep", "--resume"});
+    // Run to the end, the directory is complete again.
+    ASSERT_EQ(run_cli(small + " --force").exit_code, 0);
+    EXPECT_EQ(read_json(dir / "status.json")["state"], "complete");
+    EXPECT_EQ(run_cli("plot '" + dir.string() + "'", "FLEXLOC_PLOT_SCRIPT=/bin/true ").exit_code, 0);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -148,7 +149,9 @@ int cmd_compare(const Options& opt, const CompareOptions& copt) {
 
     const fs::path dir = opt.output.empty() ? fs::path("out") / (fs::path(opt.config).stem().string() + "-compare")
                                             : fs::path(opt.output);
+    std::optional<engine::ResultDirectory> results;
     if (cluster.root()) {
+        results.emplace(dir, "compare", config.resolved_toml());
         fs::create_directories(dir / "runs");
         engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
     }
@@ -299,6 +302,7 @@ int cmd_compare(const Options& opt, const CompareOptions& copt) {
     const json summary{{"config", opt.config}, {"optimizers", copt.optimizers}, {"global", copt.global},
                        {"starts", starts.size()}, {"provenance", provenance}, {"runs", runs}};
     engine::write_text_atomic(dir / "compare.json", summary.dump(2) + "\n");
+    results->complete();
 
     // Per optimizer: how many of its runs reach the best J any run found (global search, issue 15).
     struct Tally {

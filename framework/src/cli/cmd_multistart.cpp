@@ -25,6 +25,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -43,7 +44,9 @@ int cmd_multistart(const Options& opt, const StudyOptions& sopt) {
     if (!opt.x.empty()) throw Error("--x and --starts do not combine: the starts are drawn inside the bounds (see --seed)");
     const fs::path dir = run_directory(opt);
     const int jobs = engine::resolve_jobs(sopt.jobs);
+    std::optional<engine::ResultDirectory> results;
     if (cluster.root()) {
+        results.emplace(dir, "run --starts", config.resolved_toml());
         fs::create_directories(dir / "runs");
         engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
     }
@@ -99,6 +102,7 @@ int cmd_multistart(const Options& opt, const StudyOptions& sopt) {
             engine::copy_file_atomic(dir / "runs" / fmt::format("{}", best) / file, dir / file);
     }
     engine::write_text_atomic(dir / "summary.json", summary.dump(2) + "\n");
+    results->complete();
     if (opt.json) {
         std::cout << summary.dump(2) << "\n";
     } else {

@@ -8,6 +8,7 @@
 #include "cli/studies.hpp"
 
 #include "engine/cluster.hpp"
+#include "engine/files.hpp"
 #include "engine/process.hpp"
 
 #include "flexloc/errors.hpp"
@@ -50,6 +51,14 @@ std::string python_interpreter() {
 
 }  // namespace
 
+void require_complete_results(const fs::path& dir, const std::string& command) {
+    const engine::ResultDirectoryCheck check = engine::check_result_directory(dir);
+    if (!check.has_status)
+        fmt::print(stderr, "warning: {}: {}\n", command, check.problem);
+    else if (!check.complete)
+        throw Error(fmt::format("{}: {}; run the command again (a sweep: with --resume)", command, check.problem));
+}
+
 bool draw_plots(const std::string& executable, const std::string& dir, const std::vector<std::string>& extra_args) {
     const fs::path script = plot_script(executable);
     if (script.empty()) {
@@ -77,6 +86,7 @@ bool draw_plots(const std::string& executable, const std::string& dir, const std
 int cmd_plot(const Options& opt, const StudyOptions& sopt) {
     const fs::path dir = sopt.directory;
     if (!fs::is_directory(dir)) throw Error(fmt::format("plot: {} is not a directory", dir.string()));
+    require_complete_results(dir, "plot");
     const bool known = fs::exists(dir / "sweep.csv") || fs::exists(dir / "history.csv") || fs::exists(dir / "study.csv") ||
                        fs::exists(dir / "impulse.csv") || fs::exists(dir / "summary.csv");
     if (!known)

@@ -7,6 +7,8 @@
 // exactly: x_{k+1} = expm(A_c dt) x_k, x_0 = B_c e_j, z_k = C_c x_k (no integration error).
 #include "cli/studies.hpp"
 
+#include "engine/files.hpp"
+
 #include "flexloc/engine/config.hpp"
 #include "flexloc/engine/pipeline.hpp"
 #include "flexloc/engine/plugin_host.hpp"
@@ -80,6 +82,7 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
         if (!fs::exists(run / "config.toml") || !fs::exists(run / "result.json"))
             throw Error(fmt::format("simulate: {} is not a run directory (needs config.toml and result.json from flexloc run)",
                                     run.string()));
+        require_complete_results(run, "simulate");
         std::ifstream in(run / "result.json");
         try {
             run_result = json::parse(in);
@@ -109,7 +112,7 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
     const fs::path dir = opt.output.empty() ? (from_run ? fs::path(opt.config) / "simulate"
                                                         : fs::path("out") / (fs::path(opt.config).stem().string() + "-simulate"))
                                             : fs::path(opt.output);
-    fs::create_directories(dir);
+    engine::ResultDirectory status(dir, "simulate", config.resolved_toml());
 
     std::string impulse_csv, frequency_csv;
     json summary{{"config", config_path}, {"variables", c.variables}, {"placements", json::array()}};
@@ -273,6 +276,7 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
     engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
     engine::write_text_atomic(dir / "frequency.csv", frequency_csv);
     engine::write_text_atomic(dir / "simulate.json", summary.dump(2) + "\n");
+    status.complete();
     if (opt.json) {
         std::cout << summary.dump(2) << "\n";
     } else {

@@ -58,7 +58,9 @@ int cmd_study(const Options& opt, const StudyOptions& sopt) {
         items.push_back(std::move(item));
     }
     const std::vector<std::string> variables = probe->variables;
+    std::optional<engine::ResultDirectory> status;
     if (cluster.root()) {
+        status.emplace(dir, "study", config.resolved_toml());
         fs::create_directories(dir / "runs");
         engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
     }
@@ -93,6 +95,7 @@ int cmd_study(const Options& opt, const StudyOptions& sopt) {
     const json summary{{"config", opt.config}, {"key", key}, {"values", values}, {"variables", variables},
                        {"provenance", engine::provenance_json(*probe, host, opt.seed)}, {"runs", rows}};
     engine::write_text_atomic(dir / "study.json", summary.dump(2) + "\n");
+    status->complete();
     if (opt.json) {
         std::cout << summary.dump(2) << "\n";
     } else {

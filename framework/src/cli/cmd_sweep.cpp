@@ -5,6 +5,7 @@
 #include "flexloc/engine/config.hpp"
 #include "flexloc/engine/pipeline.hpp"
 #include "flexloc/engine/plugin_host.hpp"
+#include "engine/files.hpp"
 #include "engine/progress.hpp"
 #include "engine/scheduler.hpp"
 #include "engine/sweep.hpp"
@@ -58,6 +59,7 @@ int cmd_sweep(const Options& opt, const StudyOptions& sopt) {
 
     // Rank 0 owns the files; the others learn from it which points are left.
     std::optional<engine::SweepJournal> journal;
+    std::optional<engine::ResultDirectory> status;
     std::map<std::int64_t, std::string> rows;
     std::vector<std::int64_t> pending;
     if (cluster.root()) {
@@ -69,6 +71,9 @@ int cmd_sweep(const Options& opt, const StudyOptions& sopt) {
         fs::create_directories(dir);
         journal.emplace(dir, identity);
         rows = journal->open(sopt.resume);
+        // After the journal's lock: a sweep refused because another one writes the directory
+        // must not touch that one's status.
+        status.emplace(dir, "sweep", config.resolved_toml());
         for (std::int64_t k = 0; k < grid.size(); ++k)
             if (!rows.count(k)) pending.push_back(k);
         engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
@@ -153,6 +158,7 @@ int cmd_sweep(const Options& opt, const StudyOptions& sopt) {
     }
     if (!sopt.run_dir.empty()) summary["run"] = fs::absolute(sopt.run_dir).string();
     engine::write_text_atomic(dir / "sweep.json", summary.dump(2) + "\n");
+    status->complete();
 
     if (opt.json) {
         std::cout << summary.dump(2) << "\n";

@@ -7,7 +7,9 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 
 namespace {
 
@@ -24,9 +26,7 @@ const CLI::Option* option_with_empty_value(const CLI::App& app) {
     return nullptr;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_command_line(int argc, char** argv) {
     using namespace flexloc::cli;
     flexloc::engine::tune_process();  // one OpenBLAS thread, malloc keeps large blocks
     CLI::App app{"flexloc: closed-loop actuator/sensor placement on flexible structures"};
@@ -111,4 +111,19 @@ int main(int argc, char** argv) {
         return report.exit_code;
     }
     return kExitUsage;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int rc = run_command_line(argc, argv);
+    // Output redirected to a full disk or a closed pipe: the tables and JSON printed are not all
+    // there, so the command did not do what it said (exit 1, unless it failed already).
+    errno = 0;
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+        std::fprintf(stderr, "flexloc: error: cannot write to standard output: %s\n",
+                     std::strerror(errno ? errno : EIO));
+        return rc == 0 ? flexloc::cli::kExitError : rc;
+    }
+    return rc;
 }

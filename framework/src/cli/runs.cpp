@@ -14,6 +14,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <unistd.h>
@@ -46,11 +49,12 @@ RecordedRun record_run(const engine::Config& config, const engine::PluginHost& h
                        const fs::path& dir, const RunLabels& labels, std::FILE* log, bool show_start) {
     const std::shared_ptr<Optimizer> optimizer = engine::create_optimizer(c, host);
     const bool tty = log && isatty(fileno(log));
+    std::optional<engine::ResultDirectory> results;
     std::optional<engine::LineWriter> history;
     engine::OptimizeOptions options;
     options.x0 = x0;
     options.on_start = [&](double J0) {
-        fs::create_directories(dir);
+        results.emplace(dir, "run", config.resolved_toml());
         engine::write_text_atomic(dir / "config.toml", config.resolved_toml());
         history.emplace(dir / "history.csv");
         history->write_line(engine::history_header(c));
@@ -72,10 +76,12 @@ RecordedRun record_run(const engine::Config& config, const engine::PluginHost& h
     };
     RecordedRun run;
     run.result = engine::optimize(c, *optimizer, options);
+    if (history) history->close();
     run.result_json = engine::result_json(c, run.result);
     run.result_json["config"] = labels.config;
     run.result_json["provenance"] = engine::provenance_json(c, host, labels.seed);
     engine::write_text_atomic(dir / "result.json", run.result_json.dump(2) + "\n");
+    results->complete();
     return run;
 }
 
@@ -101,7 +107,12 @@ json run_item(const engine::PluginHost& host, const BatchRun& item, const RunLab
         fmt::print(log.get(), "flexloc: {}\n", report.message);
         row = json{{"status", "failed"}, {"message", report.message}};
     }
-    log.reset();
+    // run.log is buffered: a full disk may show only when the buffer is written out.
+    std::FILE* log_file = log.release();
+    errno = 0;
+    int log_error = std::fflush(log_file) != 0 || std::ferror(log_file) ? (errno ? errno : EIO) : 0;
+    if (std::fclose(log_file) != 0 && log_error == 0) log_error = errno;
+    if (log_error) throw Error(fmt::format("cannot write {}: {}", log_path.string(), std::strerror(log_error)));
     if (plots && row["status"] == "ok") draw_plots(executable, item.dir.string());
     return row;
 }

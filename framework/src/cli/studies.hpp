@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -50,6 +51,11 @@ int cmd_multistart(const Options& opt, const StudyOptions& sopt);
 /// (matplotlib). Returns false, after a warning, when python3 or matplotlib is missing or the
 /// script fails: the data are written either way.
 bool draw_plots(const std::string& executable, const std::string& dir, const std::vector<std::string>& extra_args = {});
+
+/// For a command that reads the results in `dir` (plot, simulate RUN_DIR): an Error when the
+/// directory says it is incomplete or its config.toml is not its results' config; a warning when
+/// it says nothing (no status.json: an older flexloc wrote it).
+void require_complete_results(const std::filesystem::path& dir, const std::string& command);
 
 /// The run directory `flexloc run` writes to for these options.
 std::string run_directory(const Options& opt);

@@ -50,28 +50,6 @@ double parse_number(const std::string& text, const std::string& spec, const char
     }
 }
 
-// FNV-1a: a stable hash of the sweep's identity (std::hash may differ between builds).
-std::uint64_t fnv1a(const std::string& text) {
-    std::uint64_t h = 1469598103934665603ull;
-    for (unsigned char ch : text) {
-        h ^= ch;
-        h *= 1099511628211ull;
-    }
-    return h;
-}
-
-void write_all(int fd, const std::string& text, const fs::path& path) {
-    size_t done = 0;
-    while (done < text.size()) {
-        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            throw Error(fmt::format("cannot write {}: {}", path.string(), std::strerror(errno)));
-        }
-        done += static_cast<size_t>(n);
-    }
-}
-
 }  // namespace
 
 GridAxis parse_grid_axis(const std::string& spec, const std::vector<std::string>& variables) {
@@ -229,7 +207,7 @@ std::map<std::int64_t, std::string> SweepJournal::open(bool resume) {
 
 std::map<std::int64_t, std::string> SweepJournal::read_and_reopen(bool resume) {
     std::map<std::int64_t, std::string> rows;
-    const std::string tag = fmt::format("# flexloc sweep {:016x}", fnv1a(identity_));
+    const std::string tag = fmt::format("# flexloc sweep {:016x}", content_hash(identity_));
     const fs::path path = journal_path();
     std::string text;
     if (resume && fs::exists(csv_path()) && !fs::exists(path)) {
