@@ -150,7 +150,7 @@ TEST(Reliability, ExtremeValuesNameTheirCondition) {
 }
 
 TEST(Reliability, DesignPointAndOptionValuesAreChecked) {
-    expect_failure(run_cli("eval " + kBeam + " --x 1e400,0.5"), 1, {"--x", "1e400", "beyond the range of a double"});
+    expect_failure(run_cli("eval " + kBeam + " --x 1e400,0.5"), 2, {"--x", "1e400", "beyond the range of a double"});
     expect_failure(run_cli("eval " + kBeam + " --x ''"), 2, {"--x", "empty"});
     const fs::path dir = fresh_dir("reliability", "empty_output");
     expect_failure(run_cli("run " + kBeam + " -o ''"), 2, {"--output", "empty"});
