@@ -205,6 +205,19 @@ TEST(HinfCases, BeamRunAtTableNoiseConverges) {
     EXPECT_GE(j["closed_loop_hinf"].get<double>(), j["gamma_min"].get<double>() * (1 - 1e-6));
 }
 
+TEST(HinfCases, GammaMinOnTheThesisCasesTakesTwoRiccatiVerdicts) {
+    // Issue 13: where the X-ARE's frequency-domain bound is gamma_min (every thesis case tried),
+    // the verdict just above it and the check below it are all the Riccati solves gamma_min needs
+    // (7 verdicts and 3 peak searches before; hinf_exact/README.md).
+    for (const auto& [config, x] : {std::pair{"configs/thesis/beam_6_1_hinf.toml", "0.25,0.65"}, {"configs/thesis/beam_6_1_hinf.toml", "0.15,0.8"},
+                                    {"configs/thesis/plate_pzt_6_4_hinf.toml", "0.6,0.6"}}) {
+        const auto h = eval(config, x);
+        ASSERT_TRUE(h.contains("gamma_min_riccati_solves")) << config << " " << x;
+        EXPECT_EQ(h["gamma_min_riccati_solves"].get<double>(), 2.0) << config << " " << x;
+        EXPECT_TRUE(h.contains("gamma_min_frequency")) << "the X-ARE bound is gamma_min at " << x;
+    }
+}
+
 TEST(HinfCases, BeamWithManyModesEndsInANamedErrorAfterBoundedWork) {
     // Issue 14 item 6: 90 modes ran 300 s with no output, 40 modes 62 s and then failed: the
     // filter ARE (sensor noise 1e-5) cannot be solved from its bound up to ~1e4 (SB02OD INFO = 5,

@@ -113,7 +113,9 @@ struct GammaMin {
     Vec d;                   ///< d gamma_min / dx
     std::string active;      ///< the condition that sets gamma_min
     double frequency = 0.0;  ///< [rad/s] where the active ARE's Hamiltonian meets the imaginary axis (0: not used)
-    int bisection_steps = 0;  ///< Riccati solves of gamma_min, all loops together (<= p.max_verdicts)
+    /// Riccati solves of gamma_min, all loops together (bracket, root-finder and bisection refinement
+    /// share p.max_verdicts; the central differences of an X, Y >= 0 threshold have per-plant caps)
+    int bisection_steps = 0;
     std::vector<std::string> warnings;
 };
 /// Bisection on feasibility to the relative tolerance, then refinement of the active condition
