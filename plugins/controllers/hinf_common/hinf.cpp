@@ -29,7 +29,7 @@ std::vector<ParameterSpec> parameter_specs(double default_factor) {
 
 Parameters read_parameters(const ParameterSet& set) {
     return {set.real("gamma_factor"), set.real("gamma_tolerance"), set.real("gamma_max"),
-            static_cast<int>(set.integer("gamma_verdicts"))};
+            set.integer_as_int("gamma_verdicts")};
 }
 
 namespace {
