@@ -11,6 +11,18 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FLEXLOC_BUILD_TESTS "Build the test suite" ON)
 option(FLEXLOC_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
+# The config fuzz target (tests/fuzz, scripts/fuzz.sh): clang only; every target is instrumented
+# for libFuzzer coverage and UndefinedBehaviorSanitizer (aborting on a report), so it has a build
+# directory of its own. Not AddressSanitizer: its shadow memory rules out the address-space limit
+# under which the fuzz target runs (tests/fuzz/fuzz_config.cpp).
+option(FLEXLOC_FUZZ "Build the libFuzzer target tests/fuzz (needs clang)" OFF)
+if(FLEXLOC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FLEXLOC_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++-14, or use scripts/fuzz.sh)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=undefined)
+endif()
 
 # Output layout: build/bin/flexloc, build/lib/libflexloc_core.so, build/lib/flexloc/plugins/*.so
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -79,6 +91,9 @@ endforeach()
 
 if(FLEXLOC_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(FLEXLOC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 include(cmake/FlexlocInstall.cmake)
 if(FLEXLOC_BUILD_BENCH)

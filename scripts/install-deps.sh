@@ -8,6 +8,7 @@ packages=(
   libboost-dev libboost-filesystem-dev libfmt-dev libtomlplusplus-dev nlohmann-json3-dev
   libspectra-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib libopenmpi-dev openmpi-bin
+  clang-14 libclang-rt-14-dev  # the config fuzzer (scripts/fuzz.sh, libFuzzer)
 )
 missing=()
 for p in "${packages[@]}"; do

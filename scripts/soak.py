@@ -8,6 +8,10 @@ past the limit, or exits 0 with a NaN J. It prints a table per class, which docs
 records.
 
     scripts/soak.py [--count N] [--seed S] [--jobs J] [--timeout SECONDS] [--flexloc PATH]
+                    [--max-seconds S]
+
+--max-seconds ends the soak early (no new config is started after S seconds); the table then
+counts the configs that ran, and says so.
 """
 import argparse
 import collections
@@ -215,6 +219,7 @@ def main():
     parser.add_argument("--timeout", type=float, default=10.0)
     parser.add_argument("--flexloc", default=os.path.join(ROOT, "build", "bin", "flexloc"))
     parser.add_argument("--keep", default="", help="directory for the configs of failed runs")
+    parser.add_argument("--max-seconds", type=float, default=0.0, help="start no config after this many seconds (0: no limit)")
     args = parser.parse_args()
     seeds = sorted(glob.glob(os.path.join(ROOT, "configs", "**", "*.toml"), recursive=True))
     rng = random.Random(args.seed)
@@ -227,16 +232,23 @@ def main():
             f.write(data)
         cases.append((k, cls, source, path))
 
+    t0 = time.monotonic()
+
     def one(case):
         k, cls, source, path = case
+        if args.max_seconds > 0 and time.monotonic() - t0 > args.max_seconds:
+            return k, cls, source, path, None
         return k, cls, source, path, [run(args.flexloc, c, path, args.timeout, work) for c in ("validate", "eval")]
 
     table = collections.defaultdict(collections.Counter)
     failures = []
     slowest = 0.0
-    t0 = time.monotonic()
+    ran = 0
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         for done, (k, cls, source, path, results) in enumerate(pool.map(one, cases), 1):
+            if results is None:
+                continue
+            ran += 1
             table[cls]["configs"] += 1
             for command, (verdict, elapsed, err) in zip(("validate", "eval"), results):
                 slowest = max(slowest, elapsed)
@@ -260,6 +272,8 @@ def main():
         total.update(table[cls])
         print(f"| {cls} | " + " | ".join(str(table[cls][c]) for c in columns) + " |")
     print("| **all** | " + " | ".join(str(total[c]) for c in columns) + " |")
+    if ran < args.count:
+        print(f"\nstopped by --max-seconds: {ran} of {args.count} configs ran")
     print(f"\nwall {time.monotonic() - t0:.0f} s, slowest single run {slowest:.2f} s, {len(failures)} failures")
     for f in failures[:100]:
         print("FAIL", *f, sep=" | ")
