@@ -1,7 +1,6 @@
 // Config keys of beam_fe and their checks (README.md lists them).
 #include "fe_common/model_size.hpp"
 #include "fe_common/parameter_specs.hpp"
-#include "flexloc/model_size.hpp"
 #include "beam_fe/beam_model.hpp"
 
 #include <fmt/format.h>
@@ -33,15 +32,9 @@ void refuse_oversized_beam(const BeamConfig& c, const StructureSetup& setup) {
     size.modes = c.modes;
     size.dense = c.modal.path == EigenPath::dense || (c.modal.path == EigenPath::automatic && size.dofs <= c.modal.dense_limit);
     const std::string what = fmt::format("a mesh of up to {}", size.describe());
-    if (size.pair_bytes() > size.mesh_bytes() && !setup.pairs.empty()) {
-        const std::string problem = model_size_problem(size.bytes(), what);
-        if (!problem.empty())
-            throw ConfigError(setup.pairs.back().where("position"), "actuator",
-                              fmt::format("{} [[actuator]] entries: {}", setup.pairs.size(), problem),
-                              "use fewer [[actuator]] entries (each adds mesh nodes and a design variable)");
-    }
-    require_model_fits(setup.structure, "elements", size.bytes(), what,
-                       "use fewer elements, fewer modes, or eigen_solver = \"sparse\"");
+    require_fe_model_fits(size, setup, what, "position",
+                          "use fewer [[actuator]] entries (each adds mesh nodes and a design variable)", "elements",
+                          "use fewer elements, fewer modes, or eigen_solver = \"sparse\"");
 }
 
 }  // namespace

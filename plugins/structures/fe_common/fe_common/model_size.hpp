@@ -3,6 +3,8 @@
 // a model that cannot fit (flexloc/model_size.hpp).
 #pragma once
 
+#include "flexloc/structure.hpp"
+
 #include <string>
 
 namespace flexloc::fe {
@@ -33,5 +35,13 @@ struct FeModelSize {
     /// "1e9 elements, 2.7e10 DOFs, 4 design variables, sparse eigensolver"
     std::string describe() const;
 };
+
+/// Refuses, before anything is built, a model whose estimate `size` does not fit in memory
+/// (flexloc/model_size.hpp): a ConfigError on the last [[actuator]] (at its `position_key`) when
+/// the pairs make up most of the estimate, else on `mesh_key` of [structure]. `what` describes
+/// the mesh; `pair_fix` and `mesh_fix` say what to reduce.
+void require_fe_model_fits(const FeModelSize& size, const StructureSetup& setup, const std::string& what,
+                           const std::string& position_key, const std::string& pair_fix, const std::string& mesh_key,
+                           const std::string& mesh_fix);
 
 }  // namespace flexloc::fe

@@ -1,5 +1,8 @@
 #include "fe_common/model_size.hpp"
 
+#include "flexloc/errors.hpp"
+#include "flexloc/model_size.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -46,6 +49,18 @@ double FeModelSize::pair_bytes() const {
 std::string FeModelSize::describe() const {
     return fmt::format("{} elements, {} DOFs, {} design variables, {} eigensolver", count_text(elements),
                        count_text(dofs), count_text(design_size), dense ? "dense" : "sparse");
+}
+
+void require_fe_model_fits(const FeModelSize& size, const StructureSetup& setup, const std::string& what,
+                           const std::string& position_key, const std::string& pair_fix, const std::string& mesh_key,
+                           const std::string& mesh_fix) {
+    if (size.pair_bytes() > size.mesh_bytes() && !setup.pairs.empty()) {
+        const std::string problem = model_size_problem(size.bytes(), what);
+        if (!problem.empty())
+            throw ConfigError(setup.pairs.back().where(position_key), "actuator",
+                              fmt::format("{} [[actuator]] entries: {}", setup.pairs.size(), problem), pair_fix);
+    }
+    require_model_fits(setup.structure, mesh_key, size.bytes(), what, mesh_fix);
 }
 
 }  // namespace flexloc::fe

@@ -1,7 +1,6 @@
 // Config keys of plate_fe and their checks (README.md lists them).
 #include "fe_common/model_size.hpp"
 #include "fe_common/parameter_specs.hpp"
-#include "flexloc/model_size.hpp"
 #include "plate_fe/plate_model.hpp"
 
 #include <fmt/format.h>
@@ -41,16 +40,11 @@ void refuse_oversized_plate(const PlateConfig& c, const StructureSetup& setup) {
     size.modes = c.modes;
     size.dense = c.modal.path == EigenPath::dense || (c.modal.path == EigenPath::automatic && size.dofs <= c.modal.dense_limit);
     const std::string what = fmt::format("a mesh of up to {} x {} elements: {}", ex, ey, size.describe());
-    if (size.pair_bytes() > size.mesh_bytes() && !setup.pairs.empty()) {
-        const std::string problem = model_size_problem(size.bytes(), what);
-        if (!problem.empty())
-            throw ConfigError(setup.pairs.back().where("x"), "actuator",
-                              fmt::format("{} [[actuator]] entries: {}", setup.pairs.size(), problem),
-                              "use fewer [[actuator]] entries (each adds mesh lines and design variables)");
-    }
-    require_model_fits(setup.structure, c.elements_x >= c.elements_y ? "elements_x" : "elements_y", size.bytes(), what,
-                       "use fewer elements (the memory grows with elements_x * elements_y), fewer modes, or "
-                       "eigen_solver = \"sparse\"");
+    require_fe_model_fits(size, setup, what, "x",
+                          "use fewer [[actuator]] entries (each adds mesh lines and design variables)",
+                          c.elements_x >= c.elements_y ? "elements_x" : "elements_y",
+                          "use fewer elements (the memory grows with elements_x * elements_y), fewer modes, or "
+                          "eigen_solver = \"sparse\"");
 }
 
 }  // namespace
