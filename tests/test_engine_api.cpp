@@ -209,3 +209,39 @@ TEST(EngineApi, VersionPrintsVersionCommitAbiTagAndCompiler) {
         EXPECT_EQ(hash.find_first_not_of("0123456789abcdef"), std::string::npos) << b.commit;
     }
 }
+
+// One name per design variable everywhere (issue 16): --set pair1.x=... sets the start like
+// --x and --grid pair1.x do, and equals setting the config key the structure reads it from.
+TEST(EngineApi, SetOfADesignVariableSetsItsStart) {
+    engine::Config by_name = engine::Config::load(kBeam);
+    by_name.apply_override("pair1.x=0.3");
+    engine::Config by_key = engine::Config::load(kBeam);
+    by_key.apply_override("actuator[1].position=0.3");
+    const engine::Case a = engine::load_case(by_name, host(), false);
+    const engine::Case b = engine::load_case(by_key, host(), false);
+    EXPECT_EQ(a.x0, b.x0);
+    EXPECT_EQ(a.x0[0], 0.3);
+    const EvaluationRequest value_only{false, false, false};
+    EXPECT_EQ(engine::evaluate(a, a.x0, value_only).evaluation.J, engine::evaluate(b, b.x0, value_only).evaluation.J);
+
+    auto load_error = [](const std::string& assignment) {
+        engine::Config config = engine::Config::load(kBeam);
+        config.apply_override(assignment);
+        try {
+            (void)engine::load_case(config, host(), false);
+        } catch (const ConfigError& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    const std::string unknown = load_error("pair3.x=0.3");
+    EXPECT_NE(unknown.find("design variables: pair1.x, pair2.x"), std::string::npos) << unknown;
+    EXPECT_NE(unknown.find("--set pair3.x=0.3"), std::string::npos) << unknown;
+    const std::string typo = load_error("controler.alpha=30");
+    EXPECT_NE(typo.find("did you mean controller.alpha?"), std::string::npos) << typo;
+    const std::string outside = load_error("pair2.x=1.5");
+    EXPECT_NE(outside.find("outside its bounds"), std::string::npos) << outside;
+
+    engine::Config text = engine::Config::load(kBeam);
+    EXPECT_THROW(text.apply_override("pair1.x=middle"), ConfigError);
+}

@@ -89,18 +89,11 @@ CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& 
     LongMat X = symmetric_part(lift(X0)), R;
     long double relative = residual(X, R);
     out.initial_residual = static_cast<double>(relative);
-    // Full Newton (Kleinman) steps, converging from any stabilizing start. The residual need not
-    // fall monotonically while the dropped quadratic term E G E dominates: measured on the
-    // Sec. 6.1 beam's filter ARE at (0.15, 0.8), block-diagonal realization: 2.9e-6 -> 1.2e-4 ->
-    // 8.4e-5 -> 2.5e-6 -> 1.6e-9 -> 4e-14 -> 3.9e-15, after which it wanders at 1e-15..5e-14 (the
-    // Lyapunov solves' own limit); SB02OD's solution there had its slow filter pole at -6.6e-6
-    // instead of -7.5e-5 and J 4e-4 too high. So every step is taken and the best iterate kept;
-    // the iteration stops two steps after the best residual is below 1e-12 without improving
-    // on it, or after `max_steps`.
-    // Only iterates whose closed loop A - G X is stable (judged on the long-double Schur form each
-    // step factors anyway) count: near a slow pole (-7.5e-5 on the beam at (0.15, 0.8)) an
-    // overshooting step can land on the solution with that pole mirrored (+7.5e-5), which has a
-    // residual as small; the iteration stops there.
+    // Full Newton (Kleinman) steps from a stabilizing start. The residual need not fall
+    // monotonically (the dropped E G E term), so every step is taken and the best iterate kept,
+    // stopping two steps after the best residual is below 1e-12 without improving, or after
+    // `max_steps`. Only iterates with A - G X stable count (an overshoot can land on the solution
+    // with a slow pole mirrored). Measured behaviour: docs/numerics.md.
     LongMat best = X;
     long double best_relative = relative;
     int since_best = 0;

@@ -25,6 +25,17 @@ struct PathSegment {
     int index = 0;  // 0: no index
 };
 
+// `name.coordinate` with no index, where `name` is no section of a run configuration: a design
+// variable such as pair1.x (its names come from the structure plugin; load_case checks them).
+bool names_design_variable(const std::vector<PathSegment>& segments, const toml::table& root) {
+    if (segments.size() != 2 || segments[0].index || segments[1].index) return false;
+    const std::string& first = segments[0].key;
+    auto listed = [&](const std::vector<std::string>& list) {
+        return std::find(list.begin(), list.end(), first) != list.end();
+    };
+    return !listed(kTables) && !listed(kArrays) && !root.contains(first);
+}
+
 bool is_bare_key_char(char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
 }
@@ -405,6 +416,17 @@ void Config::apply_override(const std::string& assignment) {
         parsed.insert("value", value_text);
     }
     const toml::node& value = *parsed.get("value");
+    if (names_design_variable(*segments, root_)) {
+        // pair1.x = 0.3: the start of a design variable, one name for it everywhere (--grid, --x).
+        const std::optional<double> start = value.value<double>();
+        if (!start || !(value.is_integer() || value.is_floating_point()))
+            throw bad(fmt::format("'{}' names a design variable, whose start must be a number, not {}", key_text,
+                                  describe_node(value)),
+                      fmt::format("e.g. --set {}=0.3", key_text));
+        design_starts_[key_text] = DesignStart{*start, assignment};
+        overrides_[key_text] = assignment;
+        return;
+    }
     // Where the replaced value was in the file, so resolved_toml() can keep it in place.
     const int previous_line = node(canonical_path(*segments)) ? location(canonical_path(*segments)).line : 0;
 

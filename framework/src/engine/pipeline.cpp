@@ -39,6 +39,35 @@ std::vector<std::string> names_of(const std::vector<ParameterSpec>& specs) {
     return names;
 }
 
+// --set pair1.x=0.3: the start of a design variable (Config::design_starts), within its bounds.
+void apply_design_starts(const Config& config, Case& c) {
+    for (const auto& [name, start] : config.design_starts()) {
+        const SourceLocation where{"--set " + start.assignment, 0, 0};
+        const auto it = std::find(c.variables.begin(), c.variables.end(), name);
+        if (it == c.variables.end()) {
+            std::vector<std::string> candidates = c.variables;
+            for (const auto* list : {&kTables, &kArrays})
+                for (const std::string& section : *list) candidates.push_back(section + "." + name.substr(name.find('.') + 1));
+            const std::string close = closest_match(name, candidates);
+            throw ConfigError(where, name,
+                              fmt::format("'{}' is neither a section of the configuration nor a design variable of "
+                                          "structure plugin '{}'",
+                                          name.substr(0, name.find('.')), c.structure_plugin),
+                              fmt::format("{}design variables: {}; sections: [{}], [[{}]]",
+                                          close.empty() ? "" : fmt::format("did you mean {}? ", close),
+                                          fmt::join(c.variables, ", "), fmt::join(kTables, "], ["),
+                                          fmt::join(kArrays, "]], [[")));
+        }
+        const auto i = it - c.variables.begin();
+        if (!(start.value >= c.bounds.lower[i] && start.value <= c.bounds.upper[i]))
+            throw ConfigError(where, name,
+                              fmt::format("start {} of {} is outside its bounds [{}, {}]", start.value, name,
+                                          c.bounds.lower[i], c.bounds.upper[i]),
+                              "give a start inside the bounds (`flexloc info` lists them)");
+        c.x0[i] = start.value;
+    }
+}
+
 }  // namespace
 
 Case load_case(const Config& config, const PluginHost& host, bool need_optimizer) {
@@ -70,6 +99,7 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
     c.bounds = c.structure->design_bounds();
     c.x0 = c.structure->initial_design();
     const int design_size = check_design_space(c.structure_plugin, c.variables, c.bounds, c.x0);
+    apply_design_starts(config, c);
 
     // Weights: one SISO weight per channel; sizes from the modal plant at the start point.
     const ParameterSet ws = config.parameters("weights", weight_specs(), {});

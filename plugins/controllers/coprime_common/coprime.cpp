@@ -200,6 +200,12 @@ AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
 
 namespace {
 
+// First-order distance to where the gap closes; infinite when it does not change with x.
+double crossing_distance(double gap, const Vec& dgap) {
+    const double slope = dgap.norm();
+    return slope > 0.0 ? gap / slope : std::numeric_limits<double>::infinity();
+}
+
 bool is_diagonal(const AreSolutions& are) {
     if (!are.S.value.isDiagonal(0.0) || !are.T.value.isDiagonal(0.0)) return false;
     for (const Mat& d : are.S.d)
@@ -219,11 +225,11 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
     const Vec st = s.cwiseProduct(t);
     // lambda_max(S T): its eigenvector is a unit vector; both states of a 2x2 block share s_i t_i,
     // so the competitor is the best other block's value.
-    Eigen::Index top = 0;
+    Eigen::Index top = 0, next = -1;
     const double lambda = n > 0 ? st.maxCoeff(&top) : 0.0;
     double second = 0.0;
     for (const ModalBlock& b : plant.blocks)
-        if (!(top >= b.offset && top < b.offset + b.size)) second = std::max(second, st[b.offset]);
+        if (!(top >= b.offset && top < b.offset + b.size) && st[b.offset] >= second) second = st[b.offset], next = b.offset;
     if (!std::isfinite(lambda) || lambda < 0.0)
         throw NumericalError("gamma_min_invalid", fmt::format("lambda_max(S T) = {} is not a finite non-negative number", lambda));
     Design d;
@@ -242,10 +248,12 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
     d.K.AK.value.noalias() -= B2 * d.K.CK.value;
     d.K.AK.value.noalias() += d.K.BK.value * C2;
     d.d_gamma_min.resize(nd);
+    Vec dgap(nd);
     for (int k = 0; k < nd; ++k) {
         const Vec ds = are.S.d[k].diagonal(), dt = are.T.d[k].diagonal();
         // d lambda = v'T (dS T + S dT) v / (v'T v) with v = e_top.
         const double dlambda = n > 0 && t[top] != 0.0 ? ds[top] * t[top] + s[top] * dt[top] : 0.0;
+        dgap[k] = next >= 0 ? dlambda - (ds[next] * t[next] + s[next] * dt[next]) : 0.0;
         const double dgmin = dlambda / (2.0 * d.gamma_min);
         d.d_gamma_min[k] = dgmin;
         const double dg2 = 2.0 * d.gamma * p.beta * dgmin;
@@ -266,6 +274,7 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
         d.K.BK.d.push_back(std::move(dBK));
         d.K.AK.d.push_back(std::move(dAK));
     }
+    if (next >= 0) d.crossing_distance = crossing_distance(lambda - second, dgap);
     return d;
 }
 
@@ -284,13 +293,15 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
     Vec v;
     const bool diagonal = S.isDiagonal(0.0) && T.isDiagonal(0.0);
     double second = 0.0;  // the next eigenvalue of S T, for the smoothness diagnostic
+    Vec v2;               // its right eigenvector (empty: not known)
     if (diagonal) {
         Eigen::Index k = 0;
         lambda = ST.diagonal().maxCoeff(&k);
         v = Vec::Unit(n, k);
         // Both states of a 2x2 block share s_i t_i: the competitor is the best other block's value.
         for (const ModalBlock& b : plant.blocks)
-            if (!(k >= b.offset && k < b.offset + b.size)) second = std::max(second, ST(b.offset, b.offset));
+            if (!(k >= b.offset && k < b.offset + b.size) && ST(b.offset, b.offset) >= second)
+                second = ST(b.offset, b.offset), v2 = Vec::Unit(n, b.offset);
     } else {
         // With S = L L' (Cholesky), S T is similar to the symmetric L' T L: its eigenvalues come out
         // to full accuracy, and v = L u. A semidefinite S falls back to the general eigensolver.
@@ -299,7 +310,7 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
             const Mat L = llt.matrixL();
             const Eigen::SelfAdjointEigenSolver<Mat> es(L.transpose() * T * L);
             lambda = es.eigenvalues()[n - 1];
-            if (n > 1) second = es.eigenvalues()[n - 2];
+            if (n > 1) second = es.eigenvalues()[n - 2], v2 = L * es.eigenvectors().col(n - 2);
             v = L * es.eigenvectors().col(n - 1);
         } else {
             Eigen::EigenSolver<Mat> es(ST);
@@ -314,6 +325,9 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
         throw NumericalError("gamma_min_invalid", fmt::format("lambda_max(S T) = {} is not a finite non-negative number", lambda));
     const Vec Tv = T * v;
     const double vTv = v.dot(Tv);
+    const Vec Tv2 = v2.size() ? Vec(T * v2) : Vec();
+    const double v2Tv2 = v2.size() ? v2.dot(Tv2) : 0.0;
+    Vec dgap(nd);
     Design d;
     d.lambda_gap = lambda > 0.0 ? (lambda - second) / lambda : 0.0;
     d.gamma_min = std::sqrt(1.0 + lambda);
@@ -333,6 +347,7 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
         const Mat& dS = are.S.d[k];
         const Mat& dT = are.T.d[k];
         const double dlambda = vTv != 0.0 ? Tv.dot((dS * T + S * dT) * v) / vTv : 0.0;
+        dgap[k] = v2Tv2 != 0.0 ? dlambda - Tv2.dot((dS * T + S * dT) * v2) / v2Tv2 : 0.0;
         const double dgmin = dlambda / (2.0 * d.gamma_min);
         d.d_gamma_min[k] = dgmin;
         const double dg2 = 2.0 * d.gamma * p.beta * dgmin;
@@ -345,6 +360,7 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
         d.K.AK.d.push_back(plant.A.d[k] - dB2 * d.K.CK.value - B2 * d.K.CK.d[k] + d.K.BK.d[k] * C2 +
                            d.K.BK.value * dC2);
     }
+    if (v2Tv2 != 0.0) d.crossing_distance = crossing_distance(lambda - second, dgap);
     return d;
 }
 
@@ -379,11 +395,15 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolut
     // (4.77) is observer-based: the closed loop is block triangular in (x, x + x_K), half-size Schur forms.
     Evaluation ev = evaluate_observer_closed_loop(plant, design.K, request);
     ev.scalars["gamma_min"] = design.gamma_min;
-    if (design.lambda_gap < 1e-3)
-        ev.warnings.push_back(fmt::format("lambda_max(S T) is nearly repeated (relative gap {:.2e}): gamma_min and J "
-                                          "are not differentiable where the two eigenvalues cross, so the gradient "
-                                          "is one-sided there",
-                                          design.lambda_gap));
+    // Only a crossing within reach of a finite-difference step matters to the user (issue 16: a
+    // warning on a mere small gap appeared on almost every evaluation).
+    if (design.crossing_distance < kCrossingWarningDistance)
+        ev.warnings.push_back(fmt::format(
+            "lambda_max(S T) and the next eigenvalue of S T cross about {:.2e} (design-variable units) from x "
+            "(relative gap {:.2e}): gamma_min and J have a kink there, so finite differences with larger steps "
+            "straddle it and disagree with the gradient, which is that of the branch at x; check the gradient "
+            "with check-gradient --step {:.1e} or at a point farther from the crossing",
+            design.crossing_distance, design.lambda_gap, design.crossing_distance / 4));
     ev.scalars["gamma"] = design.gamma;
     if (request.tables) fill_tables(plant, p.alpha, ev);
     return ev;

@@ -3,6 +3,8 @@
 // and all derivatives with respect to the design vector.
 #pragma once
 
+#include <limits>
+
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/controller.hpp"
 #include "flexloc/parameters.hpp"
@@ -39,7 +41,14 @@ struct Design {
     double gamma = 0.0;      ///< beta gamma_min
     Vec d_gamma_min;         ///< d gamma_min / dx (Sec. 5.9)
     double lambda_gap = 1.0; ///< (lambda_1 - lambda_2) / lambda_1 of S T: small means J has a kink nearby
+    /// Distance in x (design-variable units) to where lambda_1 and lambda_2 cross, to first order:
+    /// (lambda_1 - lambda_2) / |grad(lambda_1 - lambda_2)|; infinite without derivatives.
+    double crossing_distance = std::numeric_limits<double>::infinity();
 };
+
+/// The eigenvalues of S T cross this close to x (design-variable units) or closer: the largest step
+/// check-gradient starts from (2e-3 on a unit scale) straddles the kink of gamma_min and J there.
+inline constexpr double kCrossingWarningDistance = 2e-3;
 
 /// How design_controller computes: `automatic` takes the diagonal shortcut (vector operations on
 /// the diagonals of S, T, W, W^-T T) when S, T and all their tangents are diagonal, `dense` always

@@ -170,6 +170,7 @@ TEST(CoprimeFastPaths, DiagonalDesignEqualsTheDenseFormulas) {
             const coprime::Design dense = coprime::design_controller(g, are, params, coprime::DesignPath::dense);
             EXPECT_NEAR(fast.gamma_min, dense.gamma_min, 1e-14 * dense.gamma_min);
             EXPECT_NEAR(fast.lambda_gap, dense.lambda_gap, 1e-12);
+            EXPECT_NEAR(fast.crossing_distance, dense.crossing_distance, 1e-10 * dense.crossing_distance);
             EXPECT_LT(relative_difference(fast.K.AK.value, dense.K.AK.value), 1e-13);
             EXPECT_LT(relative_difference(fast.K.BK.value, dense.K.BK.value), 1e-13);
             EXPECT_LT(relative_difference(fast.K.CK.value, dense.K.CK.value), 1e-13);
@@ -194,6 +195,30 @@ std::pair<Evaluation, Evaluation> fast_and_general(const GeneralizedPlant& g, co
     return {evaluate_observer_closed_loop(g, d.K, req), evaluate_closed_loop(close_loop(g, d.K), req)};
 }
 }  // namespace
+
+// The crossing distance gap / |grad gap| behind the kink warning, against central differences of
+// the gap lambda_1 - lambda_2 = lambda_gap lambda_1 (exact AREs: a dense S T).
+TEST(Coprime, CrossingDistanceMatchesFiniteDifferencesOfTheEigenvalueGap) {
+    auto gap_at = [](const Vec& x, bool derivatives) {
+        const GeneralizedPlant g = plant_at(x, derivatives);
+        const coprime::Design d = coprime::design_controller(g, coprime::exact_ares(g, params.alpha), params);
+        const double lambda = d.gamma_min * d.gamma_min - 1.0;
+        return std::pair{d.lambda_gap * lambda, d.crossing_distance};
+    };
+    for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
+        const auto [gap, distance] = gap_at(x, true);
+        Vec grad(x.size());
+        const double h = 1e-6;
+        for (Eigen::Index k = 0; k < x.size(); ++k) {
+            Vec xp = x, xm = x;
+            xp[k] += h, xm[k] -= h;
+            grad[k] = (gap_at(xp, false).first - gap_at(xm, false).first) / (2 * h);
+        }
+        ASSERT_TRUE(std::isfinite(distance));
+        // Central differences of eigenvalues computed to ~1e-15 relative: 1e-5 leaves room for both.
+        EXPECT_NEAR(distance, gap / grad.norm(), 1e-5 * distance) << x.transpose();
+    }
+}
 
 TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoop) {
     // evaluate_observer_closed_loop (block-triangular Gramians, gradient contracted blockwise)

@@ -24,6 +24,17 @@ public:
     using Error::Error;
 };
 
+/// The config's top-level layout: sections ([name]) and arrays of tables ([[name]]).
+inline const std::vector<std::string> kTables = {"structure", "weights", "controller", "optimizer", "case"};
+inline const std::vector<std::string> kArrays = {"actuator", "disturbance", "constraints"};
+
+/// `--set NAME=value` where NAME is a design variable (`pair1.x`, as `flexloc info` lists them)
+/// rather than a config key: the start value of that variable.
+struct DesignStart {
+    double value = 0.0;
+    std::string assignment;  ///< as given, for error locations
+};
+
 class Config {
 public:
     /// Parses a TOML file. A missing/unreadable file or a syntax error is a ConfigError
@@ -37,7 +48,11 @@ public:
     /// The value is a TOML value (`30`, `"text"`, `[0.1, 0.2]`, `{num=[10], den=[0.03,1]}`);
     /// text that is not valid TOML is taken as a bare string. Later errors about the key name
     /// `--set <assignment>` as their location. A malformed assignment is a ConfigError (key "--set").
+    /// A key `name.coordinate` whose first part is not a section (kTables, kArrays) names a design
+    /// variable: its number is recorded in design_starts(), which load_case applies to the start.
     void apply_override(const std::string& assignment);
+    /// The design-variable starts given by --set (variable name -> value), checked by load_case.
+    const std::map<std::string, DesignStart>& design_starts() const { return design_starts_; }
 
     /// Every top-level key must be one of the known tables ([name]) or known arrays of tables
     /// ([[name]]); anything else is a ConfigError with a "did you mean" suggestion when one is close.
@@ -89,6 +104,7 @@ private:
     std::string path_;
     toml::table root_;
     std::map<std::string, std::string> overrides_;
+    std::map<std::string, DesignStart> design_starts_;
     std::map<std::string, int> override_original_lines_;  ///< file line of each value --set replaced
 };
 

@@ -23,10 +23,6 @@
 
 namespace flexloc::engine {
 
-/// The config's top-level layout.
-inline const std::vector<std::string> kTables = {"structure", "weights", "controller", "optimizer", "case"};
-inline const std::vector<std::string> kArrays = {"actuator", "disturbance", "constraints"};
-
 /// Keys of [weights] and the per-disturbance `weight` (Sec. 2.5, Table 6.2).
 std::vector<ParameterSpec> weight_specs();
 ParameterSpec disturbance_weight_spec();
