@@ -40,6 +40,15 @@ add_custom_target(flexloc_build_commit
 add_dependencies(flexloc_engine flexloc_build_commit)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/engine/build_info.cpp PROPERTIES
   INCLUDE_DIRECTORIES ${flexloc_generated_dir} COMPILE_DEFINITIONS FLEXLOC_VERSION="${PROJECT_VERSION}")
+# matio is optional: without it `flexloc export` and run's start/optimum files are JSON only.
+pkg_check_modules(MATIO IMPORTED_TARGET matio)
+if(MATIO_FOUND)
+  target_link_libraries(flexloc_engine PUBLIC PkgConfig::MATIO)
+  target_compile_definitions(flexloc_engine PRIVATE FLEXLOC_HAVE_MATIO)
+  message(STATUS "flexloc: matio found, exports as MAT files")
+else()
+  message(STATUS "flexloc: matio (libmatio-dev) not found, exports as JSON only")
+endif()
 # MPI is optional: without it sweeps, studies and multi-starts run on the threads of one process.
 find_package(MPI COMPONENTS C)
 if(MPI_C_FOUND)
@@ -58,6 +67,9 @@ target_compile_definitions(flexloc PRIVATE FLEXLOC_SOURCE_DIR="${CMAKE_SOURCE_DI
 set_target_properties(flexloc PROPERTIES BUILD_RPATH "$ORIGIN/../lib" INSTALL_RPATH "$ORIGIN/../lib")
 add_dependencies(flexloc flexloc_plugins)
 flexloc_warnings(flexloc)
+
+# The Python module (framework/python/), when pybind11 and the Python headers are there.
+add_subdirectory(python)
 
 # One test executable per unit: framework/tests/test_<unit>.cpp
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)

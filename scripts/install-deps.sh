@@ -9,6 +9,7 @@ packages=(
   libspectra-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib libopenmpi-dev openmpi-bin
   clang-14 libclang-rt-14-dev  # the config fuzzer (scripts/fuzz.sh, libFuzzer)
+  libmatio-dev pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest
 )
 missing=()
 for p in "${packages[@]}"; do

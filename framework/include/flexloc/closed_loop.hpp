@@ -4,6 +4,8 @@
 #include "flexloc/controller.hpp"
 #include "flexloc/plant.hpp"
 
+#include <optional>
+
 namespace flexloc {
 
 /// A dynamic output-feedback controller x_K' = A_K x_K + B_K y, u = C_K x_K (D_K = 0),
@@ -16,6 +18,9 @@ struct ControllerMatrices {
 ///   A_c = [A, B2 C_K; B_K C2, A_K], B_c = [B1; B_K D21], C_c = [C1, D12 C_K], D_c = D11.
 struct DClosedLoop {
     DMat A, B, C, D;
+    /// The controller whose loop this is (A_K, B_K, C_K, D_K values), when known: close_loop()
+    /// sets it and evaluate_closed_loop() passes it on to Evaluation::controller.
+    std::optional<StateSpace> controller;
 };
 DClosedLoop close_loop(const GeneralizedPlant& plant, const ControllerMatrices& K);
 

@@ -39,6 +39,10 @@ struct Evaluation {
     std::vector<std::string> warnings;
     /// The closed loop, when the objective designs a controller (for simulation and norms).
     std::optional<ClosedLoop> closed_loop;
+    /// The controller x_K' = A x_K + B y, u = C x_K + D y (A_K, B_K, C_K, D_K) for the plant the
+    /// objective saw, when the objective designs one. The closed loop's last states are x_K or,
+    /// for an estimator-form loop (H-inf central controller), the estimation error x - x_K.
+    std::optional<StateSpace> controller;
 };
 
 class ControllerObjective {

@@ -9,11 +9,6 @@
 
 namespace flexloc {
 
-/// A constant state-space system (A, B, C, D).
-struct StateSpace {
-    Mat A, B, C, D;
-};
-
 /// The physical plant in first modal form (2.50): A_m, B_m1 (disturbances), B_m2 (controls),
 /// C_m1 (displacement performance outputs), C_m2 (rate sensors), with derivatives.
 /// The D matrices of a structure are zero.

@@ -36,6 +36,11 @@ struct GeneralizedPlant {
     int design_size() const { return static_cast<int>(A.d.size()); }
 };
 
+/// A constant state-space system x' = A x + B u, y = C x + D u.
+struct StateSpace {
+    Mat A, B, C, D;
+};
+
 /// A closed loop x_c' = A_c x_c + B_c w, z = C_c x_c + D_c w (4.75)-(4.76).
 struct ClosedLoop {
     Mat A, B, C, D;

@@ -1,5 +1,6 @@
 // flexloc command line: plugins, validate, eval, run, check-gradient, modes, compare.
 #include "cli/commands.hpp"
+#include "cli/export_command.hpp"
 #include "cli/studies.hpp"
 #include "engine/process.hpp"
 #include "flexloc/engine/provenance.hpp"
@@ -85,6 +86,8 @@ int run_command_line(int argc, char** argv) {
 
     StudyOptions study_opt;
     register_study_commands(app, opt, study_opt);
+    ExportOptions export_opt;
+    register_export_command(app, opt, export_opt);
 
     try {
         app.parse(argc, argv);
@@ -98,6 +101,7 @@ int run_command_line(int argc, char** argv) {
     }
     try {
         if (const auto rc = dispatch_study_commands(app, opt, study_opt)) return *rc;
+        if (const auto rc = dispatch_export_command(opt, export_opt)) return *rc;
         if (*plugins) return cmd_plugins(opt);
         if (*validate) return cmd_validate(opt);
         if (*eval) return cmd_eval(opt);

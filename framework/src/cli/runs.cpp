@@ -5,6 +5,7 @@
 
 #include "engine/files.hpp"
 #include "engine/scheduler.hpp"
+#include "flexloc/engine/export.hpp"
 #include "flexloc/engine/provenance.hpp"
 
 #include "flexloc/errors.hpp"
@@ -80,6 +81,11 @@ RecordedRun record_run(const engine::Config& config, const engine::PluginHost& h
     run.result_json = engine::result_json(c, run.result);
     run.result_json["config"] = labels.config;
     run.result_json["provenance"] = engine::provenance_json(c, host, labels.seed);
+    // The state-space exports of the start and the optimum (start.mat, optimum.mat).
+    json exports = json::array();
+    for (const std::string& path : engine::write_run_exports(c, dir.string(), run.result.x0, run.result.optimization.x))
+        exports.push_back(fs::path(path).filename().string());
+    run.result_json["exports"] = exports;
     engine::write_text_atomic(dir / "result.json", run.result_json.dump(2) + "\n");
     results->complete();
     return run;

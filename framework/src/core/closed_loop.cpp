@@ -61,6 +61,11 @@ void check_controller_matrices(const GeneralizedPlant& p, const ControllerMatric
                                     function, k, shape(K.AK.d[k]), shape(K.BK.d[k]), shape(K.CK.d[k])));
 }
 
+// The value of K as a StateSpace (D_K = 0: y enters the controller through its states only).
+StateSpace controller_realization(const GeneralizedPlant& p, const ControllerMatrices& K) {
+    return {K.AK.value, K.BK.value, K.CK.value, Mat::Zero(p.B2.value.cols(), p.C2.value.rows())};
+}
+
 }  // namespace
 
 DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
@@ -70,6 +75,7 @@ DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
     DClosedLoop cl;
     assemble(v, nullptr, cl.A.value, cl.B.value, cl.C.value);
     cl.D.value = p.D11.value;
+    cl.controller = controller_realization(p, K);
     const int nd = static_cast<int>(K.AK.d.size());
     cl.A.d.resize(nd);
     cl.B.d.resize(nd);
@@ -88,8 +94,8 @@ namespace {
 
 // The Evaluation of a stable closed loop from J, its gradient and the spectral abscissa (shared
 // by both evaluation paths).
-Evaluation finished_evaluation(ClosedLoop loop, double J, Vec gradient, double abscissa,
-                               const EvaluationRequest& request) {
+Evaluation finished_evaluation(ClosedLoop loop, std::optional<StateSpace> controller, double J, Vec gradient,
+                               double abscissa, const EvaluationRequest& request) {
     Evaluation ev;
     ev.stability_margin = abscissa;
     ev.closed_loop_stable = true;
@@ -99,6 +105,7 @@ Evaluation finished_evaluation(ClosedLoop loop, double J, Vec gradient, double a
         throw NumericalError("objective_not_finite", "closed-loop H2^2 or its gradient is not finite");
     if (request.report) ev.scalars["closed_loop_hinf"] = control::hinf_norm(loop.A, loop.B, loop.C, loop.D);
     ev.closed_loop = std::move(loop);
+    ev.controller = std::move(controller);
     return ev;
 }
 
@@ -145,7 +152,7 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
                              fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} {}; {}", abscissa,
                                          abscissa < 0.0 ? "is within roundoff of 0" : ">= 0", why));
     }
-    return finished_evaluation(ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value}, h2.J,
+    return finished_evaluation(ClosedLoop{loop.A.value, loop.B.value, loop.C.value, loop.D.value}, loop.controller, h2.J,
                                std::move(h2.gradient), h2.spectral_abscissa, request);
 }
 
@@ -230,7 +237,8 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
                 inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) + inner(K1, tangent(plant.C1, k)) +
                 inner(S_D12, tangent(plant.D12, k));
     }
-    return finished_evaluation(std::move(loop), h2.J, std::move(gradient), h2.spectral_abscissa, request);
+    return finished_evaluation(std::move(loop), controller_realization(plant, K), h2.J, std::move(gradient),
+                               h2.spectral_abscissa, request);
 }
 
 }  // namespace flexloc

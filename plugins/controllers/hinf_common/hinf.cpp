@@ -825,6 +825,10 @@ DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant
     }
     loop.D.value = plant.D11.value;
     for (size_t k = 0; k < dX.size(); ++k) loop.D.d.push_back(Mat::Zero(plant.D11.value.rows(), plant.D11.value.cols()));
+    // The central controller (4.25) in its own coordinates x_hat = x - e, mapped back by (4.85)
+    // (y~ = S_y y, u = S_u^-1 u~): A_K = A + B2~F + W + Z L C2~, B_K = -Z L S_y, C_K = S_u^-1 F.
+    loop.controller = StateSpace{A + B2 * F + g2i * B1B1 * X + Z * L * C2, -Z * L * s.Sy, s.Su_inv * F,
+                                 Mat::Zero(s.Su_inv.rows(), s.Sy.cols())};
     return loop;
 }
 

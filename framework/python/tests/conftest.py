@@ -1,0 +1,68 @@
+# Shared helpers of the Python tests: the flexloc CLI (FLEXLOC_CLI, set by CTest), MAT files read
+# back with SciPy, the closed-loop H2^2 from SciPy's Lyapunov solver.
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+import scipy.io
+import scipy.linalg
+
+CLI = os.environ.get("FLEXLOC_CLI", "build/bin/flexloc")
+SOURCE_DIR = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+
+
+def config(name):
+    return os.path.join(SOURCE_DIR, "configs", "thesis", name)
+
+
+def cli(*args, check=True):
+    """Runs `flexloc ARGS` from the source directory; returns the CompletedProcess."""
+    r = subprocess.run([CLI, *args], cwd=SOURCE_DIR, capture_output=True, text=True)
+    if check and r.returncode != 0:
+        raise AssertionError(f"flexloc {' '.join(args)} exited {r.returncode}: {r.stderr}")
+    return r
+
+
+def cli_json(*args):
+    return json.loads(cli(*args, "--json").stdout)
+
+
+def _from_mat(v):
+    """scipy.io.loadmat's objects (squeeze_me=False, struct_as_record=False) as dicts, lists,
+    str, float and 2-D (or 3-D) arrays."""
+    if isinstance(v, scipy.io.matlab.mat_struct):
+        return {k: _from_mat(getattr(v, k)) for k in v._fieldnames}
+    if isinstance(v, np.ndarray):
+        if v.dtype.kind == "U":
+            return "".join(v.ravel().tolist())
+        if v.dtype == object:
+            if v.size == 1 and isinstance(v.flat[0], scipy.io.matlab.mat_struct):
+                return _from_mat(v.flat[0])  # a struct; a cell array holds arrays
+            return [_from_mat(e) for e in v.ravel(order="F")]
+        if v.ndim == 2 and v.shape == (1, 1):
+            return float(v[0, 0])
+        return v
+    return v
+
+
+def load_mat(path):
+    raw = scipy.io.loadmat(path, squeeze_me=False, struct_as_record=False, chars_as_strings=True)
+    return {k: _from_mat(v) for k, v in raw.items() if not k.startswith("__")}
+
+
+def h2_squared(A, B, C):
+    """||C (sI - A)^-1 B||_2^2 = trace(C L C') with A L + L A' + B B' = 0 (3.21), by SciPy."""
+    L = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    return float(np.trace(C @ L @ C.T))
+
+
+@pytest.fixture
+def export_mat(tmp_path):
+    """export_mat(config, *args) -> the .mat export read back with scipy.io.loadmat."""
+    def run(cfg, *args, name="export.mat"):
+        out = tmp_path / name
+        cli("export", cfg, "-o", str(out), *args)
+        return load_mat(str(out))
+    return run
