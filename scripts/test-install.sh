@@ -47,6 +47,24 @@ FLEXLOC_PLUGIN_PATH="$work/build/plugins" "$prefix/bin/flexloc" plugins > "$work
 for word in cantilever_beam basis rhoA rate_feedback time_constant gain; do
   grep -qw "$word" "$work/plugins.txt" || { cat "$work/plugins.txt"; fail "flexloc plugins does not list '$word'"; }
 done
+# The Python module (issue 12), whenever the build made one: importable from the prefix alone, it
+# finds the installed plugins and gives the same J as the installed command line.
+if compgen -G "$build/lib/python3/dist-packages/flexloc*.so" > /dev/null; then
+  module_dir="$prefix/lib/python3/dist-packages"
+  compgen -G "$module_dir/flexloc*.so" > /dev/null || fail "the Python module is not installed in $module_dir"
+  cli_J=$(env -u FLEXLOC_PLUGIN_PATH "$prefix/bin/flexloc" eval configs/thesis/beam_6_1.toml --json |
+          /usr/bin/python3 -c 'import json, sys; print(repr(json.load(sys.stdin)["J"]))')
+  (cd "$work" && env -u FLEXLOC_PLUGIN_PATH PYTHONPATH="$module_dir" /usr/bin/python3 - "$source_dir/configs/thesis/beam_6_1.toml" "$cli_J" "$module_dir" <<'PY') || fail "the installed Python module"
+import sys
+import flexloc
+assert flexloc.__file__.startswith(sys.argv[3]), flexloc.__file__
+case = flexloc.load(sys.argv[1])
+J = case.evaluate(case.x0, gradient=True).J
+assert J == float(sys.argv[2]), (J, sys.argv[2])
+print(f"test-install: the installed Python module gives J = {J!r}, as the installed flexloc eval")
+PY
+fi
+
 echo "test-install: the example plugins are listed:"
 grep -E "cantilever_beam|rate_feedback" "$work/plugins.txt"
 
