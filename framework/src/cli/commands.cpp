@@ -75,11 +75,31 @@ std::string range_text(const ParameterSpec& s) {
     return r;
 }
 
+// The default as a typed JSON value (number, boolean, array, {num, den}); null when required.
+json default_json(const ParameterValue& v) {
+    struct Visitor {
+        json operator()(std::monostate) const { return nullptr; }
+        json operator()(double d) const { return d; }
+        json operator()(long long i) const { return i; }
+        json operator()(bool b) const { return b; }
+        json operator()(const std::string& s) const { return s; }
+        json operator()(const std::vector<double>& l) const { return l; }
+        json operator()(const TransferFunction& tf) const { return json{{"num", tf.num}, {"den", tf.den}}; }
+    };
+    return std::visit(Visitor{}, v);
+}
+
 json spec_json(const ParameterSpec& s) {
-    json j{{"name", s.name}, {"type", to_string(s.type)}, {"default", param_default(s.default_value)},
+    json j{{"name", s.name}, {"type", to_string(s.type)}, {"default", default_json(s.default_value)},
            {"unit", s.unit}, {"description", s.description}, {"required", s.required()}};
-    if (s.min) j["min"] = *s.min;
-    if (s.max) j["max"] = *s.max;
+    if (s.min) {
+        j["min"] = *s.min;
+        j["min_exclusive"] = s.min_exclusive;
+    }
+    if (s.max) {
+        j["max"] = *s.max;
+        j["max_exclusive"] = false;  // ParameterSpec upper bounds are inclusive
+    }
     if (!s.choices.empty()) j["choices"] = s.choices;
     return j;
 }
@@ -163,7 +183,21 @@ ErrorReport report_error(const std::exception& e) {
 
 int cmd_plugins(const Options& opt) {
     const engine::PluginHost host = make_host(opt);
-    const std::vector<PluginInfo> infos = host.plugins();
+    std::vector<PluginInfo> infos = host.plugins();
+    if (!opt.plugin_name.empty()) {
+        std::vector<std::string> names;
+        for (const PluginInfo& p : infos) names.push_back(p.name);
+        std::erase_if(infos, [&](const PluginInfo& p) { return p.name != opt.plugin_name; });
+        if (infos.empty()) {
+            const std::string close = engine::closest_match(opt.plugin_name, names);
+            fmt::print(stderr, "flexloc: no plugin named '{}'{} (`flexloc plugins` lists them)\n", opt.plugin_name,
+                       close.empty() ? "" : fmt::format("; did you mean '{}'?", close));
+            return kExitUsage;
+        }
+    }
+    // Load warnings go first (on stderr) so that they never interleave with the listing.
+    for (const auto& f : host.failures())
+        fmt::print(stderr, "warning: could not load {} ({}): {}\n", f.path, f.symbol, f.reason);
     if (opt.json) {
         json out = json::array();
         for (const PluginInfo& p : infos) {
@@ -181,15 +215,14 @@ int cmd_plugins(const Options& opt) {
         std::cout << json{{"plugins", out}, {"failures", failures}}.dump(2) << "\n";
         return 0;
     }
-    fmt::print("plugin directories: {}\n", fmt::join(host.directories(), ":"));
+    if (opt.plugin_name.empty()) fmt::print("plugin directories: {}\n", fmt::join(host.directories(), ":"));
     for (const PluginInfo& p : infos) {
-        fmt::print("\n{} {} (v{})\n  {}\n", to_string(p.kind), p.name, p.version, p.description);
+        fmt::print("{}{} {} (v{})\n  {}\n", opt.plugin_name.empty() ? "\n" : "", to_string(p.kind), p.name, p.version,
+                   p.description);
         print_specs("parameters", p.parameters);
         print_specs("[[actuator]] keys", p.pair_parameters);
         print_specs("[[disturbance]] keys (plus weight)", p.disturbance_parameters);
     }
-    for (const auto& f : host.failures())
-        fmt::print(stderr, "\nwarning: could not load {} ({}): {}\n", f.path, f.symbol, f.reason);
     return 0;
 }
 

@@ -26,6 +26,7 @@ std::string join_x(const std::vector<std::string>& names, const Vec& x);
 struct Options {
     std::string executable;
     std::string config;
+    std::string plugin_name;  ///< `plugins NAME`: show only this plugin (empty: all)
     std::vector<std::string> overrides;
     std::string x;
     std::string output;

@@ -42,7 +42,8 @@ int run_command_line(int argc, char** argv) {
         if (with_x) cmd->add_option("--x", opt.x, "design point v1,v2,... instead of the config's start point");
         cmd->add_flag("--json", opt.json, "print one JSON object on stdout");
     };
-    CLI::App* plugins = app.add_subcommand("plugins", "list every discovered plugin with its parameters");
+    CLI::App* plugins = app.add_subcommand("plugins", "list every discovered plugin (or one by name) with its parameters");
+    plugins->add_option("name", opt.plugin_name, "show only this plugin");
     plugins->add_flag("--json", opt.json, "print JSON");
     CLI::App* validate = app.add_subcommand("validate", "check a config without running it");
     add_case_options(validate, false);
