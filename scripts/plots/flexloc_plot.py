@@ -494,4 +494,8 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except KeyboardInterrupt:  # Ctrl-C: an interruption, reported as one by flexloc (exit 128 + SIGINT)
+        print("flexloc_plot: interrupted", file=sys.stderr)
+        sys.exit(130)

@@ -15,6 +15,7 @@
 
 #include <fmt/format.h>
 
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 
@@ -71,6 +72,13 @@ bool draw_plots(const std::string& executable, const std::string& dir, const std
     argv.insert(argv.end(), extra_args.begin(), extra_args.end());
     const engine::ProgramExit exit = engine::run_program(argv);
     if (exit.ok()) return true;
+    // Ctrl-C reaches the whole foreground group: flexloc itself then ends by SIGINT (default
+    // disposition, the shell's 130). When only the plot script was interrupted (it exits 130 on
+    // SIGINT, or dies by it), that is an interruption, not a missing package.
+    if (exit.started && (exit.exit_code == 130 || exit.signal == SIGINT)) {
+        fmt::print(stderr, "warning: plotting {} interrupted; the data are written (`flexloc plot {}` draws them)\n", dir, dir);
+        return false;
+    }
     if (!exit.started)
         fmt::print(stderr, "warning: plots skipped: cannot start {} ({}); the data are written. Needs python3-matplotlib.\n",
                    argv[0], exit.error);
