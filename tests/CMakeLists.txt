@@ -10,3 +10,15 @@ endforeach()
 if(TARGET e2e_test_plugin_contract)
   add_dependencies(e2e_test_plugin_contract flexloc_test_fixtures flexloc_plugins)
 endif()
+
+# The plugin READMEs' generated parameter sections must match `flexloc plugins --json`.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME plugin_readme_tables
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plugin-readme-tables.py --check
+                 --flexloc $<TARGET_FILE:flexloc> --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(plugin_readme_tables PROPERTIES LABELS e2e)
+# ... and the check fails when one drifts: a copy of the READMEs with one default changed by hand.
+add_test(NAME plugin_readme_tables_detect_drift
+         COMMAND sh -c "d=$(mktemp -d) && cp -r '${PROJECT_SOURCE_DIR}/plugins' \"$d/\" && sed -i 's/| 1.02 |/| 1.03 |/' \"$d/plugins/controllers/coprime_improved/README.md\" && '${Python3_EXECUTABLE}' '${PROJECT_SOURCE_DIR}/scripts/plugin-readme-tables.py' --check --flexloc '$<TARGET_FILE:flexloc>' --root \"$d\"; rc=$?; rm -rf \"$d\"; echo exit=$rc")
+set_tests_properties(plugin_readme_tables_detect_drift PROPERTIES LABELS e2e
+  PASS_REGULAR_EXPRESSION "coprime_improved/README.md differs.*exit=1")
