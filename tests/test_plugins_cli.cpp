@@ -25,7 +25,12 @@ TEST(PluginsCli, JsonDefaultsAreTyped) {
     const CliResult r = run_cli("plugins --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const json all = r.json();
-    ASSERT_GE(all.at("plugins").size(), 20u);
+    // Every plugin library of the build is listed (the examples' plugins are not in this directory).
+    std::size_t libraries = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"))
+        libraries += entry.path().extension() == ".so";
+    ASSERT_GE(libraries, 19u);
+    ASSERT_EQ(all.at("plugins").size(), libraries);
     const json* ipopt = nullptr;
     const json* layout_constraint = nullptr;
     const json* coprime = nullptr;
@@ -42,11 +47,21 @@ TEST(PluginsCli, JsonDefaultsAreTyped) {
                 EXPECT_TRUE(d.is_null()) << p.at("name") << "." << s.at("name");
                 continue;
             }
-            if (type == "real" || type == "integer") EXPECT_TRUE(d.is_number()) << p.at("name") << "." << s.at("name");
-            if (type == "integer") EXPECT_TRUE(d.is_number_integer()) << p.at("name") << "." << s.at("name");
-            if (type == "boolean") EXPECT_TRUE(d.is_boolean()) << p.at("name") << "." << s.at("name");
-            if (type == "string") EXPECT_TRUE(d.is_string()) << p.at("name") << "." << s.at("name");
-            if (type == "real_list") EXPECT_TRUE(d.is_array()) << p.at("name") << "." << s.at("name");
+            if (type == "real" || type == "integer") {
+                EXPECT_TRUE(d.is_number()) << p.at("name") << "." << s.at("name");
+            }
+            if (type == "integer") {
+                EXPECT_TRUE(d.is_number_integer()) << p.at("name") << "." << s.at("name");
+            }
+            if (type == "boolean") {
+                EXPECT_TRUE(d.is_boolean()) << p.at("name") << "." << s.at("name");
+            }
+            if (type == "string") {
+                EXPECT_TRUE(d.is_string()) << p.at("name") << "." << s.at("name");
+            }
+            if (type == "real_list") {
+                EXPECT_TRUE(d.is_array()) << p.at("name") << "." << s.at("name");
+            }
         }
     }
     ASSERT_NE(ipopt, nullptr);

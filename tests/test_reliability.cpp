@@ -185,11 +185,11 @@ std::size_t count_lines(const fs::path& path) {
 }
 
 TEST(Reliability, RunOnAFullDiskFailsWithTheReasonAndLeavesNoTemporaryFile) {
-    // A run writes status.json, config.toml, history.csv, result.json and status.json again, each
-    // within one page: with 0 to 4 free pages one of them does not fit.
+    // A run writes status.json, config.toml, history.csv, start.mat (3 pages), result.json,
+    // optimum.mat (3 pages) and status.json again: with too few free pages one of them does not fit.
     int failures = 0;
     bool succeeded = false;
-    for (std::size_t free_pages = 0; free_pages <= 8 && !succeeded; ++free_pages) {
+    for (std::size_t free_pages = 0; free_pages <= 24 && !succeeded; ++free_pages) {
         const fs::path disk = fresh_dir("reliability", "full_disk_" + std::to_string(free_pages));
         const std::string why = flexloc::testing::mount_tmpfs_with_free_pages(disk, free_pages);
         ASSERT_EQ(why, "") << "this test needs a small tmpfs (root, or unprivileged user namespaces)";

@@ -25,7 +25,8 @@ set(FLEXLOC_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
     "where `cmake --install` puts the Python module, relative to the prefix (keep it two levels below lib/)")
 set(FLEXLOC_PYTHON_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/python3/dist-packages)
 
-pybind11_add_module(flexloc_python MODULE flexloc_module.cpp)
+# NO_EXTRAS: no LTO (its serial LTRANS step printed a linker warning; the time is spent in the engine, which is not LTO-built either).
+pybind11_add_module(flexloc_python MODULE NO_EXTRAS flexloc_module.cpp)
 target_link_libraries(flexloc_python PRIVATE flexloc_engine)
 set_target_properties(flexloc_python PROPERTIES
   OUTPUT_NAME flexloc

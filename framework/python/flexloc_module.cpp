@@ -356,7 +356,7 @@ PYBIND11_MODULE(flexloc, m) {
             "optimize",
             [](PyCase& self, std::optional<std::string> optimizer, std::optional<Vec> x0, py::kwargs params) {
                 const engine::Config config = optimizer_config(self.config(), optimizer, params);
-                const std::optional<Vec> start = x0 ? std::optional<Vec>(self.design(x0)) : std::nullopt;
+                const Vec start = x0 ? self.design(x0) : Vec();  // empty: the case's start (OptimizeOptions::x0)
                 engine::RunResult r;
                 std::string result_json;
                 {
@@ -368,7 +368,7 @@ PYBIND11_MODULE(flexloc, m) {
                     }
                     const std::shared_ptr<Optimizer> opt = engine::create_optimizer(*c, self.host());
                     engine::OptimizeOptions options;
-                    if (start) options.x0 = *start;
+                    options.x0 = start;
                     r = engine::optimize(*c, *opt, options);
                     result_json = engine::result_json(*c, r).dump();
                 }

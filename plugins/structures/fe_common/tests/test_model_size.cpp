@@ -2,6 +2,7 @@
 #include "fe_common/mesh1d.hpp"
 #include "fe_common/model_size.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <random>
@@ -16,7 +17,8 @@ TEST(FeModelSize, ElementBoundHoldsForRandomPins) {
     for (int trial = 0; trial < 200; ++trial) {
         const int base = 1 + trial % 37, count = trial % 11;
         std::vector<Pin> pins;
-        for (int k = 0; k < count; ++k) pins.push_back({where(rng), k % 2 ? -1 : 0, "p" + std::to_string(k)});
+        // fmt::format, not "p" + std::to_string(k): GCC 12 warns falsely on the latter (-Wrestrict, bug 105329).
+        for (int k = 0; k < count; ++k) pins.push_back({where(rng), k % 2 ? -1 : 0, fmt::format("p{}", k)});
         const Mesh1D mesh = build_mesh_1d(1.0, 1.0 / base, pins, 1, 1e-9);
         EXPECT_LE(mesh.elements(), mesh_elements_bound(base, count)) << "trial " << trial;
     }
