@@ -9,4 +9,3 @@ flexloc_warnings(fe_common)
 
 flexloc_add_test(fe_common_tests SOURCES tests/test_fe_common.cpp LIBS fe_common)
 flexloc_add_test(fe_common_model_size_tests SOURCES tests/test_model_size.cpp LIBS fe_common)
-flexloc_gcc12_restrict_false_positive(tests/test_model_size.cpp)  # "p" + std::to_string(k)
