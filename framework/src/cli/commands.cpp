@@ -7,6 +7,7 @@
 #include "flexloc/engine/pipeline.hpp"
 #include "flexloc/engine/run.hpp"
 #include "flexloc/engine/plugin_host.hpp"
+#include "flexloc/engine/provenance.hpp"
 
 #include "flexloc/errors.hpp"
 #include "flexloc/plugin.hpp"
@@ -75,22 +76,9 @@ std::string range_text(const ParameterSpec& s) {
     return r;
 }
 
-// The default as a typed JSON value (number, boolean, array, {num, den}); null when required.
-json default_json(const ParameterValue& v) {
-    struct Visitor {
-        json operator()(std::monostate) const { return nullptr; }
-        json operator()(double d) const { return d; }
-        json operator()(long long i) const { return i; }
-        json operator()(bool b) const { return b; }
-        json operator()(const std::string& s) const { return s; }
-        json operator()(const std::vector<double>& l) const { return l; }
-        json operator()(const TransferFunction& tf) const { return json{{"num", tf.num}, {"den", tf.den}}; }
-    };
-    return std::visit(Visitor{}, v);
-}
-
+// One parameter as `plugins --json` lists it: typed default (null when required), bounds, choices.
 json spec_json(const ParameterSpec& s) {
-    json j{{"name", s.name}, {"type", to_string(s.type)}, {"default", default_json(s.default_value)},
+    json j{{"name", s.name}, {"type", to_string(s.type)}, {"default", engine::parameter_json(s.default_value)},
            {"unit", s.unit}, {"description", s.description}, {"required", s.required()}};
     if (s.min) {
         j["min"] = *s.min;
