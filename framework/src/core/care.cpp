@@ -309,7 +309,7 @@ Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const
     // Eigenvectors of a near-double eigenvalue pair can be poor (its two vectors are nearly
     // parallel), and with imaginary-axis eigenvalues the count may still come out N: an X whose
     // relative residual (in long double) is not small is refused, not returned. Measured: 5e-19 ..
-    // 2e-18 on a 10-mode rate-sensor filter ARE (test_control.cpp), 9e-15 .. 3e-13 for the
+    // 2e-18 on a 10-mode rate-sensor filter ARE (test_care.cpp), 9e-15 .. 3e-13 for the
     // Sec. 6.1 beam's filter ARE, 1.8e-8 and 1.2e-3 for X-AREs below their threshold.
     const LMat xgx = x_ld * g * x_ld;
     const long double residual = (a_bar.transpose() * x_ld + x_ld * a_bar - xgx + q).norm() /
