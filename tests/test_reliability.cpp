@@ -315,3 +315,19 @@ TEST(Reliability, KilledSweepRerunIsNotPlotted) {
 }
 
 }  // namespace
+
+// No silent wrong model: a patch line 2.4e-7 m from the disturbance line made plate_fe build a
+// degenerate element and report J = 0.0129 where J is 6.12 (found by the 32-start compare on
+// plate_2pzt_6_5, docs/global_search.md); now it is a named numerical failure (exit 3).
+TEST(Reliability, NearlyCoincidingMeshLinesAreRefusedNotAWrongJ) {
+    const std::string plate65 = std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/plate_2pzt_6_5.toml";
+    expect_failure(run_cli("eval " + plate65 + " --x 1.8174017525299124,1.722819134843672,0.30944779185570687,1.0799997626017934"),
+                   3, {"degenerate_element", "pair2 and d1", "apart"});
+    // Just outside the refused band (gaps 5e-4 and 1e-3 m, one mesh) J is smooth, not drifting.
+    const CliResult near = run_cli("eval " + plate65 + " --x 1.8174,1.7228,0.3094,1.0795 --json");
+    const CliResult farther = run_cli("eval " + plate65 + " --x 1.8174,1.7228,0.3094,1.079 --json");
+    ASSERT_EQ(near.exit_code, 0) << near.err;
+    ASSERT_EQ(farther.exit_code, 0) << farther.err;
+    const double a = near.json()["J"].get<double>(), b = farther.json()["J"].get<double>();
+    EXPECT_LT(std::abs(a - b), 1e-3 * b) << a << " vs " << b;
+}

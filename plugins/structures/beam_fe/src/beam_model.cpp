@@ -91,6 +91,11 @@ FeSystem BeamModel::system(const Vec& x, bool derivatives) const {
     // element instead (consistent load vector), see mesh1d.hpp.
     const double h_max = c.length / c.elements;
     const Mesh1D mesh = build_mesh_1d(c.length, h_max, pins, n_pairs, 1e-9 * c.length, 0.1 * h_max);
+    if (!mesh.degenerate.empty())
+        throw NumericalError("degenerate_element",
+                             fmt::format("beam_fe: nodes of {}: the element between them is degenerate and the model "
+                                         "would be wrong (move one of them by at least {:.3g} m)",
+                                         mesh.degenerate.front(), kMinElementFraction * h_max));
     if (derivatives && !mesh.conflicts.empty())
         throw NumericalError("coinciding_nodes",
                              fmt::format("beam_fe: {} share one node but move differently: the mesh derivative is not "

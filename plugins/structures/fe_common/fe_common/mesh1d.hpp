@@ -34,6 +34,11 @@ struct Mesh1D {
     /// Pins closer than the merge tolerance that move differently (or one moves, one is fixed) share
     /// a node: the model is right, but its derivative is not defined there.
     std::vector<std::string> conflicts;
+    /// Key nodes that move differently and are closer than kMinElementFraction of the maximum
+    /// element length but not merged: the element between them is degenerate and the model's
+    /// values are wrong (measured on plate_2pzt_6_5: J off by 2 % at a 1e-5 m gap, by 99.8 % at
+    /// 2.4e-7 m), so the structure refuses such a mesh whether or not derivatives are asked.
+    std::vector<std::string> degenerate;
 
     int elements() const { return static_cast<int>(nodes.size()) - 1; }
     double element_length(int e) const { return nodes(e + 1) - nodes(e); }
@@ -42,6 +47,10 @@ struct Mesh1D {
         return node_derivative(e + 1, k) - node_derivative(e, k);
     }
 };
+
+/// Shortest span between key nodes (pins, ends) that move differently, as a fraction of the
+/// maximum element length; closer ones are reported in Mesh1D::degenerate.
+inline constexpr double kMinElementFraction = 1e-3;
 
 /// Builds the mesh. Pins within `merge_tolerance` of each other (or of an end) share one node.
 /// Pins must lie in [0, length]; the caller checks that and reports it as a ConfigError.

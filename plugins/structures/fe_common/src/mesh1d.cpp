@@ -1,5 +1,7 @@
 #include "fe_common/mesh1d.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -96,6 +98,9 @@ Mesh1D build_mesh_1d(double length, double max_element_length, const std::vector
         if (s + 1 == keys.size()) break;
         const KeyNode& b = keys[s + 1];
         const double span = b.coordinate - a.coordinate;
+        if (span < kMinElementFraction * max_element_length && a.design_variable != b.design_variable)
+            mesh.degenerate.push_back(fmt::format("{} and {} are {:.3g} m apart", fmt::join(a.labels, ", "),
+                                                  fmt::join(b.labels, ", "), span));
         // Up to 1 % over the maximum length is tolerated, so that round positions (a span of exactly
         // 3 h_max, as 0.35..0.65 with 10 elements) do not sit on a change of the element count,
         // where the model jumps by the mesh error and finite differences would straddle two meshes.

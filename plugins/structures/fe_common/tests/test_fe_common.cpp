@@ -38,6 +38,21 @@ TEST(Mesh1D, CoincidingPinsThatMoveDifferentlyAreReported) {
     ASSERT_EQ(mesh.conflicts.size(), 1u);
 }
 
+TEST(Mesh1D, NearlyCoincidingPinsThatMoveDifferentlyAreDegenerate) {
+    // 2.4e-7 apart (as a patch line and the disturbance of plate_2pzt_6_5 at x4 = 1.0799997):
+    // not merged, so the element between them would be degenerate; 1e-3 h_max apart is still fine.
+    const Mesh1D close = build_mesh_1d(1.0, 0.2, {{0.5 - 2.4e-7, 0, "pair1"}, {0.5, -1, "d1"}}, 1, 1e-9);
+    ASSERT_EQ(close.degenerate.size(), 1u);
+    EXPECT_NE(close.degenerate.front().find("pair1 and d1"), std::string::npos) << close.degenerate.front();
+    const Mesh1D apart = build_mesh_1d(1.0, 0.2, {{0.5 - 1.01 * kMinElementFraction * 0.2, 0, "pair1"}, {0.5, -1, "d1"}}, 1, 1e-9);
+    EXPECT_TRUE(apart.degenerate.empty());
+    // Pins that move together (a patch's own lines) are never degenerate, nor merged ones.
+    const Mesh1D together = build_mesh_1d(1.0, 0.2, {{0.5 - 1e-7, 0, "pair1"}, {0.5, 0, "pair1"}}, 1, 1e-9);
+    EXPECT_TRUE(together.degenerate.empty());
+    const Mesh1D merged = build_mesh_1d(1.0, 0.2, {{0.5 - 1e-10, 0, "pair1"}, {0.5, -1, "d1"}}, 1, 1e-9);
+    EXPECT_TRUE(merged.degenerate.empty());
+}
+
 namespace {
 // A parametric chain: springs k_i(p), masses m_i(p); K, M tridiagonal/diagonal, derivatives exact.
 FeSystem chain(double p, int n, bool with_derivative) {

@@ -108,6 +108,14 @@ FeSystem PlateModel::system(const Vec& x, bool derivatives) const {
     }
     const Mesh1D mx = build_mesh_1d(c.length_x, c.length_x / c.elements_x, x_pins, n_design, 1e-9 * c.length_x);
     const Mesh1D my = build_mesh_1d(c.length_y, c.length_y / c.elements_y, y_pins, n_design, 1e-9 * c.length_y);
+    if (!mx.degenerate.empty() || !my.degenerate.empty())
+        throw NumericalError("degenerate_element",
+                             fmt::format("plate_fe: mesh lines of {} (in {}): the element between them is degenerate "
+                                         "and the model would be wrong (move one of them by at least {:.3g} m)",
+                                         mx.degenerate.empty() ? my.degenerate.front() : mx.degenerate.front(),
+                                         mx.degenerate.empty() ? "y" : "x",
+                                         kMinElementFraction * (mx.degenerate.empty() ? c.length_y / c.elements_y
+                                                                                      : c.length_x / c.elements_x)));
     if (derivatives && (!mx.conflicts.empty() || !my.conflicts.empty()))
         throw NumericalError("coinciding_nodes",
                              fmt::format("plate_fe: mesh lines of {} coincide but move differently: the mesh derivative "
