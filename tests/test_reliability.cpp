@@ -331,3 +331,21 @@ TEST(Reliability, NearlyCoincidingMeshLinesAreRefusedNotAWrongJ) {
     const double a = near.json()["J"].get<double>(), b = farther.json()["J"].get<double>();
     EXPECT_LT(std::abs(a - b), 1e-3 * b) << a << " vs " << b;
 }
+
+// COBYLA's linear models broke down after a J = +inf point on plate_2pzt_6_5 (start 20 of the
+// 32-start compare in docs/global_search.md) and it proposed a NaN design, which failed the run;
+// now the run stops there with its best feasible point and says why.
+TEST(Reliability, CobylaProposingANonFiniteDesignEndsTheRunWithItsBestPoint) {
+    const fs::path out = fresh_dir("reliability", "cobyla_nan");
+    const CliResult r = run_cli("run " + std::string(FLEXLOC_SOURCE_DIR) +
+                                "/configs/thesis/plate_2pzt_6_5.toml --no-plots --set optimizer.plugin=nlopt "
+                                "--set optimizer.algorithm=LN_COBYLA "
+                                "--x 1.9412661745133948,0.713296591768662,1.822848327091809,1.102053370145605 -o '" +
+                                out.string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json result = read_json(out / "result.json");
+    EXPECT_NE(result["stop_reason"].get<std::string>().find("proposed a non-finite design"), std::string::npos)
+        << result["stop_reason"];
+    EXPECT_LT(result["J"].get<double>(), result["J0"].get<double>());
+    for (const auto& v : result["x"]) EXPECT_TRUE(std::isfinite(v.get<double>()));
+}

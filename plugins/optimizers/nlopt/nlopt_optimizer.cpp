@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <nlopt.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -39,6 +40,15 @@ struct Callbacks {
     std::exception_ptr failure;
     std::string last_numerical_error;
     int numerical_errors = 0;
+    // COBYLA's linear models can break down after J = +inf points and propose a NaN design: the
+    // run is stopped there and returns the best feasible point evaluated instead of failing.
+    bool nonfinite_proposal = false;
+    bool stop_on_nonfinite(unsigned n, const double* xp) {
+        if (std::all_of(xp, xp + n, [](double v) { return std::isfinite(v); })) return false;
+        nonfinite_proposal = true;
+        nlopt_force_stop(opt);
+        return true;
+    }
     // Best feasible point seen (COBYLA may return a non-best point, SLSQP an infeasible one).
     bool have_best = false;
     Vec best_x;
@@ -57,7 +67,7 @@ struct Callbacks {
     }
 
     double objective(unsigned n, const double* xp, double* grad) {
-        if (failure) return HUGE_VAL;
+        if (failure || stop_on_nonfinite(n, xp)) return HUGE_VAL;
         try {
             const Vec x = Eigen::Map<const Vec>(xp, n);
             ObjectiveValue v;
@@ -89,7 +99,7 @@ struct Callbacks {
     }
 
     void constraint(unsigned m, double* out, unsigned n, const double* xp, double* grad) {
-        if (failure) {
+        if (failure || stop_on_nonfinite(n, xp)) {
             std::fill(out, out + m, HUGE_VAL);
             return;
         }
@@ -264,6 +274,14 @@ OptimizationResult NloptOptimizer::minimize(Problem& problem, const Vec& x0) {
     if (cb.numerical_errors > 0)
         reason += fmt::format("; {} trial points could not be evaluated and got J = +inf (last: {})",
                               cb.numerical_errors, cb.last_numerical_error);
+    if (cb.nonfinite_proposal) {
+        reason += "; it proposed a non-finite design (its models broke down after points that could not be "
+                  "evaluated) and was stopped";
+        if (!x_end.allFinite() || !std::isfinite(J)) {
+            x_end = cb.have_best ? cb.best_x : x0;
+            J = cb.have_best ? cb.best_J : start.J;
+        }
+    }
     // NLopt 2.7's SLSQP can return an infeasible point and COBYLA a non-best one: the answer is the
     // best feasible point evaluated.
     const double end_violation = cb.violation(x_end);
