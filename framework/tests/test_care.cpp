@@ -18,12 +18,7 @@
 
 namespace {
 
-using flexloc::ClosedLoop;
-using flexloc::Mat;
-using flexloc::NumericalError;
-using flexloc::Vec;
-using namespace flexloc::test_support;
-namespace control = flexloc::control;
+using namespace flexloc::test_support;  // Mat, Vec, ClosedLoop, NumericalError, control
 
 TEST(Care, ScalarClosedForm) {
     // 2 a x - g x^2 + q = 0, stabilizing root x = (a + sqrt(a^2 + g q)) / g.

@@ -17,16 +17,7 @@
 #include <string>
 #include <vector>
 
-namespace {
-
-using flexloc::ClosedLoop;
-using flexloc::Mat;
-using flexloc::NumericalError;
-using flexloc::Vec;
-using namespace flexloc::test_support;
-namespace control = flexloc::control;
-
-}  // namespace
+using namespace flexloc::test_support;  // Mat, Vec, ClosedLoop, NumericalError, control
 
 namespace {
 

@@ -18,12 +18,7 @@
 
 namespace {
 
-using flexloc::ClosedLoop;
-using flexloc::Mat;
-using flexloc::NumericalError;
-using flexloc::Vec;
-using namespace flexloc::test_support;
-namespace control = flexloc::control;
+using namespace flexloc::test_support;  // Mat, Vec, ClosedLoop, NumericalError, control
 
 TEST(H2Squared, FirstOrderAnalyticValue) {
     // ||c b / (s - a)||_2^2 = c^2 b^2 / (-2 a).

@@ -18,12 +18,7 @@
 
 namespace {
 
-using flexloc::ClosedLoop;
-using flexloc::Mat;
-using flexloc::NumericalError;
-using flexloc::Vec;
-using namespace flexloc::test_support;
-namespace control = flexloc::control;
+using namespace flexloc::test_support;  // Mat, Vec, ClosedLoop, NumericalError, control
 
 // ---- Lyapunov ------------------------------------------------------------------------------
 

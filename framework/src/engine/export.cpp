@@ -72,6 +72,21 @@ ExportValue export_texts(std::vector<std::string> s) {
 
 namespace {
 
+// A state-space struct as MATLAB's ss() takes it: A, B, C, D with the labels of states, inputs, outputs.
+ExportValue& add_state_space(ExportValue& parent, const std::string& name, const Mat& A, const Mat& B, const Mat& C,
+                             const Mat& D, const std::vector<std::string>& states,
+                             const std::vector<std::string>& inputs, const std::vector<std::string>& outputs) {
+    ExportValue& s = parent.add(name, ExportValue{});
+    s.add("A", export_matrix(A));
+    s.add("B", export_matrix(B));
+    s.add("C", export_matrix(C));
+    s.add("D", export_matrix(D));
+    s.add("state_labels", export_texts(states));
+    s.add("input_labels", export_texts(inputs));
+    s.add("output_labels", export_texts(outputs));
+    return s;
+}
+
 ExportValue export_stack(const std::vector<Mat>& d) {
     ExportValue e;
     e.kind = Kind::stack;
@@ -242,14 +257,8 @@ ExportValue export_evaluation(const Case& c, const Vec& x, const PipelineResult&
         const bool paired = K.A.rows() == result.plant.states();
         for (Eigen::Index i = 0; i < K.A.rows(); ++i)
             controller_states.push_back(paired ? "K." + plant_states[static_cast<size_t>(i)] : fmt::format("xK{}", i + 1));
-        ExportValue& k = root.add("K", ExportValue{});
-        k.add("A", export_matrix(K.A));
-        k.add("B", export_matrix(K.B));
-        k.add("C", export_matrix(K.C));
-        k.add("D", export_matrix(K.D));
-        k.add("state_labels", export_texts(controller_states));
-        k.add("input_labels", export_texts(result.plant.y_labels));
-        k.add("output_labels", export_texts(result.plant.u_labels));
+        ExportValue& k = add_state_space(root, "K", K.A, K.B, K.C, K.D, controller_states, result.plant.y_labels,
+                                         result.plant.u_labels);
         k.add("plant", export_text(saw_block_diagonal ? "plant_bd" : "plant"));
     }
     if (ev.closed_loop) {
@@ -259,14 +268,7 @@ ExportValue export_evaluation(const Case& c, const Vec& x, const PipelineResult&
             states = concat(states, controller_states);
         else
             for (auto i = static_cast<Eigen::Index>(states.size()); i < L.A.rows(); ++i) states.push_back(fmt::format("xc{}", i + 1));
-        ExportValue& cl = root.add("cl", ExportValue{});
-        cl.add("A", export_matrix(L.A));
-        cl.add("B", export_matrix(L.B));
-        cl.add("C", export_matrix(L.C));
-        cl.add("D", export_matrix(L.D));
-        cl.add("state_labels", export_texts(states));
-        cl.add("input_labels", export_texts(result.plant.w_labels));
-        cl.add("output_labels", export_texts(result.plant.z_labels));
+        add_state_space(root, "cl", L.A, L.B, L.C, L.D, states, result.plant.w_labels, result.plant.z_labels);
     }
     root.add("warnings", export_texts(warnings));
     return root;

@@ -2,6 +2,7 @@
 // h2, control): dense Kronecker solves, closed forms, frequency sweeps, modal test systems.
 #pragma once
 
+#include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/types.hpp"
 
@@ -16,6 +17,13 @@
 #include <vector>
 
 namespace flexloc::test_support {
+
+// The names every control test uses, for `using namespace flexloc::test_support;`.
+using flexloc::ClosedLoop;
+using flexloc::Mat;
+using flexloc::NumericalError;
+using flexloc::Vec;
+namespace control = flexloc::control;
 
 // ---- independent reference computations ---------------------------------------------------
 
