@@ -346,12 +346,14 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
     for (int k = 0; k < nd; ++k) {
         const Mat& dS = are.S.d[k];
         const Mat& dT = are.T.d[k];
-        const double dlambda = vTv != 0.0 ? Tv.dot((dS * T + S * dT) * v) / vTv : 0.0;
-        dgap[k] = v2Tv2 != 0.0 ? dlambda - Tv2.dot((dS * T + S * dT) * v2) / v2Tv2 : 0.0;
+        const Mat dST = dS * T + S * dT;  // d(S T), shared by both eigenvalue derivatives and dW
+        const double dlambda = vTv != 0.0 ? Tv.dot(dST * v) / vTv : 0.0;
+        dgap[k] = v2Tv2 != 0.0 ? dlambda - Tv2.dot(dST * v2) / v2Tv2 : 0.0;
         const double dgmin = dlambda / (2.0 * d.gamma_min);
         d.d_gamma_min[k] = dgmin;
         const double dg2 = 2.0 * d.gamma * p.beta * dgmin;
-        const Mat dW = -dg2 * Mat::Identity(n, n) + dS * T + S * dT;
+        Mat dW = dST;
+        dW.diagonal().array() -= dg2;
         const Mat dM = Wt.solve(dT - dW.transpose() * M);
         const Mat& dB2 = plant.B2.d[k];
         const Mat& dC2 = plant.C2.d[k];
