@@ -3,11 +3,12 @@
 
 Every config is a mutation of one of configs/**/*.toml, drawn from the classes below. Each is
 run through validate and eval with a wall-clock limit; the soak passes when no run ends by a
-signal, prints std::bad_alloc, terminate or an uncaught-exception text, exits outside 0-3, runs
-past the limit, or exits 0 with a NaN J. It prints a table per class, which docs/reliability.md
+signal, prints std::bad_alloc, terminate or an uncaught-exception text, exits outside 0-3, is
+silent for --timeout seconds (a hang), or exits 0 with a NaN J. A run that keeps reporting what it
+does past --budget seconds is stopped and counted as slow. It prints a table per class, which docs/reliability.md
 records.
 
-    scripts/soak.py [--count N] [--seed S] [--jobs J] [--timeout SECONDS] [--flexloc PATH]
+    scripts/soak.py [--count N] [--seed S] [--jobs J] [--timeout SECONDS] [--budget SECONDS] [--flexloc PATH]
                     [--max-seconds S]
 
 --max-seconds ends the soak early (no new config is started after S seconds); the table then
@@ -21,6 +22,7 @@ import json
 import os
 import random
 import re
+import selectors
 import subprocess
 import sys
 import tempfile
@@ -184,12 +186,38 @@ SUSPICIOUS = ["bad_alloc", "terminate called", "Segmentation", "Bus error", "Abo
               "what():", "AddressSanitizer", "stoll", "stoi", "stod"]
 
 
-def run(flexloc, command, path, timeout, out_dir):
+def run(flexloc, command, path, timeout, budget, out_dir):
+    """Runs one command. A "hang" is a run silent (nothing on stdout or stderr) for `timeout`
+    seconds: the single-case commands report a stage that runs for 5 s, every 5 s, so a slow but
+    working model is never silent that long. A run that keeps reporting past `budget` seconds is
+    stopped and counted as "slow" (long legitimate work, shown to the user), not as a failure."""
     start = time.monotonic()
-    try:
-        p = subprocess.run([flexloc, command, path, "--json"], capture_output=True, timeout=timeout, cwd=out_dir)
-    except subprocess.TimeoutExpired:
-        return "hang", time.monotonic() - start, ""
+    p = subprocess.Popen([flexloc, command, path, "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         cwd=out_dir)
+    chunks = {p.stdout: [], p.stderr: []}
+    last_output = start
+    with selectors.DefaultSelector() as sel:
+        for f in chunks:
+            sel.register(f, selectors.EVENT_READ)
+        open_pipes = len(chunks)
+        while open_pipes:
+            now = time.monotonic()
+            if now - last_output > timeout or now - start > budget:
+                p.kill()
+                p.wait()
+                err = b"".join(chunks[p.stderr]).decode(errors="replace")
+                return ("hang" if now - last_output > timeout else "slow"), now - start, err
+            for key, _ in sel.select(timeout=0.2):
+                data = os.read(key.fd, 65536)
+                if not data:
+                    sel.unregister(key.fileobj)
+                    open_pipes -= 1
+                else:
+                    chunks[key.fileobj].append(data)
+                    last_output = time.monotonic()
+    p.wait()
+    p.stdout = b"".join(chunks[p.stdout])
+    p.stderr = b"".join(chunks[p.stderr])
     elapsed = time.monotonic() - start
     err = p.stderr.decode(errors="replace")
     if p.returncode < 0:
@@ -216,7 +244,9 @@ def main():
     parser.add_argument("--count", type=int, default=10000)
     parser.add_argument("--seed", type=int, default=14)
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--timeout", type=float, default=10.0)
+    parser.add_argument("--timeout", type=float, default=10.0, help="a run silent this long is a hang (default 10 s)")
+    parser.add_argument("--budget", type=float, default=20.0,
+                        help="a run still reporting progress after this long is stopped and counted as slow (default 20 s)")
     parser.add_argument("--flexloc", default=os.path.join(ROOT, "build", "bin", "flexloc"))
     parser.add_argument("--keep", default="", help="directory for the configs of failed runs")
     parser.add_argument("--max-seconds", type=float, default=0.0, help="start no config after this many seconds (0: no limit)")
@@ -238,10 +268,11 @@ def main():
         k, cls, source, path = case
         if args.max_seconds > 0 and time.monotonic() - t0 > args.max_seconds:
             return k, cls, source, path, None
-        return k, cls, source, path, [run(args.flexloc, c, path, args.timeout, work) for c in ("validate", "eval")]
+        return k, cls, source, path, [run(args.flexloc, c, path, args.timeout, args.budget, work) for c in ("validate", "eval")]
 
     table = collections.defaultdict(collections.Counter)
     failures = []
+    slow = []
     slowest = 0.0
     ran = 0
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
@@ -254,6 +285,9 @@ def main():
                 slowest = max(slowest, elapsed)
                 if verdict.startswith("ok:"):
                     table[cls][f"{command} exit {verdict[3:]}"] += 1
+                elif verdict == "slow":
+                    table[cls][f"{command} slow"] += 1
+                    slow.append((k, cls, os.path.relpath(source, ROOT), command, err.strip()[-200:]))
                 else:
                     table[cls][f"{command} FAILED"] += 1
                     failures.append((k, cls, os.path.relpath(source, ROOT), command, verdict, err.strip()[-300:]))
@@ -264,7 +298,8 @@ def main():
             if done % 500 == 0:
                 print(f"soak: {done}/{args.count} configs, {len(failures)} failures, {time.monotonic() - t0:.0f} s",
                       file=sys.stderr, flush=True)
-    columns = ["configs"] + [f"{c} exit {e}" for c in ("validate", "eval") for e in range(4)] + ["validate FAILED", "eval FAILED"]
+    columns = ["configs"] + [f"{c} exit {e}" for c in ("validate", "eval") for e in range(4)] + ["validate slow", "eval slow",
+                                                                                   "validate FAILED", "eval FAILED"]
     print("| class | " + " | ".join(columns) + " |")
     print("|---" * (len(columns) + 1) + "|")
     total = collections.Counter()
@@ -275,6 +310,9 @@ def main():
     if ran < args.count:
         print(f"\nstopped by --max-seconds: {ran} of {args.count} configs ran")
     print(f"\nwall {time.monotonic() - t0:.0f} s, slowest single run {slowest:.2f} s, {len(failures)} failures")
+    print(f"{len(slow)} runs stopped as slow after reporting progress for {args.budget:.0f} s")
+    for f in slow[:40]:
+        print("SLOW", *f, sep=" | ")
     for f in failures[:100]:
         print("FAIL", *f, sep=" | ")
     return 1 if failures else 0

@@ -3,6 +3,7 @@
 #include "cli/export_command.hpp"
 #include "cli/studies.hpp"
 #include "engine/process.hpp"
+#include "engine/stage_watch.hpp"
 #include "flexloc/engine/provenance.hpp"
 
 #include <CLI/CLI.hpp>
@@ -100,6 +101,10 @@ int run_command_line(int argc, char** argv) {
                      empty->get_name().c_str());
         return kExitUsage;
     }
+    // The single-case commands say what a long stage is doing (a 60 x 60 plate's modal analysis, an
+    // H-infinity design of a large plant) instead of staying silent; the studies have their bars.
+    if (*validate || *eval || *run || *check || *modes || (export_opt.command && export_opt.command->parsed()))
+        flexloc::engine::report_long_stages({stderr, 5.0, 5.0});
     try {
         if (const auto rc = dispatch_study_commands(app, opt, study_opt)) return *rc;
         if (const auto rc = dispatch_export_command(opt, export_opt)) return *rc;

@@ -4,6 +4,7 @@
 // happens into an error naming the stage that ran out of memory.
 #pragma once
 
+#include "engine/stage_watch.hpp"
 #include "flexloc/engine/config.hpp"
 
 #include "flexloc/errors.hpp"
@@ -29,9 +30,11 @@ void refuse_oversized_plant(const Config& config, const SignalWeights& weights, 
 /// std::bad_alloc with the stage it came from: "out of memory while <stage> (...)".
 [[noreturn]] void throw_out_of_memory(const std::string& stage);
 
-/// Runs `step`; a std::bad_alloc from it becomes an Error naming `stage`.
+/// Runs `step`; a std::bad_alloc from it becomes an Error naming `stage`. A long stage is
+/// reported while it runs when the CLI asked for it (StageWatch).
 template <class Step>
 decltype(auto) in_stage(const std::string& stage, Step&& step) {
+    const StageWatch watch(stage);
     try {
         return step();
     } catch (const std::bad_alloc&) {

@@ -104,7 +104,8 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
     // Weights: one SISO weight per channel; sizes from the modal plant at the start point.
     const ParameterSet ws = config.parameters("weights", weight_specs(), {});
     c.sections.push_back(ws);
-    const ModalPlant m0 = in_stage("the modal analysis at the start point", [&] { return c.structure->modal_plant(c.x0, false); });
+    const ModalPlant m0 = in_stage(fmt::format("the modal analysis at the start point ({})", c.structure_plugin),
+                                   [&] { return c.structure->modal_plant(c.x0, false); });
     check_modal_plant(c.structure_plugin, m0, design_size, false);
     c.weights.disturbance = dist_weights;
     c.weights.error.assign(m0.error_output.value.rows(), ws.transfer_function("error"));
@@ -245,7 +246,7 @@ PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& re
     }
     PipelineResult r;
     const int design_size = static_cast<int>(x.size());
-    r.modal = in_stage("the modal analysis", [&] { return c.structure->modal_plant(x, request.gradient); });
+    r.modal = in_stage(fmt::format("the modal analysis ({})", c.structure_plugin), [&] { return c.structure->modal_plant(x, request.gradient); });
     check_modal_plant(c.structure_plugin, r.modal, design_size, request.gradient);
     in_stage("building the generalized plant", [&] {
         GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
