@@ -1,2 +1,2 @@
-flexloc_add_plugin(mnrd SOURCES mnrd.cpp PLUGIN_SOURCES plugin.cpp)
+flexloc_add_plugin(mnrd SOURCES mnrd.cpp PLUGIN_SOURCES plugin.cpp LIBS flexloc_frequency_response)
 flexloc_add_test(mnrd_test SOURCES test_mnrd.cpp LIBS mnrd_impl flexloc_hinf_common flexloc_engine flexloc_slicot flexloc_test_support)

@@ -57,8 +57,8 @@ TEST(Mnrd, ResponseMatchesTheThesisFormula) {
     // 1e-7: at the mode-1 resonance (w ~ 1) the double-precision projectors carry ~2e-8 relative
     // error (P21 with noise 1e-3 next to resonant rates is ill-conditioned).
     const GeneralizedPlant g = plant_at(x0, false);
-    const mnrd::OptimisticResponse T(g, false);
-    const mnrd::OptimisticResponse Tb(block_diagonalize(g), false);
+    const frequency_response::PlantResponse T(g, false);
+    const frequency_response::PlantResponse Tb(block_diagonalize(g), false);
     for (double w : {0.3, 1.0, 4.4, 17.0, 250.0}) {
         const LMat P11 = transfer(g.A.value, g.B1.value, g.C1.value, g.D11.value, w);
         const LMat P12 = transfer(g.A.value, g.B2.value, g.C1.value, g.D12.value, w);
@@ -66,7 +66,7 @@ TEST(Mnrd, ResponseMatchesTheThesisFormula) {
         const LMat left = (P12.adjoint() * P12).inverse() * P12.adjoint();
         const LMat right = P21.adjoint() * (P21 * P21.adjoint()).inverse();
         const LMat lexpected = P11 - P12 * left * P11 * right * P21;
-        const mnrd::CMat expected = lexpected.unaryExpr([](const cld& z) { return cd(double(z.real()), double(z.imag())); });
+        const frequency_response::CMat expected = lexpected.unaryExpr([](const cld& z) { return cd(double(z.real()), double(z.imag())); });
         EXPECT_LT((T.at(w, nullptr) - expected).norm(), 1e-7 * expected.norm()) << "w = " << w;
         EXPECT_LT((Tb.at(w, nullptr) - expected).norm(), 1e-7 * expected.norm()) << "w = " << w;
     }
@@ -75,8 +75,8 @@ TEST(Mnrd, ResponseMatchesTheThesisFormula) {
 TEST(Mnrd, H2IntegralMatchesABruteForceRule) {
     // Composite Simpson on w = tan(theta) with many nodes (zeta = 0.01 keeps the peaks resolvable).
     const GeneralizedPlant g = plant_at(x0, false);
-    const mnrd::OptimisticResponse T(g, false);
-    const mnrd::Value v = mnrd::optimistic_h2sq(T, mnrd::Parameters{}, false);
+    const frequency_response::PlantResponse T(g, false);
+    const frequency_response::Value v = mnrd::optimistic_h2sq(T, mnrd::Parameters{}, false);
     const int n = 400000;
     double integral = 0.0;
     for (int i = 0; i <= n; ++i) {
@@ -95,7 +95,7 @@ TEST(Mnrd, OptimisticValueIsALowerBoundOfGammaMin) {
     for (const Vec& x : {x0, x1}) {
         for (double noise : {1e-3, 1e-5}) {
             const GeneralizedPlant g = plant_at(x, false, 0.01, noise);
-            const mnrd::Value v = mnrd::optimistic_hinf(mnrd::OptimisticResponse(g, false), mnrd::Parameters{}, false);
+            const frequency_response::Value v = frequency_response::peak(frequency_response::PlantResponse(g, false), {}, false);
             const GeneralizedPlant gb = block_diagonalize(g);
             const double gmin = hinf::gamma_min(gb, hinf::scale(gb), hinf::Method::exact, hinf::Parameters{}, false).value;
             EXPECT_LE(v.value, gmin * (1 + 1e-9)) << "noise " << noise;

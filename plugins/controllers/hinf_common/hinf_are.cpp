@@ -1,0 +1,334 @@
+// hinf_common, the AREs: the scaled plant (4.78)-(4.82), X and Y of (4.23)-(4.24) at one gamma
+// (diagonal (4.83)-(4.84) or exact, SLICOT SB02OD) with every condition of Sec. 4.1.2, and their
+// derivatives (5.30)-(5.33).
+#include "hinf.hpp"
+#include "hinf_internal.hpp"
+
+#include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
+#include "flexloc/modal.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+
+namespace flexloc::hinf {
+
+namespace detail {
+
+SpectralRadius spectral_radius(const Mat& X, const Mat& Y) {
+    SpectralRadius r;
+    const int n = static_cast<int>(X.rows());
+    if (X.isDiagonal(0.0) && Y.isDiagonal(0.0)) {
+        Eigen::Index k = 0;
+        r.value = X.diagonal().cwiseProduct(Y.diagonal()).maxCoeff(&k);
+        r.v = Vec::Unit(n, k);
+    } else {
+        const Eigen::EigenSolver<Mat> es(X * Y);
+        Eigen::Index k = 0;
+        r.value = es.eigenvalues().real().maxCoeff(&k);
+        r.v = es.eigenvectors().col(k).real();
+    }
+    r.u = Y * r.v;
+    return r;
+}
+double d_spectral_radius(const SpectralRadius& r, const Mat& X, const Mat& Y, const Mat& dX, const Mat& dY) {
+    const double uv = r.u.dot(r.v);
+    return uv != 0.0 ? r.u.dot((dX * Y + X * dY) * r.v) / uv : 0.0;
+}
+
+}  // namespace detail
+
+using detail::spectral_radius;
+
+namespace {
+
+Mat block_diag(const Mat& a, const Mat& b) {
+    Mat m = Mat::Zero(a.rows() + b.rows(), a.cols() + b.cols());
+    m.topLeftCorner(a.rows(), a.cols()) = a;
+    m.bottomRightCorner(b.rows(), b.cols()) = b;
+    return m;
+}
+
+// Sec. 4.1.2 assumption 2: full column rank of D12 (every control input is penalized) and full
+// row rank of D21 (every sensor is noisy); otherwise the AREs have R singular.
+void check_rank(const Mat& D, bool columns, const char* condition, const std::string& fix) {
+    const Eigen::JacobiSVD<Mat> svd(D);
+    const Vec sv = svd.singularValues();
+    const int needed = static_cast<int>(columns ? D.cols() : D.rows());
+    const double smax = sv.size() ? sv[0] : 0.0;
+    const double smin = sv.size() == needed ? sv[needed - 1] : 0.0;
+    if (sv.size() < needed || !(smin > 1e-12 * std::max(1.0, smax)))
+        throw NumericalError(condition, fmt::format("{}: {} x {} matrix has smallest singular value {:.3g} (largest {:.3g}), "
+                                                    "it must have full {} rank for the H-infinity AREs; {}",
+                                                    condition, D.rows(), D.cols(), smin, smax, columns ? "column" : "row", fix));
+}
+
+DMat scaled(const DMat& m, const Mat* left, const Mat* right) {
+    DMat r;
+    auto apply = [&](const Mat& x) { Mat y = x; if (left) y = *left * y; if (right) y = y * *right; return y; };
+    r.value = apply(m.value);
+    for (const Mat& d : m.d) r.d.push_back(apply(d));
+    return r;
+}
+
+// Stabilizing root of kappa v^2 + v - a = 0, kappa = c - b / g^2 ((4.40)-(4.43)), written as
+// v = 2a / (1 + q), q = sqrt(1 + 4 a kappa) ((4.83)-(4.84) without the cancellation at small
+// kappa). The closed-loop mode of the diagonal ARE has real part -zeta w q (or a q for a real
+// pole), so the root is stabilizing exactly when q > 0. For X: (a, b, c) = (l_o1, l_c1, l_c2);
+// for Y: (l_c1, l_o1, l_o2).
+struct Root {
+    bool ok = false;
+    double disc = 0.0, v = 0.0, da = 0.0, db = 0.0, dc = 0.0, dg = 0.0;
+};
+Root diagonal_root(double a, double b, double c, double g) {
+    Root r;
+    const double kappa = c - b / (g * g);
+    r.disc = 1.0 + 4.0 * a * kappa;
+    if (!(r.disc > 0.0)) return r;
+    r.ok = true;
+    const double q = std::sqrt(r.disc);
+    r.v = 2.0 * a / (1.0 + q);
+    const double w = -2.0 * a / ((1.0 + q) * (1.0 + q));  // dv/dq
+    r.da = 2.0 / (1.0 + q) + w * 2.0 * kappa / q;
+    r.db = w * (-2.0 * a / (g * g * q));
+    r.dc = w * 2.0 * a / q;
+    r.dg = w * 4.0 * a * b / (g * g * g * q);
+    return r;
+}
+
+}  // namespace
+
+ScaledPlant scale(const GeneralizedPlant& g) {
+    auto nonzero = [](const Mat& m) { return m.size() > 0 && m.cwiseAbs().maxCoeff() > 0.0; };
+    if (nonzero(g.D11.value) || nonzero(g.D22.value))
+        throw NumericalError("hinf_feedthrough", "H-infinity design (Sec. 4.1.2, assumption 5) needs D11 = 0 and D22 = 0");
+    check_rank(g.D12.value, true, "D12_rank_deficient",
+               "every control input needs a nonzero control weight W_in ([weights] control)");
+    check_rank(g.D21.value, false, "D21_rank_deficient",
+               "every sensor needs a nonzero sensor-noise weight W_sn ([weights] sensor_noise)");
+    const Mat& D12 = g.D12.value;
+    const Mat& D21 = g.D21.value;
+    // Assumption 3' (D12'C1 = 0, B1 D21' = 0) holds for static control and noise weights; the
+    // central controller (4.25) is the one for that case.
+    const double cross12 = (D12.transpose() * g.C1.value).norm(), cross21 = (g.B1.value * D21.transpose()).norm();
+    if (cross12 > 1e-12 * D12.norm() * std::max(1.0, g.C1.value.norm()) ||
+        cross21 > 1e-12 * D21.norm() * std::max(1.0, g.B1.value.norm()))
+        throw NumericalError("hinf_cross_terms",
+                             fmt::format("the central controller (4.25) needs D12'C1 = 0 and B1 D21' = 0 (|D12'C1| = {:.3g}, "
+                                         "|B1 D21'| = {:.3g}): use static control and sensor-noise weights",
+                                         cross12, cross21));
+    ScaledPlant s;
+    s.R1 = D12.transpose() * D12;
+    s.R2 = D21 * D21.transpose();
+    // (4.78)-(4.79): S_u = R1^(1/2), S_y = R2^(-1/2) (symmetric square roots).
+    s.Su_inv = Eigen::SelfAdjointEigenSolver<Mat>(s.R1).operatorInverseSqrt();
+    s.Sy = Eigen::SelfAdjointEigenSolver<Mat>(s.R2).operatorInverseSqrt();
+    s.A = g.A;
+    s.B1 = g.B1;
+    s.C1 = g.C1;
+    s.B2 = scaled(g.B2, nullptr, &s.Su_inv);  // (4.82), derivatives (5.36)
+    s.C2 = scaled(g.C2, &s.Sy, nullptr);
+    s.B2_unscaled = g.B2.value;
+    s.C2_unscaled = g.C2.value;
+    if (g.block_diagonal) {
+        s.lc1 = diagonal_gramian(g, s.B1, true);
+        s.lc2 = diagonal_gramian(g, s.B2, true);
+        s.lo1 = diagonal_gramian(g, s.C1, false);
+        s.lo2 = diagonal_gramian(g, s.C2, false);
+    }
+    return s;
+}
+
+Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out,
+            Accuracy accuracy) {
+    out = Riccati{};
+    out.gamma = gamma;
+    const int n = plant.states();
+    const double g2 = gamma * gamma;
+    Check c;
+    if (method == Method::diagonal) {
+        Vec x(n), y(n);
+        for (int i = 0; i < n; ++i) {
+            const Root rx = diagonal_root(s.lo1.value[i], s.lc1.value[i], s.lc2.value[i], gamma);
+            if (!rx.ok) {
+                c.kind = "x_are";
+                c.state = i;
+                c.message = fmt::format("diagonal X-ARE (4.40) has no stabilizing root for state {} at gamma = {:.8g} "
+                                        "(1 + 4 l_o1 kappa_c = {:.3g} <= 0)", i, gamma, rx.disc);
+                return c;
+            }
+            const Root ry = diagonal_root(s.lc1.value[i], s.lo1.value[i], s.lo2.value[i], gamma);
+            if (!ry.ok) {
+                c.kind = "y_are";
+                c.state = i;
+                c.message = fmt::format("diagonal Y-ARE (4.41) has no stabilizing root for state {} at gamma = {:.8g} "
+                                        "(1 + 4 l_c1 kappa_e = {:.3g} <= 0)", i, gamma, ry.disc);
+                return c;
+            }
+            x[i] = rx.v;
+            y[i] = ry.v;
+        }
+        // x_i, y_i >= 0 holds by construction (2a / (1 + q) with a >= 0).
+        out.X = x.asDiagonal();
+        out.Y = y.asDiagonal();
+    } else {
+        const int nw = static_cast<int>(s.B1.value.cols()), nz = static_cast<int>(s.C1.value.rows());
+        const Mat& A = s.A.value;
+        // (4.23) as A'X + XA - X B R^-1 B' X + C1'C1 = 0 with B = [B2 B1], R = diag(D12'D12, -g^2 I);
+        // (4.24) likewise on (A', [C2' C1'], B1 B1', diag(D21 D21', -g^2 I)). SB02OD never forms
+        // R^-1, so a sensor-noise weight of 1e-5 (R2 = 1e-10) costs no accuracy.
+        Mat Bx(n, s.B2_unscaled.cols() + nw);
+        Bx << s.B2_unscaled, s.B1.value;
+        const Mat Rx = block_diag(s.R1, -g2 * Mat::Identity(nw, nw));
+        try {
+            out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+        } catch (const NumericalError& e) {
+            c.kind = "x_are";
+            c.message = fmt::format("X-ARE (4.23) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
+            return c;
+        }
+        Mat By(n, s.C2_unscaled.rows() + nz);
+        By << s.C2_unscaled.transpose(), s.C1.value.transpose();
+        const Mat Ry = block_diag(s.R2, -g2 * Mat::Identity(nz, nz));
+        try {
+            // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
+            // pole near the rate sensors' zero at s = 0 (about -5e-6 on the Sec. 6.1 beam); care
+            // judges it on SB02OD's pencil spectrum, at eps times the pencil's size.
+            out.Y = control::care(A.transpose(), By, s.B1.value * s.B1.value.transpose(), Ry, Mat(), 1.0);
+        } catch (const NumericalError& e) {
+            c.kind = "y_are";
+            c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
+            return c;
+        }
+        // X, Y >= 0 is judged on SB02OD's solutions (U2 U1^-1 of the stable deflating subspace),
+        // like every verdict of the gamma bisection. The refined solutions below are the same
+        // matrices to their conditioning, but Y's near-null direction (smallest eigenvalue ~1e-14
+        // of the largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement
+        // at sensor noise 1e-5, which would contradict the bisection's verdict at the same gamma.
+        for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
+            const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(*M, Eigen::EigenvaluesOnly).eigenvalues();
+            const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+            // Why 1e-6 relative: along gamma the stabilizing solution grows monotonically as gamma
+            // falls (dX/dgamma <= 0, X >= X_H2 >= 0) until it blows up through a singular U1 and
+            // comes back indefinite with a large negative eigenvalue; a genuine failure is never
+            // a tiny one. Tiny negative eigenvalues are roundoff in a near-null direction: -1.7e-9
+            // relative on the Sec. 6.1 beam at noise 1e-5 near (0.503, 0.498), which with the old
+            // -1e-9 bound made Y >= 0 "active" at 2.71185 while a design reaches ||T_zw|| = 2.70925.
+            if (ev[0] < -1e-6 * scale) {
+                c.kind = name;
+                c.message = fmt::format("{} >= 0 fails at gamma = {:.8g}: smallest eigenvalue {:.3g} (largest |lambda| {:.3g})",
+                                        name[0] == 'x' ? "X_inf" : "Y_inf", gamma, ev[0], scale);
+                return c;
+            }
+        }
+        // SB02OD's filter solution at sensor noise 1e-5 has a residual of 1e-11..3e-6 relative to
+        // the ARE's terms, varying from point to point; it moved the filter's slow pole (at
+        // (0.15, 0.8): -6.6e-6 instead of -7.5e-5, J 4e-4 too high) and put ~1e-6 relative noise
+        // into J (hinf_exact/README.md). Newton in extended precision removes it; X, Y feed J, the
+        // gradient and the coupling root-finder from here.
+        // Where SB02OD's solution is not stabilizing in extended precision (its slow pole on the
+        // wrong side: +3e-6 at a point next to (0.15, 0.8) on the beam), the ARE is solved again
+        // from the Hamiltonian in long double and refined from there.
+        if (accuracy == Accuracy::refined) {
+            auto refined = [&](const char* kind, const Mat& At, const Mat& P, const Mat& N, const Mat& M, const Mat& B,
+                               const Mat& Q, const Mat& R, const Mat& start, Mat& result) {
+                control::CareRefinement f = control::refine_care(At, P, N, M, start);
+                if (!f.start_stabilizing) {
+                    try {
+                        f = control::refine_care(At, P, N, M, control::care_long_double(At, B, Q, R, Mat(), 1.0));
+                    } catch (const NumericalError& e) {
+                        c.kind = kind;
+                        c.message = fmt::format("{} at gamma = {:.8g}: SB02OD's solution is not stabilizing in extended "
+                                                "precision and the long-double Hamiltonian gives none: {}",
+                                                kind[0] == 'x' ? "X-ARE (4.23)" : "Y-ARE (4.24)", gamma, e.what());
+                        return false;
+                    }
+                    if (!f.start_stabilizing) {
+                        c.kind = kind;
+                        c.message = fmt::format("{} at gamma = {:.8g}: no solution that is stabilizing in extended precision "
+                                                "(SB02OD's and the long-double Hamiltonian's)",
+                                                kind[0] == 'x' ? "X-ARE (4.23)" : "Y-ARE (4.24)", gamma);
+                        return false;
+                    }
+                }
+                result = f.X;
+                return true;
+            };
+            if (!refined("x_are", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), Bx,
+                         s.C1.value.transpose() * s.C1.value, Rx, out.X, out.X))
+                return c;
+            if (!refined("y_are", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, By,
+                         s.B1.value * s.B1.value.transpose(), Ry, out.Y, out.Y))
+                return c;
+        }
+    }
+    out.rho = spectral_radius(out.X, out.Y).value;
+    if (!(out.rho < g2)) {
+        c.kind = "coupling";
+        c.message = fmt::format("coupling condition rho(X Y) < gamma^2 fails at gamma = {:.8g}: rho(X Y) = {:.8g}", gamma, out.rho);
+        if (method == Method::diagonal) {
+            Eigen::Index k = 0;
+            out.X.diagonal().cwiseProduct(out.Y.diagonal()).maxCoeff(&k);
+            c.state = static_cast<int>(k);
+        }
+    }
+    return c;
+}
+
+void differentiate(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, Riccati& r) {
+    const int n = plant.states(), nd = plant.design_size();
+    const double g = r.gamma;
+    r.dX.assign(nd, Mat());
+    r.dY.assign(nd, Mat());
+    if (method == Method::diagonal) {
+        // (5.30)-(5.31): per state, the differentiated quadratic (4.40)-(4.41)
+        // (2 kappa x + 1) dx = d l_o1 - x^2 d kappa; the thesis prints the denominator with
+        // +gamma^-2 l_c1 where kappa_c = l_c2 - gamma^-2 l_c1 gives a minus sign. Written here
+        // through the closed-form root, which is the same derivative.
+        Vec dxg(n), dyg(n);
+        std::vector<Vec> dx(nd, Vec(n)), dy(nd, Vec(n));
+        for (int i = 0; i < n; ++i) {
+            const Root rx = diagonal_root(s.lo1.value[i], s.lc1.value[i], s.lc2.value[i], g);
+            const Root ry = diagonal_root(s.lc1.value[i], s.lo1.value[i], s.lo2.value[i], g);
+            dxg[i] = rx.dg;
+            dyg[i] = ry.dg;
+            for (int k = 0; k < nd; ++k) {
+                dx[k][i] = rx.da * s.lo1.d[k][i] + rx.db * s.lc1.d[k][i] + rx.dc * s.lc2.d[k][i];
+                dy[k][i] = ry.da * s.lc1.d[k][i] + ry.db * s.lo1.d[k][i] + ry.dc * s.lo2.d[k][i];
+            }
+        }
+        r.dX_dgamma = dxg.asDiagonal();
+        r.dY_dgamma = dyg.asDiagonal();
+        for (int k = 0; k < nd; ++k) {
+            r.dX[k] = dx[k].asDiagonal();
+            r.dY[k] = dy[k].asDiagonal();
+        }
+        return;
+    }
+    // (5.32)-(5.33) for d/dx_k and d/dgamma in the factored form of control::care_derivatives:
+    // X-ARE with P = B2~, N = B1 / g, M = C1'; Y-ARE on A' with P = C2~', N = C1' / g, M = B1.
+    const double g2 = g * g;
+    const Mat& A = s.A.value;
+    const Mat &B1 = s.B1.value, &B2 = s.B2.value, &C1 = s.C1.value, &C2 = s.C2.value;
+    std::vector<control::CareDirection> x_dirs, y_dirs;
+    x_dirs.push_back({Mat(), Mat(), -B1 / g2, Mat()});
+    y_dirs.push_back({Mat(), Mat(), -C1.transpose() / g2, Mat()});
+    for (int k = 0; k < nd; ++k) {
+        x_dirs.push_back({s.A.d[k], s.B2.d[k], s.B1.d[k] / g, s.C1.d[k].transpose()});
+        y_dirs.push_back({s.A.d[k].transpose(), s.C2.d[k].transpose(), s.C1.d[k].transpose() / g, s.B1.d[k]});
+    }
+    std::vector<Mat> dX = control::care_derivatives(A, B2, B1 / g, C1.transpose(), r.X, x_dirs);
+    std::vector<Mat> dY = control::care_derivatives(A.transpose(), C2.transpose(), C1.transpose() / g, B1, r.Y, y_dirs);
+    r.dX_dgamma = dX[0];
+    r.dY_dgamma = dY[0];
+    for (int k = 0; k < nd; ++k) {
+        r.dX[k] = dX[k + 1];
+        r.dY[k] = dY[k + 1];
+    }
+}
+
+}  // namespace flexloc::hinf
