@@ -80,7 +80,7 @@ endif()
 add_subdirectory(framework)
 
 # Every plugin folder with a CMakeLists.txt is one plugin.
-foreach(kind structures controllers optimizers constraints)
+foreach(kind structures weightings controllers optimizers constraints)
   file(GLOB plugin_dirs LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/plugins/${kind}/*)
   foreach(dir ${plugin_dirs})
     if(EXISTS ${dir}/CMakeLists.txt)

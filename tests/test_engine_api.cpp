@@ -171,9 +171,11 @@ TEST(EngineApi, ProvenanceNamesTheBuildThePluginLibrariesAndEveryDefault) {
     EXPECT_EQ(p["abi_tag"], engine::host_abi_tag());
     EXPECT_EQ(p["compiler"], b.compiler);
     EXPECT_EQ(p["seed"], 42);
-    ASSERT_EQ(p["plugins"].size(), 3u);  // structure, controller, optimizer (no constraints)
-    const std::vector<std::pair<std::string, std::string>> expected = {
-        {"structure", "beam_modal"}, {"controller", "coprime_improved"}, {"optimizer", "gradient_descent"}};
+    ASSERT_EQ(p["plugins"].size(), 4u);  // structure, weighting, controller, optimizer (no constraints)
+    const std::vector<std::pair<std::string, std::string>> expected = {{"structure", "beam_modal"},
+                                                                       {"weighting", "transfer_function"},
+                                                                       {"controller", "coprime_improved"},
+                                                                       {"optimizer", "gradient_descent"}};
     for (std::size_t i = 0; i < expected.size(); ++i) {
         const json& plugin = p["plugins"][i];
         EXPECT_EQ(plugin["kind"], expected[i].first);
@@ -184,7 +186,8 @@ TEST(EngineApi, ProvenanceNamesTheBuildThePluginLibrariesAndEveryDefault) {
     }
     // Every declared parameter is in the resolved config, given or defaulted.
     json config = p["config"];
-    for (const auto& [section, kind] : {std::pair{"structure", PluginKind::structure}, std::pair{"controller", PluginKind::controller},
+    for (const auto& [section, kind] : {std::pair{"structure", PluginKind::structure}, std::pair{"weights", PluginKind::weighting},
+                                        std::pair{"controller", PluginKind::controller},
                                         std::pair{"optimizer", PluginKind::optimizer}}) {
         const PluginDescriptor& d = host().find(config[section]["plugin"].get<std::string>(), kind);
         for (const ParameterSpec& s : d.info.parameters)

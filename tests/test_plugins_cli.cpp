@@ -1,5 +1,5 @@
-// `flexloc plugins`: one plugin by name, typed JSON defaults with bounds and units, and load
-// warnings kept out of the listing.
+// `flexloc plugins`: one plugin by name, typed JSON defaults with bounds and units, load
+// warnings kept out of the listing, and the weighting plugins.
 #include "cli_runner.hpp"
 
 #include <gtest/gtest.h>
@@ -118,6 +118,33 @@ TEST(PluginsCli, LoadWarningsComeBeforeTheListing) {
     ASSERT_NE(warning, std::string::npos) << merged;
     EXPECT_LT(warning, merged.find("plugin directories")) << merged;
 }
+
+// The weightings are a plugin kind: listed, chosen by [weights] plugin (an unknown one is a
+// config error at that key), reported by validate and eval with their notes.
+TEST(PluginsCli, WeightingsAreListedChosenAndReported) {
+    const CliResult list = run_cli("plugins --json");
+    ASSERT_EQ(list.exit_code, 0) << list.err;
+    const json all = list.json();
+    std::vector<std::string> weightings;
+    for (const json& p : all.at("plugins"))
+        if (p.at("kind") == "weighting") weightings.push_back(p.at("name"));
+    EXPECT_EQ(weightings, (std::vector<std::string>{"disturbance_spectrum", "transfer_function"}));
+
+    const CliResult unknown = run_cli("validate configs/thesis/beam_6_1.toml --set weights.plugin=transfer_functoin");
+    EXPECT_EQ(unknown.exit_code, 2) << unknown.err;
+    EXPECT_NE(unknown.err.find("weights.plugin"), std::string::npos) << unknown.err;
+    EXPECT_NE(unknown.err.find("did you mean 'transfer_function'"), std::string::npos) << unknown.err;
+
+    const CliResult text = run_cli("validate configs/disturbance_spectrum/beam_measured_psd.toml");
+    ASSERT_EQ(text.exit_code, 0) << text.err;
+    EXPECT_NE(text.out.find("weights disturbance_spectrum"), std::string::npos) << text.out;
+    EXPECT_NE(text.out.find("max error"), std::string::npos) << text.out;
+    const CliResult eval = run_cli("eval configs/disturbance_spectrum/beam_measured_psd.toml --json");
+    ASSERT_EQ(eval.exit_code, 0) << eval.err;
+    EXPECT_EQ(eval.json().at("weighting"), "disturbance_spectrum");
+    EXPECT_EQ(eval.json().at("weighting_notes").size(), 2u);
+}
+
 
 }  // namespace
 }  // namespace flexloc::e2e

@@ -173,3 +173,35 @@ TEST(PluginContract, DesignSpace) {
     t = thrown_by([&] { check_design_space("beam", {}, {Vec(), Vec()}, Vec()); });
     EXPECT_NE(t.message.find("design_variables() is empty"), std::string::npos) << t.message;
 }
+
+TEST(PluginContract, GeneralizedPlantOfAWeighting) {
+    using flexloc::GeneralizedPlant;
+    using flexloc::engine::check_generalized_plant;
+    const ModalPlant modal = synthetic_modal_plant(kX, true);
+    const GeneralizedPlant good =
+        flexloc::TransferFunctionWeighting(flexloc::test_support::synthetic_weights()).generalized_plant(modal);
+    EXPECT_NO_THROW(check_generalized_plant("tf", good, modal, 2, true));
+    auto expect_broken = [&](const std::function<void(GeneralizedPlant&)>& breaking, const std::string& rule,
+                             const std::string& detail, bool numerical = false) {
+        GeneralizedPlant g = good;
+        breaking(g);
+        const Thrown t = thrown_by([&] { check_generalized_plant("tf", g, modal, 2, true); });
+        EXPECT_EQ(t.numerical, numerical) << t.message;
+        if (!numerical) {
+            EXPECT_NE(t.message.find("weighting plugin 'tf' broke the plugin contract (rule " + rule + ")"),
+                      std::string::npos)
+                << t.message;
+        }
+        EXPECT_NE(t.message.find(detail), std::string::npos) << t.message;
+    };
+    // w = [d; n] has n_d + n_y = 3 columns; a weighting that forgot the sensor noise has 1.
+    expect_broken([](GeneralizedPlant& g) { g.B1.value = g.B1.value.leftCols(1).eval(); }, "generalized_plant.shape",
+                  "B1 is");
+    expect_broken([](GeneralizedPlant& g) { g.C2.d.pop_back(); }, "generalized_plant.derivatives", "C2 carries 1");
+    expect_broken([](GeneralizedPlant& g) { g.physical_states = 4; }, "generalized_plant.physical_states",
+                  "physical_states = 4 for 4 modes");
+    expect_broken([](GeneralizedPlant& g) { g.blocks.pop_back(); }, "generalized_plant.blocks", "the blocks cover");
+    expect_broken([](GeneralizedPlant& g) { g.blocks[1].offset = 3; }, "generalized_plant.blocks", "offset 3");
+    expect_broken([](GeneralizedPlant& g) { g.z_labels.pop_back(); }, "generalized_plant.labels", "z_labels");
+    expect_broken([](GeneralizedPlant& g) { g.A.d[1](0, 0) = kNaN; }, "", "dA/dx1(0, 0)", true);
+}

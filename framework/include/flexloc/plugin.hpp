@@ -37,6 +37,10 @@
 //   (eq. 2.56, docs/design.md "Conventions"), so u = k y with k > 0 is damping rate feedback.
 // - ControllerMatrices given to close_loop / evaluate_observer_closed_loop: A_K nk x nk, B_K
 //   nk x n_y, C_K n_u x nk, each with exactly plant.design_size() derivatives.
+// - Weighting::generalized_plant (weighting.hpp): A n x n, B1 n x (n_d + n_y), B2 n x n_u,
+//   C1 (n_u + n_e) x n, C2 n_y x n, D11/D12/D21/D22 to match; physical_states = 2 N <= n;
+//   `blocks` (sizes 1 or 2) cover the states 0..n-1 in order; labels empty or one per channel;
+//   all finite; every matrix carries as many derivatives as the modal plant.
 // flexloc/testing/plugin_checks.hpp checks derivatives against finite differences.
 #pragma once
 
@@ -46,6 +50,7 @@
 #include "flexloc/parameters.hpp"
 #include "flexloc/sdk_abi.hpp"  // FLEXLOC_SDK_VERSION, FLEXLOC_SDK_HEADERS_HASH (generated)
 #include "flexloc/structure.hpp"
+#include "flexloc/weighting.hpp"
 
 #include <functional>
 #include <memory>
@@ -91,7 +96,7 @@
 
 namespace flexloc {
 
-enum class PluginKind { structure, controller, optimizer, constraints };
+enum class PluginKind { structure, controller, optimizer, constraints, weighting };
 
 const char* to_string(PluginKind kind);
 
@@ -102,7 +107,7 @@ struct PluginInfo {
     std::string description;  ///< one line
     std::vector<ParameterSpec> parameters;              ///< keys of the plugin's section
     std::vector<ParameterSpec> pair_parameters;         ///< structures: keys of each [[actuator]]
-    std::vector<ParameterSpec> disturbance_parameters;  ///< structures: keys of each [[disturbance]]
+    std::vector<ParameterSpec> disturbance_parameters;  ///< structures, weightings: their keys of each [[disturbance]]
 };
 
 /// What a constraint plugin is built from.
@@ -113,6 +118,15 @@ struct ConstraintSetup {
     StructureSetup structure;              ///< geometry of the structure, pairs and disturbances
 };
 
+/// What a weighting plugin is built from.
+struct WeightingSetup {
+    ParameterSet parameters;                 ///< its [weights] section
+    std::vector<ParameterSet> disturbances;  ///< its keys (disturbance_parameters) of each [[disturbance]] entry
+    ModalPlant start;                        ///< the structure's modal plant at the start point, no derivatives:
+                                             ///< channel counts, labels, frequencies
+    std::string config_path;                 ///< the config file: file names in parameters are relative to its directory
+};
+
 struct PluginDescriptor {
     PluginInfo info;
     // Exactly the factory of the plugin's kind is set.
@@ -120,6 +134,7 @@ struct PluginDescriptor {
     std::function<std::unique_ptr<ControllerObjective>(const ParameterSet&)> create_controller;
     std::function<std::unique_ptr<Optimizer>(const ParameterSet&)> create_optimizer;
     std::function<std::unique_ptr<ConstraintSet>(const ConstraintSetup&)> create_constraints;
+    std::function<std::unique_ptr<Weighting>(const WeightingSetup&)> create_weighting;
 };
 
 /// The descriptor of a controller plugin whose class is constructible from its validated

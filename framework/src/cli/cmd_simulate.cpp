@@ -95,6 +95,7 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
     engine::Config config = engine::Config::load(config_path);
     for (const std::string& o : opt.overrides) config.apply_override(o);
     const engine::Case c = engine::load_case(config, host);
+    const SignalWeights channel_weights = c.weighting->signal_weights();
     auto vec = [&](const json& j, const char* key) {
         if (!j.contains(key) || !j[key].is_array() || j[key].size() != c.variables.size())
             throw Error(fmt::format("simulate: result.json has no usable '{}' ({} values expected)", key, c.variables.size()));
@@ -169,7 +170,7 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
         std::vector<double> unweight(static_cast<size_t>(nz), 1.0);
         std::vector<bool> weighted(static_cast<size_t>(nz), false);
         for (int i = 0; i < nz; ++i) {
-            const std::vector<TransferFunction>& ws = i < nu ? c.weights.control : c.weights.error;
+            const std::vector<TransferFunction>& ws = i < nu ? channel_weights.control : channel_weights.error;
             const size_t k = static_cast<size_t>(i < nu ? i : i - nu);
             if (k >= ws.size()) continue;
             const TransferFunction& w = ws[k];
@@ -207,10 +208,11 @@ int cmd_simulate(const Options& opt, const StudyOptions& sopt) {
         const Mat Bd = g.B1.value.leftCols(nd), Ce = g.C1.value.bottomRows(ne), De = g.D11.value.bottomLeftCorner(ne, nd);
         const Mat Bcd = cl.B.leftCols(nd), Cce = cl.C.bottomRows(ne), Dce = cl.D.bottomLeftCorner(ne, nd);
         std::vector<std::pair<std::string, TransferFunction>> weights;
-        for (size_t i = 0; i < c.weights.disturbance.size(); ++i) weights.push_back({fmt::format("W_dist{}", i + 1), c.weights.disturbance[i]});
-        if (!c.weights.error.empty()) weights.push_back({"W_er", c.weights.error[0]});
-        if (!c.weights.control.empty()) weights.push_back({"W_in", c.weights.control[0]});
-        if (!c.weights.sensor_noise.empty()) weights.push_back({"W_sn", c.weights.sensor_noise[0]});
+        for (size_t i = 0; i < channel_weights.disturbance.size(); ++i)
+            weights.push_back({fmt::format("W_dist{}", i + 1), channel_weights.disturbance[i]});
+        if (!channel_weights.error.empty()) weights.push_back({"W_er", channel_weights.error[0]});
+        if (!channel_weights.control.empty()) weights.push_back({"W_in", channel_weights.control[0]});
+        if (!channel_weights.sensor_noise.empty()) weights.push_back({"W_sn", channel_weights.sensor_noise[0]});
         if (frequency_csv.empty()) {
             frequency_csv = "placement,omega,open_loop,closed_loop";
             for (const auto& w : weights) frequency_csv += fmt::format(",{}", w.first);

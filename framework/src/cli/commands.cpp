@@ -139,7 +139,7 @@ json evaluation_json(const engine::Case& c, const Vec& x, const engine::Pipeline
     json j{{"structure", c.structure_plugin}, {"controller", c.controller_plugin}, {"variables", c.variables},
            {"x", engine::vector_json(x)}, {"J", ev.J}, {"gradient", engine::vector_json(ev.gradient)},
            {"closed_loop_stable", ev.closed_loop_stable}, {"stability_margin", ev.stability_margin},
-           {"warnings", ev.warnings}};
+           {"warnings", ev.warnings}, {"weighting", c.weighting_plugin}, {"weighting_notes", c.weighting->notes()}};
     j["gamma_min"] = ev.scalars.count("gamma_min") ? json(ev.scalars.at("gamma_min")) : json(nullptr);
     for (const auto& [k, v] : ev.scalars) j[k] = v;
     if (tables) {
@@ -209,7 +209,9 @@ int cmd_plugins(const Options& opt) {
                    p.description);
         print_specs("parameters", p.parameters);
         print_specs("[[actuator]] keys", p.pair_parameters);
-        print_specs("[[disturbance]] keys (plus weight)", p.disturbance_parameters);
+        print_specs(p.kind == PluginKind::structure ? "[[disturbance]] keys (plus the weighting's, e.g. weight)"
+                                                    : "[[disturbance]] keys",
+                    p.disturbance_parameters);
     }
     return 0;
 }
@@ -219,7 +221,8 @@ int cmd_validate(const Options& opt) {
     const engine::Case& c = loaded.c;
     if (opt.json) {
         std::cout << json{{"valid", true}, {"structure", c.structure_plugin}, {"controller", c.controller_plugin},
-                          {"optimizer", c.optimizer_plugin}, {"variables", c.variables}, {"x0", engine::vector_json(c.x0)},
+                          {"optimizer", c.optimizer_plugin}, {"weighting", c.weighting_plugin},
+                          {"weighting_notes", c.weighting->notes()}, {"variables", c.variables}, {"x0", engine::vector_json(c.x0)},
                           {"constraints", c.constraints ? c.constraints->names() : std::vector<std::string>{}},
                           {"start_violations", engine::violated_constraints(c, c.x0)}}
                          .dump(2)
@@ -227,6 +230,8 @@ int cmd_validate(const Options& opt) {
     } else {
         fmt::print("{}: valid\n  structure {} ({} design variables: {})\n  controller {}\n", opt.config, c.structure_plugin,
                    c.variables.size(), fmt::join(c.variables, ", "), c.controller_plugin);
+        fmt::print("  weights {}\n", c.weighting_plugin);
+        for (const std::string& note : c.weighting->notes()) fmt::print("    {}\n", note);
         if (!c.optimizer_plugin.empty()) fmt::print("  optimizer {}\n", c.optimizer_plugin);
         if (c.constraints) {
             fmt::print("  constraints {} rows from {}\n", c.constraints->size(), fmt::join(c.constraint_plugins, ", "));
@@ -252,7 +257,10 @@ int cmd_eval(const Options& opt) {
         return 0;
     }
     const Evaluation& ev = r.evaluation;
-    fmt::print("case        {}\nstructure   {} ({} modes)\ncontroller  {}\n", opt.config, c.structure_plugin, r.modal.modes(), c.controller_plugin);
+    fmt::print("case        {}\nstructure   {} ({} modes)\nweights     {}\n", opt.config, c.structure_plugin, r.modal.modes(),
+               c.weighting_plugin);
+    for (const std::string& note : c.weighting->notes()) fmt::print("            {}\n", note);
+    fmt::print("controller  {}\n", c.controller_plugin);
     fmt::print("x           {}\n", join_x(c.variables, x));
     fmt::print("J = H2^2    {:.9g}\n", ev.J);
     for (int i = 0; i < ev.gradient.size(); ++i) fmt::print("dJ/d{:<8} {:.9g}\n", c.variables[i], ev.gradient[i]);

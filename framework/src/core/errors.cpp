@@ -29,6 +29,7 @@ const char* to_string(PluginKind kind) {
         case PluginKind::controller: return "controller";
         case PluginKind::optimizer: return "optimizer";
         case PluginKind::constraints: return "constraints";
+        case PluginKind::weighting: return "weighting";
     }
     return "unknown";
 }

@@ -221,6 +221,7 @@ ExportValue export_evaluation(const Case& c, const Vec& x, const PipelineResult&
     ExportValue root;
     root.add("format", export_text("flexloc export 1"));
     root.add("structure", export_text(c.structure_plugin));
+    root.add("weighting", export_text(c.weighting_plugin));
     root.add("controller", export_text(c.controller_plugin));
     root.add("variables", export_texts(c.variables));
     root.add("x", export_vector(x));
@@ -235,7 +236,7 @@ ExportValue export_evaluation(const Case& c, const Vec& x, const PipelineResult&
     std::vector<std::string> warnings = ev.warnings;
 
     root.add("modal", export_modal(result.modal, derivatives));
-    root.add("weights", export_weights(c.weights));
+    root.add("weights", export_weights(c.weighting->signal_weights()));
     // The plant before and after Thm 2.6.1; the pipeline made the one the controller saw.
     const bool saw_block_diagonal = c.controller->needs_block_diagonal_plant();
     if (saw_block_diagonal) {

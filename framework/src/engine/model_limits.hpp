@@ -9,7 +9,7 @@
 
 #include "flexloc/errors.hpp"
 #include "flexloc/structure.hpp"
-#include "flexloc/weights.hpp"
+#include "flexloc/weighting.hpp"
 
 #include <new>
 #include <string>

@@ -17,20 +17,6 @@
 
 namespace flexloc::engine {
 
-std::vector<ParameterSpec> weight_specs() {
-    return {
-        {"plugin", ParamType::string, std::string("transfer_function"), "", "weighting: SISO transfer functions per channel", {}, {}, false, {"transfer_function"}},
-        {"error", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "", "W_er: weight of every performance output (number or {num, den})", {}, {}},
-        {"control", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "", "W_in: weight of every control input (number or {num, den})", {}, {}},
-        {"sensor_noise", ParamType::transfer_function, TransferFunction{{1e-5}, {1.0}}, "", "W_sn: weight of every sensor noise (number or {num, den}); nonzero keeps D21 full rank", {}, {}},
-    };
-}
-
-ParameterSpec disturbance_weight_spec() {
-    return {"weight", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "",
-            "W_dist of this disturbance channel (number or {num = [...], den = [...]})", {}, {}};
-}
-
 namespace {
 
 std::vector<std::string> names_of(const std::vector<ParameterSpec>& specs) {
@@ -68,6 +54,17 @@ void apply_design_starts(const Config& config, Case& c) {
     }
 }
 
+// The plugin a section names; an unknown name is a ConfigError at the section's `plugin` key.
+const PluginDescriptor& find_for_section(const Config& config, const PluginHost& host, const std::string& section,
+                                         const std::string& name, PluginKind kind) {
+    try {
+        return host.find(name, kind);
+    } catch (const PluginError& e) {
+        throw config.error(section + ".plugin", e.what(),
+                           fmt::format("name a {} plugin listed by `flexloc plugins`", to_string(kind)));
+    }
+}
+
 }  // namespace
 
 Case load_case(const Config& config, const PluginHost& host, bool need_optimizer) {
@@ -83,15 +80,18 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
         c.setup.pairs.push_back(config.array_entry("actuator", i, sd.info.pair_parameters));
         c.sections.push_back(c.setup.pairs.back());
     }
+    // The weighting plugin (Sec. 2.5) and its keys of each [[disturbance]] entry (e.g. `weight`).
+    c.weighting_plugin = config.plugin_name("weights", "transfer_function");
+    const PluginDescriptor& wd = find_for_section(config, host, "weights", c.weighting_plugin, PluginKind::weighting);
+    WeightingSetup weighting;
     const int ndist = config.array_size("disturbance");
-    const ParameterSpec wspec = disturbance_weight_spec();
-    std::vector<TransferFunction> dist_weights;
     for (int i = 0; i < ndist; ++i) {
-        c.setup.disturbances.push_back(config.array_entry("disturbance", i, sd.info.disturbance_parameters, {"weight"}));
-        const ParameterSet w = config.array_entry("disturbance", i, {wspec}, names_of(sd.info.disturbance_parameters));
+        c.setup.disturbances.push_back(config.array_entry("disturbance", i, sd.info.disturbance_parameters,
+                                                          names_of(wd.info.disturbance_parameters)));
         c.sections.push_back(c.setup.disturbances.back());
-        c.sections.push_back(w);
-        dist_weights.push_back(w.transfer_function("weight"));
+        weighting.disturbances.push_back(config.array_entry("disturbance", i, wd.info.disturbance_parameters,
+                                                            names_of(sd.info.disturbance_parameters)));
+        if (!wd.info.disturbance_parameters.empty()) c.sections.push_back(weighting.disturbances.back());
     }
     c.structure = in_stage(fmt::format("building the structure model ({})", c.structure_plugin),
                            [&] { return host.create_structure(c.structure_plugin, c.setup); });
@@ -101,53 +101,26 @@ Case load_case(const Config& config, const PluginHost& host, bool need_optimizer
     const int design_size = check_design_space(c.structure_plugin, c.variables, c.bounds, c.x0);
     apply_design_starts(config, c);
 
-    // Weights: one SISO weight per channel; sizes from the modal plant at the start point.
-    const ParameterSet ws = config.parameters("weights", weight_specs(), {});
-    c.sections.push_back(ws);
-    const ModalPlant m0 = in_stage(fmt::format("the modal analysis at the start point ({})", c.structure_plugin),
-                                   [&] { return c.structure->modal_plant(c.x0, false); });
-    check_modal_plant(c.structure_plugin, m0, design_size, false);
-    c.weights.disturbance = dist_weights;
-    c.weights.error.assign(m0.error_output.value.rows(), ws.transfer_function("error"));
-    c.weights.control.assign(m0.control_input.value.cols(), ws.transfer_function("control"));
-    c.weights.sensor_noise.assign(m0.sensor_output.value.rows(), ws.transfer_function("sensor_noise"));
-    refuse_oversized_plant(config, c.weights, m0, design_size);
-    if (static_cast<int>(dist_weights.size()) != m0.disturbance_input.value.cols())
+    // Weights: built once from the modal plant at the start point (channel counts, labels).
+    weighting.parameters = config.parameters("weights", wd.info.parameters);
+    c.sections.push_back(weighting.parameters);
+    weighting.start = in_stage(fmt::format("the modal analysis at the start point ({})", c.structure_plugin),
+                               [&] { return c.structure->modal_plant(c.x0, false); });
+    check_modal_plant(c.structure_plugin, weighting.start, design_size, false);
+    if (weighting.start.disturbance_input.value.cols() != ndist)
         throw Error(fmt::format("structure '{}' reports {} disturbances for {} [[disturbance]] entries",
-                                c.structure_plugin, m0.disturbance_input.value.cols(), dist_weights.size()));
-    // Realize every weight now so a bad one is reported with its key before any evaluation.
-    auto check_weight = [&](const TransferFunction& tf, const std::string& key) {
-        // A weight sizes a signal; a negated one (every coefficient of num of the opposite sign to
-        // den's leading one, e.g. error = -1) gives the same norms as its positive twin, so it is
-        // a slip in the config rather than a different case.
-        const double den_sign = tf.den.front() > 0.0 ? 1.0 : -1.0;
-        const bool any_negative = std::any_of(tf.num.begin(), tf.num.end(), [&](double v) { return den_sign * v < 0.0; });
-        const bool any_positive = std::any_of(tf.num.begin(), tf.num.end(), [&](double v) { return den_sign * v > 0.0; });
-        if (any_negative && !any_positive)
-            throw config.error(key, "the weight is negative; a weight sizes a signal, and its sign would not change J",
-                               "write it positive (e.g. error = 1 rather than -1)");
-        try {
-            realize_modal(tf);
-        } catch (const NumericalError& e) {
-            throw config.error(key, e.what(), "give a stable, proper transfer function with distinct poles");
-        }
-    };
-    for (const char* key : {"error", "control", "sensor_noise"}) check_weight(ws.transfer_function(key), std::string("weights.") + key);
-    for (int i = 0; i < ndist; ++i) check_weight(dist_weights[i], fmt::format("disturbance[{}].weight", i + 1));
-    c.weighting = std::make_shared<TransferFunctionWeighting>(c.weights);
+                                c.structure_plugin, weighting.start.disturbance_input.value.cols(), ndist));
+    weighting.config_path = config.path();
+    c.weighting = in_stage(fmt::format("building the signal weights ({})", c.weighting_plugin),
+                           [&] { return host.create_weighting(c.weighting_plugin, weighting); });
+    refuse_oversized_plant(config, c.weighting->signal_weights(), weighting.start, design_size);
 
     // Constraints: one plugin per [[constraints]] entry, stacked in entry order (Sec. 3.4).
     std::vector<std::shared_ptr<const ConstraintSet>> constraint_sets;
     for (int i = 0; i < config.array_size("constraints"); ++i) {
         const std::string section = fmt::format("constraints[{}]", i + 1);
         const std::string name = config.plugin_name(section);
-        const PluginDescriptor* found = nullptr;
-        try {
-            found = &host.find(name, PluginKind::constraints);
-        } catch (const PluginError& e) {
-            throw config.error(section + ".plugin", e.what(), "name a constraints plugin listed by `flexloc plugins`");
-        }
-        const PluginDescriptor& kd = *found;
+        const PluginDescriptor& kd = find_for_section(config, host, section, name, PluginKind::constraints);
         ConstraintSetup setup;
         setup.parameters = config.array_entry("constraints", i, kd.info.parameters, {"plugin"});
         c.sections.push_back(setup.parameters);
@@ -248,8 +221,9 @@ PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& re
     const int design_size = static_cast<int>(x.size());
     r.modal = in_stage(fmt::format("the modal analysis ({})", c.structure_plugin), [&] { return c.structure->modal_plant(x, request.gradient); });
     check_modal_plant(c.structure_plugin, r.modal, design_size, request.gradient);
-    in_stage("building the generalized plant", [&] {
+    in_stage(fmt::format("building the generalized plant ({})", c.weighting_plugin), [&] {
         GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
+        check_generalized_plant(c.weighting_plugin, g, r.modal, design_size, request.gradient);
         r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(g) : std::move(g);
     });
     r.evaluation = in_stage(fmt::format("evaluating the controller ({})", c.controller_plugin), [&] {

@@ -25,19 +25,25 @@ namespace {
 
 std::string shape(Eigen::Index rows, Eigen::Index cols) { return fmt::format("{} x {}", rows, cols); }
 
-struct ModalChecker {
+// The shape, derivative and finiteness rules of one plugin's value; rules are named
+// `<prefix>.<rule>` (modal_plant.shape, generalized_plant.derivatives, ...).
+struct ContractChecker {
+    const char* kind;    // "structure", "weighting"
+    const char* prefix;  // "modal_plant", "generalized_plant"
     const std::string& plugin;
     int design_size;
     bool derivatives;
 
-    void fail(const std::string& rule, const std::string& what) const { broken("structure", plugin, rule, what); }
+    void fail(const std::string& rule, const std::string& what) const {
+        broken(kind, plugin, fmt::format("{}.{}", prefix, rule), what);
+    }
 
     template <class T>
     void finite(const T& value, const std::string& name) const {
         for (Eigen::Index j = 0; j < value.cols(); ++j)
             for (Eigen::Index i = 0; i < value.rows(); ++i)
                 if (!std::isfinite(value(i, j)))
-                    not_finite("structure", plugin,
+                    not_finite(kind, plugin,
                                value.cols() == 1 ? fmt::format("{}[{}] = {}", name, i, value(i, j))
                                                  : fmt::format("{}({}, {}) = {}", name, i, j, value(i, j)));
     }
@@ -45,22 +51,22 @@ struct ModalChecker {
     template <class T>
     void value(const Differentiable<T>& v, const std::string& name, Eigen::Index rows, Eigen::Index cols) const {
         if (v.value.rows() != rows || v.value.cols() != cols)
-            fail("modal_plant.shape", fmt::format("{} is {}, expected {}", name, shape(v.value.rows(), v.value.cols()),
+            fail("shape", fmt::format("{} is {}, expected {}", name, shape(v.value.rows(), v.value.cols()),
                                                   shape(rows, cols)));
         finite(v.value, name);
         const auto count = static_cast<int>(v.d.size());
         if (derivatives && count != design_size)
-            fail("modal_plant.derivatives",
+            fail("derivatives",
                  fmt::format("{} carries {} derivatives, expected {} (one per design variable; an x-independent "
                              "quantity carries zero matrices, an empty list is not zero)",
                              name, count, design_size));
         if (!derivatives && count != 0 && count != design_size)
-            fail("modal_plant.derivatives",
+            fail("derivatives",
                  fmt::format("{} carries {} derivatives, expected none (not requested) or {}", name, count, design_size));
         for (int k = 0; k < count; ++k) {
             const std::string dname = fmt::format("d{}/dx{}", name, k);
             if (v.d[k].rows() != rows || v.d[k].cols() != cols)
-                fail("modal_plant.derivative_shape",
+                fail("derivative_shape",
                      fmt::format("{} is {}, expected {} like {}", dname, shape(v.d[k].rows(), v.d[k].cols()),
                                  shape(rows, cols), name));
             finite(v.d[k], dname);
@@ -69,7 +75,7 @@ struct ModalChecker {
 
     void labels(const std::vector<std::string>& list, const std::string& name, Eigen::Index expected) const {
         if (!list.empty() && static_cast<Eigen::Index>(list.size()) != expected)
-            fail("modal_plant.labels", fmt::format("{} has {} names for {} channels", name, list.size(), expected));
+            fail("labels", fmt::format("{} has {} names for {} channels", name, list.size(), expected));
     }
 };
 
@@ -93,21 +99,21 @@ int check_design_space(const std::string& plugin, const std::vector<std::string>
 }
 
 void check_modal_plant(const std::string& plugin, const ModalPlant& plant, int design_size, bool derivatives) {
-    const ModalChecker check{plugin, design_size, derivatives};
+    const ContractChecker check{"structure", "modal_plant", plugin, design_size, derivatives};
     const Eigen::Index N = plant.omega.value.size();
-    if (N == 0) check.fail("modal_plant.shape", "omega is empty (no modes)");
+    if (N == 0) check.fail("shape", "omega is empty (no modes)");
     check.value(plant.omega, "omega", N, 1);
     for (Eigen::Index i = 0; i < N; ++i)
         if (!(plant.omega.value[i] > 0.0))
-            check.fail("modal_plant.omega_positive",
+            check.fail("omega_positive",
                        fmt::format("omega[{}] = {} (the first modal form divides by omega; rigid-body modes are not "
                                    "supported)",
                                    i, plant.omega.value[i]));
     if (plant.zeta.size() != N)
-        check.fail("modal_plant.shape", fmt::format("zeta has {} entries for {} modes", plant.zeta.size(), N));
+        check.fail("shape", fmt::format("zeta has {} entries for {} modes", plant.zeta.size(), N));
     check.finite(plant.zeta, "zeta");
     for (Eigen::Index i = 0; i < N; ++i)
-        if (plant.zeta[i] < 0.0) check.fail("modal_plant.zeta_nonnegative", fmt::format("zeta[{}] = {}", i, plant.zeta[i]));
+        if (plant.zeta[i] < 0.0) check.fail("zeta_nonnegative", fmt::format("zeta[{}] = {}", i, plant.zeta[i]));
 
     const Eigen::Index nd = plant.disturbance_input.value.cols();
     const Eigen::Index nu = plant.control_input.value.cols();
@@ -119,6 +125,41 @@ void check_modal_plant(const std::string& plugin, const ModalPlant& plant, int d
     check.labels(plant.disturbance_labels, "disturbance_labels", nd);
     check.labels(plant.pair_labels, "pair_labels", nu);
     check.labels(plant.error_labels, "error_labels", ne);
+}
+
+void check_generalized_plant(const std::string& plugin, const GeneralizedPlant& g, const ModalPlant& modal,
+                             int design_size, bool derivatives) {
+    const ContractChecker check{"weighting", "generalized_plant", plugin, design_size, derivatives};
+    const Eigen::Index N = modal.modes();
+    const Eigen::Index nd = modal.disturbance_input.value.cols(), nu = modal.control_input.value.cols();
+    const Eigen::Index ny = modal.sensor_output.value.rows(), ne = modal.error_output.value.rows();
+    const Eigen::Index n = g.A.value.rows(), nw = nd + ny, nz = nu + ne;
+    check.value(g.A, "A", n, n);
+    check.value(g.B1, "B1", n, nw);
+    check.value(g.B2, "B2", n, nu);
+    check.value(g.C1, "C1", nz, n);
+    check.value(g.C2, "C2", ny, n);
+    check.value(g.D11, "D11", nz, nw);
+    check.value(g.D12, "D12", nz, nu);
+    check.value(g.D21, "D21", ny, nw);
+    check.value(g.D22, "D22", ny, nu);
+    if (g.physical_states != 2 * N || g.physical_states > n)
+        check.fail("physical_states", fmt::format("physical_states = {} for {} modes and {} states (the 2 N physical "
+                                                  "states come first)",
+                                                  g.physical_states, N, n));
+    Eigen::Index next = 0;
+    for (const ModalBlock& b : g.blocks) {
+        if (b.offset != next || (b.size != 1 && b.size != 2) || b.offset + b.size > n)
+            check.fail("blocks", fmt::format("block at offset {} of size {} (expected offset {}, size 1 or 2, within {} "
+                                             "states)",
+                                             b.offset, b.size, next, n));
+        next = b.offset + b.size;
+    }
+    if (next != n) check.fail("blocks", fmt::format("the blocks cover {} of {} states", next, n));
+    check.labels(g.w_labels, "w_labels", nw);
+    check.labels(g.z_labels, "z_labels", nz);
+    check.labels(g.u_labels, "u_labels", nu);
+    check.labels(g.y_labels, "y_labels", ny);
 }
 
 void check_evaluation(const std::string& plugin, const Evaluation& evaluation, int design_size,

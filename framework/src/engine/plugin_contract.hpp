@@ -7,6 +7,7 @@
 #pragma once
 
 #include "flexloc/controller.hpp"
+#include "flexloc/plant.hpp"
 #include "flexloc/structure.hpp"
 
 #include <string>
@@ -24,6 +25,13 @@ int check_design_space(const std::string& plugin, const std::vector<std::string>
 /// of sizes n_d, n_u, n_e; every value finite. With `derivatives`, every derivative list holds
 /// exactly `design_size` entries of its value's shape; without, each list is empty or complete.
 void check_modal_plant(const std::string& plugin, const ModalPlant& plant, int design_size, bool derivatives);
+
+/// A weighting's GeneralizedPlant of `modal` (N modes, n_d disturbances, n_u pairs, n_y sensors,
+/// n_e errors): A n x n, B1 n x (n_d + n_y), B2 n x n_u, C1 (n_u + n_e) x n, C2 n_y x n, D11,
+/// D12, D21, D22 to match; physical_states = 2 N <= n; blocks of size 1 or 2 covering 0..n-1 in
+/// order; labels empty or one per channel; every value finite; derivatives as for the modal plant.
+void check_generalized_plant(const std::string& plugin, const GeneralizedPlant& plant, const ModalPlant& modal,
+                             int design_size, bool derivatives);
 
 /// An Evaluation: J finite; with request.gradient a gradient of `design_size` finite entries
 /// (without, empty or of that size).

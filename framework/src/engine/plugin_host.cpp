@@ -32,6 +32,7 @@ bool has_factory(const PluginDescriptor& descriptor, PluginKind kind) {
         case PluginKind::controller: return static_cast<bool>(descriptor.create_controller);
         case PluginKind::optimizer: return static_cast<bool>(descriptor.create_optimizer);
         case PluginKind::constraints: return static_cast<bool>(descriptor.create_constraints);
+        case PluginKind::weighting: return static_cast<bool>(descriptor.create_weighting);
     }
     return false;
 }
@@ -42,6 +43,7 @@ const char* factory_name(PluginKind kind) {
         case PluginKind::controller: return "create_controller";
         case PluginKind::optimizer: return "create_optimizer";
         case PluginKind::constraints: return "create_constraints";
+        case PluginKind::weighting: return "create_weighting";
     }
     return "create_?";
 }
@@ -248,6 +250,11 @@ std::shared_ptr<ConstraintSet> PluginHost::create_constraints(const std::string&
                                                               const ConstraintSetup& setup) const {
     const LoadedPlugin& plugin = loaded(name, PluginKind::constraints);
     return keep_library_loaded(plugin.descriptor->create_constraints(setup), plugin.library, name);
+}
+
+std::shared_ptr<Weighting> PluginHost::create_weighting(const std::string& name, const WeightingSetup& setup) const {
+    const LoadedPlugin& plugin = loaded(name, PluginKind::weighting);
+    return keep_library_loaded(plugin.descriptor->create_weighting(setup), plugin.library, name);
 }
 
 }  // namespace flexloc::engine

@@ -36,6 +36,7 @@ json resolved_config_json(const Case& c) {
         for (const auto& [key, value] : s.values()) (*target)[key] = parameter_json(value);
     }
     out["structure"]["plugin"] = c.structure_plugin;
+    out["weights"]["plugin"] = c.weighting_plugin;
     out["controller"]["plugin"] = c.controller_plugin;
     if (!c.optimizer_plugin.empty()) out["optimizer"]["plugin"] = c.optimizer_plugin;
     for (std::size_t i = 0; i < c.constraint_plugins.size(); ++i) out["constraints"][i]["plugin"] = c.constraint_plugins[i];
@@ -55,6 +56,7 @@ json plugins_json(const Case& c, const PluginHost& host) {
     json out = json::array();
     auto add = [&](const std::string& name, PluginKind kind) { out.push_back(plugin_json(host, name, kind)); };
     add(c.structure_plugin, PluginKind::structure);
+    add(c.weighting_plugin, PluginKind::weighting);
     for (const std::string& name : c.constraint_plugins) add(name, PluginKind::constraints);
     add(c.controller_plugin, PluginKind::controller);
     if (!c.optimizer_plugin.empty()) add(c.optimizer_plugin, PluginKind::optimizer);

@@ -64,7 +64,8 @@ json vector_json(const Vec& v) { return std::vector<double>(v.data(), v.data() +
 json result_json(const Case& c, const RunResult& r) {
     const OptimizationResult& o = r.optimization;
     const Evaluation& ev = r.final_evaluation;
-    json out{{"structure", c.structure_plugin}, {"controller", c.controller_plugin}, {"optimizer", c.optimizer_plugin},
+    json out{{"structure", c.structure_plugin}, {"weighting", c.weighting_plugin}, {"controller", c.controller_plugin},
+             {"optimizer", c.optimizer_plugin},
              {"variables", c.variables}, {"x0", vector_json(r.x0)}, {"J0", r.J0}, {"x", vector_json(o.x)}, {"J", o.J},
              {"iterations", o.iterations}, {"evaluations", o.f_evals}, {"f_evals", o.f_evals}, {"g_evals", o.g_evals},
              {"wall_s", o.wall_s}, {"stop_reason", o.stop_reason}, {"converged", o.converged},

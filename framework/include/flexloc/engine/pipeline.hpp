@@ -15,7 +15,7 @@
 #include "flexloc/controller.hpp"
 #include "flexloc/optimizer.hpp"
 #include "flexloc/structure.hpp"
-#include "flexloc/weights.hpp"
+#include "flexloc/weighting.hpp"
 
 #include <functional>
 #include <memory>
@@ -23,18 +23,16 @@
 
 namespace flexloc::engine {
 
-/// Keys of [weights] and the per-disturbance `weight` (Sec. 2.5, Table 6.2).
-std::vector<ParameterSpec> weight_specs();
-ParameterSpec disturbance_weight_spec();
-
 /// One case, wired from a config: the plugins are created and the start point is checked.
 struct Case {
     std::string structure_plugin, controller_plugin, optimizer_plugin;
+    std::string weighting_plugin;  ///< [weights] plugin, default "transfer_function"
     StructureSetup setup;
     std::shared_ptr<StructureModel> structure;
     std::shared_ptr<ControllerObjective> controller;
-    SignalWeights weights;
-    std::shared_ptr<TransferFunctionWeighting> weighting;
+    /// The signal weights (Sec. 2.5) from the weighting plugin; weighting->signal_weights() gives
+    /// the SISO weight of each channel.
+    std::shared_ptr<const Weighting> weighting;
     ParameterSet optimizer_parameters;
     std::vector<std::string> variables;
     Bounds bounds;
@@ -44,8 +42,8 @@ struct Case {
     std::vector<std::string> constraint_plugins;  ///< plugin of each [[constraints]] entry, in order
     /// Every section as validated, defaults filled in, in config order (structure, actuator[i],
     /// disturbance[i], weights, constraints[i], controller, optimizer): the resolved config that
-    /// result files record (provenance_json). A disturbance entry appears twice: its structure
-    /// keys, then its weight.
+    /// result files record (provenance_json). A disturbance entry appears twice when the weighting
+    /// plugin has keys there: its structure keys, then the weighting's (e.g. `weight`).
     std::vector<ParameterSet> sections;
 
     /// Parses "v1,v2,..." into a design vector of the right size (Error naming the problem).

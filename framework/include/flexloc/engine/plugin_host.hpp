@@ -87,6 +87,7 @@ public:
                                                            const ParameterSet& parameters) const;
     std::shared_ptr<Optimizer> create_optimizer(const std::string& name, const ParameterSet& parameters) const;
     std::shared_ptr<ConstraintSet> create_constraints(const std::string& name, const ConstraintSetup& setup) const;
+    std::shared_ptr<Weighting> create_weighting(const std::string& name, const WeightingSetup& setup) const;
 
 private:
     struct LoadedPlugin {

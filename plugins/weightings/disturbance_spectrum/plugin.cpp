@@ -1,0 +1,3 @@
+#include "spectrum_weighting.hpp"
+
+FLEXLOC_PLUGIN(flexloc::weightings::disturbance_spectrum_plugin)

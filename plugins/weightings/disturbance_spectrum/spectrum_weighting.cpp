@@ -1,0 +1,180 @@
+#include "spectrum_weighting.hpp"
+
+#include "channel_weights.hpp"
+#include "spectrum_fit.hpp"
+
+#include "flexloc/errors.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+namespace flexloc::weightings {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The text as a finite double, or nothing.
+bool parse_number(const std::string& text, double& value) {
+    char* end = nullptr;
+    errno = 0;
+    value = std::strtod(text.c_str(), &end);
+    return end != text.c_str() && *end == '\0' && errno != ERANGE && std::isfinite(value);
+}
+
+std::vector<std::string> fields_of(const std::string& line) {
+    std::vector<std::string> fields;
+    std::string field;
+    for (char ch : line + ',') {
+        if (ch == ',' || ch == ';' || ch == ' ' || ch == '\t') {
+            if (!field.empty()) fields.push_back(field);
+            field.clear();
+        } else {
+            field += ch;
+        }
+    }
+    return fields;
+}
+
+// The transfer-function weights with W_dist fitted to a spectrum; notes() say how well.
+class FittedWeighting final : public TransferFunctionWeighting {
+public:
+    FittedWeighting(SignalWeights weights, std::vector<std::string> notes)
+        : TransferFunctionWeighting(std::move(weights)), notes_(std::move(notes)) {}
+    std::vector<std::string> notes() const override { return notes_; }
+
+private:
+    std::vector<std::string> notes_;
+};
+
+}  // namespace
+
+SpectrumSamples read_spectrum(const std::string& path, const std::string& config_path, bool hertz,
+                              const ParameterSet& set, const std::string& name) {
+    fs::path file(path);
+    if (file.is_relative() && !config_path.empty()) file = fs::path(config_path).parent_path() / file;
+    SpectrumSamples s;
+    s.file = file.lexically_normal().string();
+    errno = 0;
+    std::ifstream in(file);
+    const int open_error = errno;
+    std::error_code ec;
+    const bool directory = fs::is_directory(file, ec);
+    if (path.empty() || !in || directory)
+        throw set.error(name,
+                        fmt::format("cannot read the spectrum file {}: {}", s.file,
+                                    path.empty()  ? "no file is named"
+                                    : directory   ? "it is a directory"
+                                    : open_error ? std::strerror(open_error)
+                                                 : "cannot open it"),
+                        "give a CSV file of `frequency, psd` lines; a relative path is relative to the directory of the "
+                        "config file");
+    const std::string key = set.section() + "." + name;
+    auto bad = [&](int line, const std::string& problem, const std::string& fix) {
+        return ConfigError(SourceLocation{s.file, line, 0}, key, problem, fix);
+    };
+    std::string text;
+    int line = 0;
+    bool first = true;
+    while (std::getline(in, text)) {
+        ++line;
+        if (!text.empty() && text.back() == '\r') text.pop_back();
+        const auto begin = text.find_first_not_of(" \t");
+        if (begin == std::string::npos || text[begin] == '#') continue;
+        const std::vector<std::string> fields = fields_of(text);
+        if (fields.size() != 2)
+            throw bad(line, fmt::format("{} fields where 2 are expected (frequency, psd)", fields.size()),
+                      "write each line as two numbers: frequency, psd");
+        double f = 0.0, psd = 0.0;
+        const bool f_ok = parse_number(fields[0], f), psd_ok = parse_number(fields[1], psd);
+        if (first && !f_ok && !psd_ok) {  // a header such as `omega,psd`
+            first = false;
+            continue;
+        }
+        first = false;
+        if (!f_ok || !psd_ok)
+            throw bad(line, fmt::format("'{}' is not a (finite) number", f_ok ? fields[1] : fields[0]),
+                      "write each line as two numbers: frequency, psd");
+        const double omega = hertz ? 2.0 * M_PI * f : f;
+        if (omega < 0.0) throw bad(line, fmt::format("frequency {} is negative", fields[0]), "give frequencies >= 0");
+        if (!s.omega.empty() && !(omega > s.omega.back()))
+            throw bad(line, fmt::format("frequency {} does not increase on the line before", fields[0]),
+                      "sort the samples by frequency, each frequency once");
+        if (!(psd > 0.0))
+            throw bad(line, fmt::format("PSD {} is {}: a power spectrum is positive", fields[1], psd < 0.0 ? "negative" : "zero"),
+                      "remove the sample or give the measured positive value");
+        s.omega.push_back(omega);
+        s.psd.push_back(psd);
+    }
+    if (in.bad()) throw set.error(name, fmt::format("reading the spectrum file {} failed", s.file), "check the file");
+    return s;
+}
+
+std::vector<ParameterSpec> disturbance_spectrum_parameters() {
+    std::vector<ParameterSpec> specs = {
+        {"spectrum", ParamType::string, {}, "", "CSV file of the disturbance power spectrum, lines `frequency, psd` (the PSD is fitted as |W_dist(jw)|^2); relative to the config file's directory", {}, {}},
+        {"frequency_unit", ParamType::string, std::string("rad/s"), "", "unit of the file's frequency column (the PSD column is used as given)", {}, {}, false, {"rad/s", "Hz"}},
+        {"order", ParamType::integer, 2LL, "", "poles of the fitted W_dist", 1.0, 8.0},
+        {"numerator_order", ParamType::integer, 0LL, "", "zeros of the fitted W_dist (at most order)", 0.0, 8.0},
+        {"max_error_db", ParamType::real, 3.0, "dB", "largest accepted fit error max |10 log10(|W_dist(jw)|^2 / PSD)| over the samples; a worse fit is a config error", 0.0, {}, true},
+    };
+    for (ParameterSpec& s : channel_weight_parameters()) specs.push_back(std::move(s));
+    return specs;
+}
+
+std::unique_ptr<Weighting> make_disturbance_spectrum_weighting(const WeightingSetup& setup) {
+    const ParameterSet& ws = setup.parameters;
+    const int poles = ws.integer_as_int("order"), zeros = ws.integer_as_int("numerator_order");
+    if (zeros > poles)
+        throw ws.error("numerator_order", fmt::format("{} zeros for {} poles would make W_dist improper", zeros, poles),
+                       "give numerator_order <= order");
+    const SpectrumSamples s =
+        read_spectrum(ws.string("spectrum"), setup.config_path, ws.string("frequency_unit") == "Hz", ws, "spectrum");
+    const int needed = poles + zeros + 2;
+    if (static_cast<int>(s.omega.size()) < needed)
+        throw ws.error("spectrum",
+                       fmt::format("{} has {} samples; a fit with {} poles and {} zeros needs at least {}", s.file,
+                                   s.omega.size(), poles, zeros, needed),
+                       "give more samples, or lower order and numerator_order");
+    SpectrumFit fit;
+    try {
+        fit = fit_spectrum(s.omega, s.psd, poles, zeros);
+    } catch (const NumericalError& e) {
+        throw ws.error("spectrum", fmt::format("fitting W_dist to {}: {}", s.file, e.what()),
+                       "try another order or numerator_order (fewer for a noisy spectrum), or smooth the spectrum");
+    }
+    const double limit = ws.real("max_error_db");
+    if (!(fit.max_error_db <= limit))
+        throw ws.error("spectrum",
+                       fmt::format("W_dist with {} poles and {} zeros misses the spectrum of {} by up to {:.3g} dB (at w = "
+                                   "{:.6g} rad/s; rms {:.3g} dB), more than max_error_db = {:g}",
+                                   poles, zeros, s.file, fit.max_error_db, fit.max_error_omega, fit.rms_error_db, limit),
+                       "raise order (and numerator_order for a spectrum that flattens), smooth the spectrum, or accept "
+                       "the fit with a larger max_error_db");
+    check_weight(fit.weight, ws, "spectrum");  // e.g. two fitted poles too close for the modal realization
+    std::vector<std::string> notes = {
+        fmt::format("W_dist fitted to {} ({} samples, w = {:.4g} .. {:.4g} rad/s): {} poles, {} zeros; max error {:.3g} dB "
+                    "at w = {:.4g} rad/s, rms {:.3g} dB",
+                    s.file, s.omega.size(), s.omega.front(), s.omega.back(), poles, zeros, fit.max_error_db,
+                    fit.max_error_omega, fit.rms_error_db),
+        fmt::format("W_dist = {{num = [{:.6g}], den = [{:.6g}]}}", fmt::join(fit.weight.num, ", "),
+                    fmt::join(fit.weight.den, ", "))};
+    std::vector<TransferFunction> disturbance(static_cast<size_t>(setup.start.disturbance_input.value.cols()), fit.weight);
+    return std::make_unique<FittedWeighting>(channel_weights(setup, std::move(disturbance)), std::move(notes));
+}
+
+PluginDescriptor disturbance_spectrum_plugin() {
+    return weighting_plugin("disturbance_spectrum",
+                            "W_dist fitted to a measured disturbance power spectrum (CSV): a stable, minimum-phase "
+                            "rational filter with |W_dist(jw)|^2 ~ PSD; W_er, W_in, W_sn as in transfer_function",
+                            disturbance_spectrum_parameters(), {}, make_disturbance_spectrum_weighting);
+}
+
+}  // namespace flexloc::weightings

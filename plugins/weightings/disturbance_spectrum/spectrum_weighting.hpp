@@ -1,0 +1,35 @@
+// The disturbance_spectrum weighting: W_dist fitted to a measured disturbance power spectrum
+// (a CSV file), the other weights as in the transfer_function plugin.
+#pragma once
+
+#include "flexloc/plugin.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace flexloc::weightings {
+
+/// A sampled power spectrum as read from its file.
+struct SpectrumSamples {
+    std::string file;            ///< the path as opened
+    std::vector<double> omega;   ///< rad/s, >= 0, strictly increasing
+    std::vector<double> psd;     ///< > 0
+};
+
+/// Reads `frequency,psd` lines (comma, semicolon, tab or space separated; `#` comments and blank
+/// lines skipped; an optional header as the first line). `path` is relative to the directory of
+/// `config_path` (the working directory when that is empty). `hertz`: the frequency column is in
+/// Hz (converted to rad/s). Every problem is a ConfigError: a missing or unreadable file at the
+/// key `name` of `set`, a bad line at that line of the CSV file, naming the key.
+SpectrumSamples read_spectrum(const std::string& path, const std::string& config_path, bool hertz,
+                              const ParameterSet& set, const std::string& name);
+
+std::vector<ParameterSpec> disturbance_spectrum_parameters();
+
+/// The plugin's weighting; its notes() give the fitted W_dist and the fit error.
+std::unique_ptr<Weighting> make_disturbance_spectrum_weighting(const WeightingSetup& setup);
+/// Its descriptor (plugin.cpp).
+PluginDescriptor disturbance_spectrum_plugin();
+
+}  // namespace flexloc::weightings

@@ -1,0 +1,3 @@
+#include "channel_weights.hpp"
+
+FLEXLOC_PLUGIN(flexloc::weightings::transfer_function_plugin)
