@@ -119,7 +119,7 @@ SpectrumSamples read_spectrum(const std::string& path, const std::string& config
 
 std::vector<ParameterSpec> disturbance_spectrum_parameters() {
     std::vector<ParameterSpec> specs = {
-        {"spectrum", ParamType::string, {}, "", "CSV file of the disturbance power spectrum, lines `frequency, psd` (the PSD is fitted as |W_dist(jw)|^2); relative to the config file's directory", {}, {}},
+        {"spectrum", ParamType::string, std::string(""), "", "CSV file of the disturbance power spectrum, lines `frequency, psd` (the PSD is fitted as |W_dist(jw)|^2), relative to the config file's directory; for every [[disturbance]] without a spectrum of its own", {}, {}},
         {"frequency_unit", ParamType::string, std::string("rad/s"), "", "unit of the file's frequency column (the PSD column is used as given)", {}, {}, false, {"rad/s", "Hz"}},
         {"order", ParamType::integer, 2LL, "", "poles of the fitted W_dist", 1.0, 8.0},
         {"numerator_order", ParamType::integer, 0LL, "", "zeros of the fitted W_dist (at most order)", 0.0, 8.0},
@@ -129,52 +129,102 @@ std::vector<ParameterSpec> disturbance_spectrum_parameters() {
     return specs;
 }
 
+namespace {
+
+// The W_dist fitted to the spectrum file named by `set`'s key `name`, with the orders and the
+// accepted error of [weights] `ws`; every problem is a ConfigError at that key (or its file).
+// `label` says which channels the fit serves, for the notes.
+struct FittedSpectrum {
+    TransferFunction weight;
+    std::vector<std::string> notes;
+};
+FittedSpectrum fit_spectrum_file(const ParameterSet& ws, const ParameterSet& set, const std::string& name,
+                                 const std::string& config_path, const std::string& label) {
+    const int poles = ws.integer_as_int("order"), zeros = ws.integer_as_int("numerator_order");
+    const SpectrumSamples s = read_spectrum(set.string(name), config_path, ws.string("frequency_unit") == "Hz", set, name);
+    const int needed = poles + zeros + 2;
+    if (static_cast<int>(s.omega.size()) < needed)
+        throw set.error(name,
+                        fmt::format("{} has {} samples; a fit with {} poles and {} zeros needs at least {}", s.file,
+                                    s.omega.size(), poles, zeros, needed),
+                        "give more samples, or lower order and numerator_order");
+    SpectrumFit fit;
+    try {
+        fit = fit_spectrum(s.omega, s.psd, poles, zeros);
+    } catch (const NumericalError& e) {
+        throw set.error(name, fmt::format("fitting W_dist to {}: {}", s.file, e.what()),
+                        "try another order or numerator_order (fewer for a noisy spectrum), or smooth the spectrum");
+    }
+    const double limit = ws.real("max_error_db");
+    if (!(fit.max_error_db <= limit))
+        throw set.error(name,
+                        fmt::format("W_dist with {} poles and {} zeros misses the spectrum of {} by up to {:.3g} dB (at w = "
+                                    "{:.6g} rad/s; rms {:.3g} dB), more than max_error_db = {:g}",
+                                    poles, zeros, s.file, fit.max_error_db, fit.max_error_omega, fit.rms_error_db, limit),
+                        "raise order (and numerator_order for a spectrum that flattens), smooth the spectrum, or accept "
+                        "the fit with a larger max_error_db");
+    check_weight(fit.weight, set, name);  // e.g. two fitted poles too close for the modal realization
+    return {fit.weight,
+            {fmt::format("{} fitted to {} ({} samples, w = {:.4g} .. {:.4g} rad/s): {} poles, {} zeros; max error {:.3g} "
+                         "dB at w = {:.4g} rad/s, rms {:.3g} dB",
+                         label, s.file, s.omega.size(), s.omega.front(), s.omega.back(), poles, zeros, fit.max_error_db,
+                         fit.max_error_omega, fit.rms_error_db),
+             fmt::format("{} = {{num = [{:.6g}], den = [{:.6g}]}}", label, fmt::join(fit.weight.num, ", "),
+                         fmt::join(fit.weight.den, ", "))}};
+}
+
+}  // namespace
+
 std::unique_ptr<Weighting> make_disturbance_spectrum_weighting(const WeightingSetup& setup) {
     const ParameterSet& ws = setup.parameters;
     const int poles = ws.integer_as_int("order"), zeros = ws.integer_as_int("numerator_order");
     if (zeros > poles)
         throw ws.error("numerator_order", fmt::format("{} zeros for {} poles would make W_dist improper", zeros, poles),
                        "give numerator_order <= order");
-    const SpectrumSamples s =
-        read_spectrum(ws.string("spectrum"), setup.config_path, ws.string("frequency_unit") == "Hz", ws, "spectrum");
-    const int needed = poles + zeros + 2;
-    if (static_cast<int>(s.omega.size()) < needed)
-        throw ws.error("spectrum",
-                       fmt::format("{} has {} samples; a fit with {} poles and {} zeros needs at least {}", s.file,
-                                   s.omega.size(), poles, zeros, needed),
-                       "give more samples, or lower order and numerator_order");
-    SpectrumFit fit;
-    try {
-        fit = fit_spectrum(s.omega, s.psd, poles, zeros);
-    } catch (const NumericalError& e) {
-        throw ws.error("spectrum", fmt::format("fitting W_dist to {}: {}", s.file, e.what()),
-                       "try another order or numerator_order (fewer for a noisy spectrum), or smooth the spectrum");
+    // A [[disturbance]] with a spectrum of its own gets its own fit; the others share the fit of
+    // [weights] spectrum (made once, when one of them needs it).
+    const auto channels = static_cast<size_t>(setup.start.disturbance_input.value.cols());
+    std::vector<size_t> shared_channels;  // 1-based, as the config numbers the entries
+    for (size_t i = 0; i < channels; ++i)
+        if (i >= setup.disturbances.size() || setup.disturbances[i].string("spectrum").empty())
+            shared_channels.push_back(i + 1);
+    std::vector<std::string> notes;
+    std::vector<TransferFunction> disturbance(channels);
+    if (!shared_channels.empty()) {
+        if (ws.string("spectrum").empty()) {
+            const ParameterSet& first = setup.disturbances.at(shared_channels.front() - 1);
+            throw first.error("spectrum", "this disturbance has no spectrum, and [weights] names none",
+                              "give spectrum = \"file.csv\" here or in [weights] (a CSV file of frequency, psd)");
+        }
+        const FittedSpectrum shared = fit_spectrum_file(
+            ws, ws, "spectrum", setup.config_path,
+            shared_channels.size() == channels ? std::string("W_dist")
+                                               : fmt::format("W_dist (disturbance {})", fmt::join(shared_channels, ", ")));
+        for (size_t i : shared_channels) disturbance[i - 1] = shared.weight;
+        notes = shared.notes;
     }
-    const double limit = ws.real("max_error_db");
-    if (!(fit.max_error_db <= limit))
-        throw ws.error("spectrum",
-                       fmt::format("W_dist with {} poles and {} zeros misses the spectrum of {} by up to {:.3g} dB (at w = "
-                                   "{:.6g} rad/s; rms {:.3g} dB), more than max_error_db = {:g}",
-                                   poles, zeros, s.file, fit.max_error_db, fit.max_error_omega, fit.rms_error_db, limit),
-                       "raise order (and numerator_order for a spectrum that flattens), smooth the spectrum, or accept "
-                       "the fit with a larger max_error_db");
-    check_weight(fit.weight, ws, "spectrum");  // e.g. two fitted poles too close for the modal realization
-    std::vector<std::string> notes = {
-        fmt::format("W_dist fitted to {} ({} samples, w = {:.4g} .. {:.4g} rad/s): {} poles, {} zeros; max error {:.3g} dB "
-                    "at w = {:.4g} rad/s, rms {:.3g} dB",
-                    s.file, s.omega.size(), s.omega.front(), s.omega.back(), poles, zeros, fit.max_error_db,
-                    fit.max_error_omega, fit.rms_error_db),
-        fmt::format("W_dist = {{num = [{:.6g}], den = [{:.6g}]}}", fmt::join(fit.weight.num, ", "),
-                    fmt::join(fit.weight.den, ", "))};
-    std::vector<TransferFunction> disturbance(static_cast<size_t>(setup.start.disturbance_input.value.cols()), fit.weight);
+    for (size_t i = 0; i < channels && i < setup.disturbances.size(); ++i) {
+        const ParameterSet& entry = setup.disturbances[i];
+        if (entry.string("spectrum").empty()) continue;
+        FittedSpectrum own = fit_spectrum_file(ws, entry, "spectrum", setup.config_path,
+                                               fmt::format("W_dist (disturbance {})", i + 1));
+        disturbance[i] = std::move(own.weight);
+        notes.insert(notes.end(), own.notes.begin(), own.notes.end());
+    }
     return std::make_unique<FittedWeighting>(channel_weights(setup, std::move(disturbance)), std::move(notes));
+}
+
+std::vector<ParameterSpec> disturbance_spectrum_disturbance_parameters() {
+    return {{"spectrum", ParamType::string, std::string(""), "",
+             "CSV file of this disturbance's power spectrum (as [weights] spectrum; \"\": the one of [weights])", {}, {}}};
 }
 
 PluginDescriptor disturbance_spectrum_plugin() {
     return weighting_plugin("disturbance_spectrum",
                             "W_dist fitted to a measured disturbance power spectrum (CSV): a stable, minimum-phase "
                             "rational filter with |W_dist(jw)|^2 ~ PSD; W_er, W_in, W_sn as in transfer_function",
-                            disturbance_spectrum_parameters(), {}, make_disturbance_spectrum_weighting);
+                            disturbance_spectrum_parameters(), disturbance_spectrum_disturbance_parameters(),
+                            make_disturbance_spectrum_weighting);
 }
 
 }  // namespace flexloc::weightings

@@ -25,9 +25,14 @@ struct SpectrumSamples {
 SpectrumSamples read_spectrum(const std::string& path, const std::string& config_path, bool hertz,
                               const ParameterSet& set, const std::string& name);
 
+/// Keys of [weights]: the spectrum file, its frequency unit, the orders and the accepted error,
+/// and the other weights (channel_weight_parameters()).
 std::vector<ParameterSpec> disturbance_spectrum_parameters();
+/// Keys of each [[disturbance]]: `spectrum`, a file of that channel's own (default: [weights]').
+std::vector<ParameterSpec> disturbance_spectrum_disturbance_parameters();
 
-/// The plugin's weighting; its notes() give the fitted W_dist and the fit error.
+/// The plugin's weighting: each disturbance channel's W_dist fitted to its own spectrum or to
+/// that of [weights]; its notes() give each fitted W_dist and its fit error.
 std::unique_ptr<Weighting> make_disturbance_spectrum_weighting(const WeightingSetup& setup);
 /// Its descriptor (plugin.cpp).
 PluginDescriptor disturbance_spectrum_plugin();

@@ -47,6 +47,7 @@ protected:
         s.parameters.set("control", TransferFunction{{0.4}, {1.0}});
         s.parameters.set("sensor_noise", TransferFunction{{1e-3}, {1.0}});
         s.disturbances.emplace_back("disturbance[1]", SourceLocation{(dir_ / "case.toml").string(), 12, 1});
+        s.disturbances.back().set("spectrum", std::string(""));  // the default: [weights]' spectrum
         s.start = test_support::synthetic_modal_plant((Vec(2) << 0.3, 0.7).finished(), false);
         s.config_path = (dir_ / "case.toml").string();
         return s;
@@ -65,6 +66,8 @@ protected:
 
     fs::path dir_;
 };
+
+std::string fmt_entry(int i) { return "disturbance[" + std::to_string(i) + "]"; }
 
 std::string number(double v) {
     std::ostringstream out;
@@ -102,6 +105,48 @@ TEST_F(SpectrumWeighting, FitsTheFileRelativeToTheConfigAndWeightsTheDisturbance
     SignalWeights expected = test_support::synthetic_weights();
     expected.disturbance = sw.disturbance;
     EXPECT_EQ(w->generalized_plant(m).A.value, TransferFunctionWeighting(expected).generalized_plant(m).A.value);
+}
+
+TEST_F(SpectrumWeighting, ADisturbanceWithASpectrumOfItsOwnGetsItsOwnFit) {
+    write("psd.csv", thesis_spectrum_in_hertz());
+    std::string other = "omega,psd\n";  // |1 / (0.1 s + 1)|^2
+    for (int k = 0; k < 30; ++k) {
+        const double w = 0.01 * std::pow(1e5, k / 29.0);
+        other += number(w) + "," + number(1.0 / (1.0 + 0.01 * w * w)) + "\n";
+    }
+    write("other.csv", other);
+    WeightingSetup s = setup("psd.csv", 1, 0, "Hz");
+    // Three disturbance channels; the second has a spectrum of its own. frequency_unit holds for
+    // every file, so this one's column (written in rad/s) is read in Hz too: the fit is scaled.
+    s.start.disturbance_input.value = Mat::Ones(s.start.modes(), 3);
+    for (int i = 2; i <= 3; ++i) {
+        s.disturbances.emplace_back(fmt_entry(i), SourceLocation{(dir_ / "case.toml").string(), 12 + 3 * i, 1});
+        s.disturbances.back().set("spectrum", std::string(i == 2 ? "other.csv" : ""),
+                                  SourceLocation{(dir_ / "case.toml").string(), 13 + 3 * i, 1});
+    }
+    const auto w = weightings::make_disturbance_spectrum_weighting(s);
+    const SignalWeights sw = w->signal_weights();
+    ASSERT_EQ(sw.disturbance.size(), 3u);
+    EXPECT_EQ(sw.disturbance[0].den, sw.disturbance[2].den);  // the shared fit
+    // other.csv read in Hz: |1 / (0.1 s / (2 pi) + 1)|^2, i.e. den = [0.1 / (2 pi), 1].
+    ASSERT_EQ(sw.disturbance[1].den.size(), 2u);
+    EXPECT_NEAR(sw.disturbance[1].den[0], 0.1 / (2.0 * M_PI), 1e-12);
+    EXPECT_NEAR(sw.disturbance[1].num[0], 1.0, 1e-10);
+    ASSERT_EQ(w->notes().size(), 4u);
+    EXPECT_NE(w->notes()[0].find("W_dist (disturbance 1, 3) fitted to"), std::string::npos) << w->notes()[0];
+    EXPECT_NE(w->notes()[2].find("W_dist (disturbance 2) fitted to"), std::string::npos) << w->notes()[2];
+
+    // Without a spectrum in [weights], a disturbance without one of its own is a config error there.
+    s.parameters.set("spectrum", std::string(""));
+    const ConfigError e = error_of(s);
+    EXPECT_EQ(e.key(), "disturbance[1].spectrum");
+    EXPECT_NE(e.problem().find("no spectrum"), std::string::npos) << e.what();
+    // A bad file of a disturbance is reported at that disturbance's key.
+    s.parameters.set("spectrum", std::string("psd.csv"));
+    s.disturbances[1].set("spectrum", std::string("missing.csv"), SourceLocation{(dir_ / "case.toml").string(), 19, 1});
+    const ConfigError missing = error_of(s);
+    EXPECT_EQ(missing.key(), "disturbance[2].spectrum");
+    EXPECT_EQ(missing.where().line, 19);
 }
 
 TEST_F(SpectrumWeighting, AMissingFileIsAConfigErrorAtTheKey) {
