@@ -17,6 +17,11 @@ add_test(NAME plugin_readme_tables
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plugin-readme-tables.py --check
                  --flexloc $<TARGET_FILE:flexloc> --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(plugin_readme_tables PROPERTIES LABELS e2e)
+# ... their TOML snippets parse, and each section validates in a case of configs/ using the plugin.
+add_test(NAME plugin_readme_snippets
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/plugin-readme-tables.py --snippets
+                 --flexloc $<TARGET_FILE:flexloc> --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(plugin_readme_snippets PROPERTIES LABELS e2e)
 # ... and the check fails when one drifts: a copy of the READMEs with one default changed by hand.
 add_test(NAME plugin_readme_tables_detect_drift
          COMMAND sh -c "d=$(mktemp -d) && cp -r '${PROJECT_SOURCE_DIR}/plugins' \"$d/\" && sed -i 's/| 1.02 |/| 1.03 |/' \"$d/plugins/controllers/coprime_improved/README.md\" && '${Python3_EXECUTABLE}' '${PROJECT_SOURCE_DIR}/scripts/plugin-readme-tables.py' --check --flexloc '$<TARGET_FILE:flexloc>' --root \"$d\"; rc=$?; rm -rf \"$d\"; echo exit=$rc")

@@ -244,3 +244,26 @@ TEST(Compare, ThreadsAndMpiRanksWriteWhatASerialCompareWrites) {
     }
     if (parallel.size() == 1) GTEST_SKIP() << "flexloc built without MPI or mpirun missing: MPI part skipped";
 }
+
+TEST(Compare, SeedGoesOnlyToOptimizersThatDeclareOne) {
+    // --seed reaches nlopt (its global algorithms draw random points); gradient_descent is
+    // deterministic and has no seed key, so its run's resolved config has none.
+    const fs::path dir = out_dir("seed_only_where_declared");
+    const auto r = run_cli("compare configs/thesis/beam_6_1_4_case1.toml --optimizers gradient_descent,nlopt:LD_SLSQP "
+                           "--seed 11 --json -q --no-plots -o '" + dir.string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string gd = read(dir / "runs" / "gradient_descent" / "1" / "config.toml");
+    const std::string nlopt = read(dir / "runs" / "nlopt_LD_SLSQP" / "1" / "config.toml");
+    EXPECT_EQ(gd.find("seed"), std::string::npos) << gd;
+    EXPECT_NE(nlopt.find("seed = 11"), std::string::npos) << nlopt;
+}
+
+TEST(Compare, ASeedForADeterministicOptimizerIsAnUnknownKey) {
+    for (const char* plugin : {"gradient_descent", "ipopt", "mfd"}) {
+        const auto r = run_cli(std::string("validate configs/thesis/beam_6_1.toml --set optimizer.plugin=") + plugin +
+                               " --set optimizer.seed=3");
+        EXPECT_EQ(r.exit_code, 2) << plugin << ": " << r.err;
+        EXPECT_NE(r.err.find("optimizer.seed"), std::string::npos) << r.err;
+        EXPECT_NE(r.err.find("unknown key"), std::string::npos) << r.err;
+    }
+}

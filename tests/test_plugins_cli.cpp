@@ -80,6 +80,22 @@ TEST(PluginsCli, JsonDefaultsAreTyped) {
     EXPECT_EQ(iterations.at("min_exclusive"), json(false));
 }
 
+TEST(PluginsCli, ExclusiveUpperBoundsAreKept) {
+    // gradient_descent's alpha_hat is in (0, 0.5): open at both ends, in the JSON and the listing.
+    const CliResult j = run_cli("plugins gradient_descent --json");
+    ASSERT_EQ(j.exit_code, 0) << j.err;
+    const json gd = j.json().at("plugins")[0];
+    const json& alpha = parameter(gd, "alpha_hat");
+    EXPECT_EQ(alpha.at("max"), json(0.5));
+    EXPECT_EQ(alpha.at("max_exclusive"), json(true));
+    EXPECT_EQ(alpha.at("min_exclusive"), json(true));
+    const json mfd = run_cli("plugins mfd --json").json().at("plugins")[0];
+    EXPECT_EQ(parameter(mfd, "theta").at("min_exclusive"), json(false));
+    const CliResult text = run_cli("plugins gradient_descent");
+    ASSERT_EQ(text.exit_code, 0) << text.err;
+    EXPECT_NE(text.out.find("(> 0, < 0.5)"), std::string::npos) << text.out;
+}
+
 TEST(PluginsCli, NameShowsOnePlugin) {
     const CliResult text = run_cli("plugins ipopt");
     ASSERT_EQ(text.exit_code, 0) << text.err;

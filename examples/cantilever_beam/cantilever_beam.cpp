@@ -12,20 +12,31 @@ namespace cantilever {
 using flexloc::Mat;
 using flexloc::Vec;
 
+flexloc::Options<Spec> spec_options() {
+    flexloc::Options<Spec> o;
+    o.real("length", &Spec::length, "m", "beam length L").above(0.0);
+    o.real("EI", &Spec::EI, "N m^2", "bending stiffness").above(0.0);
+    o.real("rhoA", &Spec::rhoA, "kg/m", "mass per unit length").above(0.0);
+    o.real("damping", &Spec::damping, "", "modal damping ratio zeta of every mode").above(0.0);
+    o.integer("modes", &Spec::modes, "modes kept").in(1, 12);
+    // Monomials xi^2..xi^(basis+1) grow ill-conditioned beyond about 12.
+    o.integer("basis", &Spec::basis, "Ritz functions (>= modes)").in(1, 12);
+    o.check("basis", [](const Spec& s) { return s.basis >= s.modes; }, "fewer Ritz functions than modes: they cannot give that many modes",
+            "set basis >= modes (a few more than modes makes the kept modes accurate)");
+    return o;
+}
+
+flexloc::Options<Point> point_options() {
+    flexloc::Options<Point> o;
+    o.real("position", &Point::position, "m", "distance from the clamp, in [0, L]").required().at_least(0.0);
+    return o;
+}
+
 Spec spec_from_setup(const flexloc::StructureSetup& setup) {
-    const flexloc::ParameterSet& s = setup.structure;
-    Spec spec;
-    spec.length = s.real("length");
-    spec.EI = s.real("EI");
-    spec.rhoA = s.real("rhoA");
-    spec.damping = s.real("damping");
-    spec.modes = static_cast<int>(s.integer("modes"));
-    spec.basis = static_cast<int>(s.integer("basis"));
-    if (spec.basis < spec.modes)
-        throw s.error("basis", fmt::format("{} Ritz functions cannot give {} modes", spec.basis, spec.modes),
-                      "set basis >= modes (a few more than modes makes the kept modes accurate)");
+    Spec spec = spec_options().read(setup.structure);
+    const flexloc::Options<Point> point = point_options();
     auto position = [&](const flexloc::ParameterSet& entry, const char* what) {
-        const double x = entry.real("position");
+        const double x = point.read(entry).position;
         if (x < 0.0 || x > spec.length)
             throw entry.error("position", fmt::format("{} m is off the beam [0, {}] m", x, spec.length),
                               fmt::format("put the {} on the beam", what));

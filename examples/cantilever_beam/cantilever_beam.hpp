@@ -3,7 +3,7 @@
 // Built outside flexloc against the installed SDK (docs/writing-plugins.md).
 #pragma once
 
-#include <flexloc/parameters.hpp>
+#include <flexloc/options.hpp>
 #include <flexloc/structure.hpp>
 
 #include <vector>
@@ -18,7 +18,14 @@ struct Spec {
     std::vector<double> disturbances;  ///< positions of the point disturbances [m]
 };
 
-/// Reads the validated config sections (parameters declared in plugin.cpp).
+/// The [structure] keys, bound to the members of Spec (its initializers are the defaults).
+flexloc::Options<Spec> spec_options();
+/// The one key of each [[actuator]] and [[disturbance]].
+struct Point {
+    double position = 0.0;  ///< [m] from the clamp
+};
+flexloc::Options<Point> point_options();
+/// Reads the validated config sections and checks what the declarations cannot.
 Spec spec_from_setup(const flexloc::StructureSetup& setup);
 
 class CantileverBeam : public flexloc::StructureModel {

@@ -6,8 +6,7 @@ using flexloc::Mat;
 
 RateFeedback::RateFeedback(double gain, double time_constant) : gain_(gain), time_constant_(time_constant) {}
 
-RateFeedback::RateFeedback(const flexloc::ParameterSet& parameters)
-    : RateFeedback(parameters.real("gain"), parameters.real("time_constant")) {}
+RateFeedback::RateFeedback(const Parameters& p) : RateFeedback(p.gain, p.time_constant) {}
 
 flexloc::ControllerMatrices RateFeedback::matrices(int pairs, int design_size) const {
     // x_K' = -x_K / tau + (k / tau) y, u = x_K: the transfer function k / (tau s + 1) per pair.

@@ -8,14 +8,20 @@
 
 #include <flexloc/closed_loop.hpp>
 #include <flexloc/controller.hpp>
-#include <flexloc/parameters.hpp>
+#include <flexloc/options.hpp>
 
 namespace rate_feedback {
+
+/// The [controller] keys (declared in plugin.cpp); the initializers are the defaults.
+struct Parameters {
+    double gain = 1.0;            ///< k [N s/m]
+    double time_constant = 0.01;  ///< tau [s]
+};
 
 class RateFeedback : public flexloc::ControllerObjective {
 public:
     RateFeedback(double gain, double time_constant);
-    explicit RateFeedback(const flexloc::ParameterSet& parameters);
+    explicit RateFeedback(const Parameters& p);
 
     /// The controller is local to each pair: J needs no block-diagonal plant.
     bool needs_block_diagonal_plant() const override { return false; }

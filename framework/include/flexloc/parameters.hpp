@@ -30,7 +30,8 @@ const char* to_string(ParamType type);
 using ParameterValue =
     std::variant<std::monostate, double, long long, bool, std::string, std::vector<double>, TransferFunction>;
 
-/// Declaration of one parameter.
+/// Declaration of one parameter. Plugins declare them with flexloc::Options (options.hpp),
+/// bound to the members of their options struct.
 struct ParameterSpec {
     std::string name;
     ParamType type = ParamType::real;
@@ -41,6 +42,7 @@ struct ParameterSpec {
     std::optional<double> max = {};
     bool min_exclusive = false;    ///< value must be > min rather than >= min
     std::vector<std::string> choices = {};  ///< allowed strings, empty for any
+    bool max_exclusive = false;    ///< value must be < max rather than <= max
 
     bool required() const { return std::holds_alternative<std::monostate>(default_value); }
 };

@@ -11,7 +11,7 @@
 //   static flexloc::PluginDescriptor describe() {
 //       flexloc::PluginDescriptor d;
 //       d.info = {"beam_modal", flexloc::PluginKind::structure, "1.0", "Simply supported beam ...",
-//                 {/* ParameterSpec ... */}};
+//                 beam_options().specs()};   // flexloc::Options<BeamSpec> (options.hpp)
 //       d.create_structure = [](const flexloc::StructureSetup& s) { return std::make_unique<Beam>(s); };
 //       return d;
 //   }
@@ -47,6 +47,7 @@
 #include "flexloc/constraints.hpp"
 #include "flexloc/controller.hpp"
 #include "flexloc/optimizer.hpp"
+#include "flexloc/options.hpp"
 #include "flexloc/parameters.hpp"
 #include "flexloc/sdk_abi.hpp"  // FLEXLOC_SDK_VERSION, FLEXLOC_SDK_HEADERS_HASH (generated)
 #include "flexloc/structure.hpp"
@@ -137,19 +138,29 @@ struct PluginDescriptor {
     std::function<std::unique_ptr<Weighting>(const WeightingSetup&)> create_weighting;
 };
 
-/// The descriptor of a controller plugin whose class is constructible from its validated
-/// ParameterSet: `return flexloc::controller_plugin<MyController>("name", "1.0", "...", specs);`
-template <class Controller>
+/// The descriptor of a controller plugin whose class is constructible from its options struct P:
+/// `return flexloc::controller_plugin<MyController>("name", "1.0", "...", my_options());` with
+/// my_options() an Options<P> (options.hpp); the factory reads the validated section into a P.
+template <class Controller, class P>
 PluginDescriptor controller_plugin(std::string name, std::string version, std::string description,
-                                   std::vector<ParameterSpec> parameters) {
+                                   Options<P> options) {
     PluginDescriptor d;
-    d.info.name = std::move(name);
-    d.info.kind = PluginKind::controller;
-    d.info.version = std::move(version);
-    d.info.description = std::move(description);
-    d.info.parameters = std::move(parameters);
-    d.create_controller = [](const ParameterSet& set) -> std::unique_ptr<ControllerObjective> {
-        return std::make_unique<Controller>(set);
+    d.info = {std::move(name), PluginKind::controller, std::move(version), std::move(description), options.specs(),
+              {}, {}};
+    d.create_controller = [options](const ParameterSet& set) -> std::unique_ptr<ControllerObjective> {
+        return std::make_unique<Controller>(options.read(set));
+    };
+    return d;
+}
+
+/// The same for an optimizer plugin whose class is constructible from its options struct P.
+template <class Method, class P>
+PluginDescriptor optimizer_plugin(std::string name, std::string version, std::string description, Options<P> options) {
+    PluginDescriptor d;
+    d.info = {std::move(name), PluginKind::optimizer, std::move(version), std::move(description), options.specs(),
+              {}, {}};
+    d.create_optimizer = [options](const ParameterSet& set) -> std::unique_ptr<Optimizer> {
+        return std::make_unique<Method>(options.read(set));
     };
     return d;
 }

@@ -71,7 +71,7 @@ std::string param_default(const ParameterValue& v) {
 std::string range_text(const ParameterSpec& s) {
     std::string r;
     if (s.min) r += fmt::format("{} {:g}", s.min_exclusive ? ">" : ">=", *s.min);
-    if (s.max) r += fmt::format("{}<= {:g}", r.empty() ? "" : ", ", *s.max);
+    if (s.max) r += fmt::format("{}{} {:g}", r.empty() ? "" : ", ", s.max_exclusive ? "<" : "<=", *s.max);
     if (!s.choices.empty()) r += fmt::format("one of {}", fmt::join(s.choices, ", "));
     return r;
 }
@@ -86,7 +86,7 @@ json spec_json(const ParameterSpec& s) {
     }
     if (s.max) {
         j["max"] = *s.max;
-        j["max_exclusive"] = false;  // ParameterSpec upper bounds are inclusive
+        j["max_exclusive"] = s.max_exclusive;
     }
     if (!s.choices.empty()) j["choices"] = s.choices;
     return j;

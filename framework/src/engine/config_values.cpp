@@ -21,10 +21,10 @@ std::string format_number(double x) { return fmt::format("{}", x); }
 
 std::string range_text(const ParameterSpec& spec) {
     if (spec.min && spec.max)
-        return fmt::format("in {}{}, {}]", spec.min_exclusive ? "(" : "[", format_number(*spec.min),
-                           format_number(*spec.max));
+        return fmt::format("in {}{}, {}{}", spec.min_exclusive ? "(" : "[", format_number(*spec.min),
+                           format_number(*spec.max), spec.max_exclusive ? ")" : "]");
     if (spec.min) return fmt::format("{} {}", spec.min_exclusive ? ">" : ">=", format_number(*spec.min));
-    if (spec.max) return fmt::format("<= {}", format_number(*spec.max));
+    if (spec.max) return fmt::format("{} {}", spec.max_exclusive ? "<" : "<=", format_number(*spec.max));
     return "";
 }
 
@@ -128,8 +128,12 @@ private:
             if (!spec_.min_exclusive && x < *spec_.min)
                 fail(fmt::format("{} is out of range: must be >= {}", subject, format_number(*spec_.min)));
         }
-        if (spec_.max && x > *spec_.max)
-            fail(fmt::format("{} is out of range: must be <= {}", subject, format_number(*spec_.max)));
+        if (spec_.max) {
+            if (spec_.max_exclusive && !(x < *spec_.max))
+                fail(fmt::format("{} is out of range: must be < {}", subject, format_number(*spec_.max)));
+            if (!spec_.max_exclusive && x > *spec_.max)
+                fail(fmt::format("{} is out of range: must be <= {}", subject, format_number(*spec_.max)));
+        }
     }
 
     ParameterValue real(const toml::node& node) const {
@@ -168,8 +172,12 @@ private:
                 fail(fmt::format("{} is out of range: must be {} {}", n, spec_.min_exclusive ? ">" : ">=",
                                  format_number(*spec_.min)));
         }
-        if (spec_.max && x > static_cast<long double>(*spec_.max))
-            fail(fmt::format("{} is out of range: must be <= {}", n, format_number(*spec_.max)));
+        if (spec_.max) {
+            const long double hi = *spec_.max;
+            if (spec_.max_exclusive ? !(x < hi) : x > hi)
+                fail(fmt::format("{} is out of range: must be {} {}", n, spec_.max_exclusive ? "<" : "<=",
+                                 format_number(*spec_.max)));
+        }
     }
 
     ParameterValue boolean(const toml::node& node) const {

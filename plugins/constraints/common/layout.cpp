@@ -27,36 +27,33 @@ std::optional<std::vector<double>> numbers(const ParameterSet& p, std::initializ
     return std::nullopt;
 }
 
-ParameterSpec spec(std::string name, ParamType type, ParameterValue def, std::string unit, std::string text) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = type;
-    s.default_value = std::move(def);
-    s.unit = std::move(unit);
-    s.description = std::move(text);
-    return s;
-}
-
 }  // namespace
 
-std::vector<ParameterSpec> layout_parameters() {
-    std::vector<ParameterSpec> p;
-    p.push_back(spec("structure_size", ParamType::real_list, std::vector<double>{}, "m",
-                     "[L] or [Lx, Ly]; empty: taken from the [structure] section"));
-    p.push_back(spec("patch_size", ParamType::real_list, std::vector<double>{}, "m",
-                     "[2a] or [2a, 2b] of every patch; empty: each [[actuator]]'s size"));
-    p.push_back(spec("patch_elements", ParamType::real_list, std::vector<double>{}, "",
-                     "finite elements across a patch per direction; empty: [[actuator]] 'elements' or 2"));
-    p.push_back(spec("disturbance_positions", ParamType::real_list, std::vector<double>{}, "m",
-                     "disturbance coordinates, dims per point; empty: each [[disturbance]]'s position"));
-    ParameterSpec ref = spec("position_reference", ParamType::string, std::string("corner"), "",
-                             "a pair's design coordinates locate its lower-left corner or its centre");
-    ref.choices = {"corner", "center"};
-    p.push_back(ref);
-    return p;
+Options<LayoutOptions> layout_options() {
+    Options<LayoutOptions> o;
+    o.real_list("structure_size", &LayoutOptions::structure_size, "m",
+                "[L] or [Lx, Ly]; empty: taken from the [structure] section");
+    o.real_list("patch_size", &LayoutOptions::patch_size, "m",
+                "[2a] or [2a, 2b] of every patch; empty: each [[actuator]]'s size");
+    o.real_list("patch_elements", &LayoutOptions::patch_elements, "",
+                "finite elements across a patch per direction; empty: [[actuator]] 'elements' or 2");
+    o.real_list("disturbance_positions", &LayoutOptions::disturbance_positions, "m",
+                "disturbance coordinates, dims per point; empty: each [[disturbance]]'s position");
+    o.choice("position_reference", &LayoutOptions::centred, {{"corner", false}, {"center", true}},
+             "a pair's design coordinates locate its lower-left corner or its centre");
+    return o;
 }
 
-Layout read_layout(const ConstraintSetup& setup, bool need_patch_size) {
+Options<LayoutFactors> layout_factor_options(std::string x_key, std::string x_text, std::string y_key,
+                                             std::string y_text) {
+    Options<LayoutFactors> o;
+    o.include(&LayoutFactors::layout, layout_options());
+    o.real(std::move(x_key), &LayoutFactors::x, "", std::move(x_text)).above(0.0);
+    o.real(std::move(y_key), &LayoutFactors::y, "", std::move(y_text)).above(0.0);
+    return o;
+}
+
+Layout read_layout(const ConstraintSetup& setup, const LayoutOptions& options, bool need_patch_size) {
     const ParameterSet& own = setup.parameters;
     Layout layout;
     layout.n = static_cast<int>(setup.variables.size());
@@ -93,9 +90,8 @@ Layout read_layout(const ConstraintSetup& setup, bool need_patch_size) {
                             "plate constraints need both coordinates of every pair as design variables");
 
     // Structure size.
-    std::optional<std::vector<double>> size = own.has("structure_size") && !own.real_list("structure_size").empty()
-                                                  ? std::optional(own.real_list("structure_size"))
-                                                  : std::nullopt;
+    std::optional<std::vector<double>> size =
+        options.structure_size.empty() ? std::nullopt : std::optional(options.structure_size);
     if (!size) size = numbers(setup.structure.structure, {"size", "dimensions"});
     if (!size) {
         auto lx = numbers(setup.structure.structure, {"length_x", "lx"});
@@ -115,10 +111,9 @@ Layout read_layout(const ConstraintSetup& setup, bool need_patch_size) {
     }
 
     // Patch size, element counts, reference point.
-    const bool centred = own.has("position_reference") && own.string("position_reference") == "center";
-    const std::vector<double> common_size = own.has("patch_size") ? own.real_list("patch_size") : std::vector<double>{};
-    const std::vector<double> common_elements =
-        own.has("patch_elements") ? own.real_list("patch_elements") : std::vector<double>{};
+    const bool centred = options.centred;
+    const std::vector<double>& common_size = options.patch_size;
+    const std::vector<double>& common_elements = options.patch_elements;
     for (std::size_t p = 0; p < layout.patches.size(); ++p) {
         Patch& patch = layout.patches[p];
         std::optional<std::vector<double>> sz;
@@ -161,8 +156,7 @@ Layout read_layout(const ConstraintSetup& setup, bool need_patch_size) {
     }
 
     // Disturbances.
-    const std::vector<double> given =
-        own.has("disturbance_positions") ? own.real_list("disturbance_positions") : std::vector<double>{};
+    const std::vector<double>& given = options.disturbance_positions;
     if (!given.empty()) {
         if (given.size() % layout.dims != 0)
             throw own.error("disturbance_positions",
@@ -258,19 +252,4 @@ std::vector<double> aligned_steps(const Layout& layout, const Vec& x, const Vec&
     return steps;
 }
 
-}  // namespace flexloc::constraints
-
-namespace flexloc::constraints {
-ParameterSpec real_parameter(std::string name, double def, std::string unit, std::string text, double min,
-                             bool min_exclusive) {
-    ParameterSpec s;
-    s.name = std::move(name);
-    s.type = ParamType::real;
-    s.default_value = def;
-    s.unit = std::move(unit);
-    s.description = std::move(text);
-    s.min = min;
-    s.min_exclusive = min_exclusive;
-    return s;
-}
 }  // namespace flexloc::constraints

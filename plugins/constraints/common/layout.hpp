@@ -37,13 +37,27 @@ struct Layout {
     static const char* axis(int dir) { return dir == 0 ? "x" : "y"; }
 };
 
-/// Parameters every layout-based constraint plugin accepts (overrides of what the structure says).
-std::vector<ParameterSpec> layout_parameters();
+/// The keys every layout-based constraint plugin accepts (overrides of what the structure says);
+/// an empty list means "from the structure's sections".
+struct LayoutOptions {
+    std::vector<double> structure_size, patch_size, patch_elements, disturbance_positions;
+    bool centred = false;  ///< position_reference = "center" (default "corner")
+};
+Options<LayoutOptions> layout_options();
 
-/// Reads the layout from the setup. The constraint entry's own keys (`structure_size`,
-/// `patch_size`, `patch_elements`, `disturbance_positions`, `position_reference`) take
-/// precedence over the structure's sections. Throws ConfigError naming what is missing.
-Layout read_layout(const ConstraintSetup& setup, bool need_patch_size);
+/// The layout keys and two positive factors, in x and y (the patch size over them is a distance).
+struct LayoutFactors {
+    LayoutOptions layout;
+    double x = 3.0;
+    double y = 3.0;
+};
+Options<LayoutFactors> layout_factor_options(std::string x_key, std::string x_text, std::string y_key,
+                                             std::string y_text);
+
+/// Reads the layout from the setup. The constraint entry's own keys (`options`, read from
+/// setup.parameters) take precedence over the structure's sections. Throws ConfigError naming
+/// what is missing.
+Layout read_layout(const ConstraintSetup& setup, const LayoutOptions& options, bool need_patch_size);
 
 /// Element counts of every patch in each direction at x: the patch's own elements plus one per
 /// distinct foreign mesh line (another patch's edge or node, a disturbance coordinate) that cuts
@@ -54,10 +68,4 @@ std::vector<int> element_counts(const Layout& layout, const Vec& x);
 /// node) of a patch: the configurations of Fig. 3.7 (t0, t1, t2 of Sec. 3.5 step 6). Ascending.
 std::vector<double> aligned_steps(const Layout& layout, const Vec& x, const Vec& s, double t_max);
 
-}  // namespace flexloc::constraints
-
-namespace flexloc::constraints {
-/// A real parameter declaration (helper for the plugins' parameter lists).
-ParameterSpec real_parameter(std::string name, double def, std::string unit, std::string text, double min,
-                             bool min_exclusive);
 }  // namespace flexloc::constraints

@@ -53,10 +53,4 @@ inline ConstraintSetup beam_setup(double L, int pairs, double l, const std::vect
     return s;
 }
 
-/// Fills the declared defaults of `specs` that the setup's own parameters do not hold yet.
-inline void apply_defaults(ConstraintSetup& s, const std::vector<ParameterSpec>& specs) {
-    for (const auto& spec : specs)
-        if (!s.parameters.has(spec.name) && !spec.required()) s.parameters.set(spec.name, spec.default_value);
-}
-
 }  // namespace flexloc::testing

@@ -3,14 +3,13 @@
 #include "pzt_constraints.hpp"
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> disturbance_clearance_parameters() {
-    auto p = layout_parameters();
-    p.push_back(real_parameter("p_x", 3.0, "", "x: distance from a patch edge to a disturbance is at least the patch size over this", 0.0, true));
-    p.push_back(real_parameter("p_y", 3.0, "", "y (plates): distance from a patch edge to a disturbance is at least the patch size over this", 0.0, true));
-    return p;
+Options<LayoutFactors> disturbance_clearance_options() {
+    return layout_factor_options(
+        "p_x", "x: distance from a patch edge to a disturbance is at least the patch size over this", "p_y",
+        "y (plates): distance from a patch edge to a disturbance is at least the patch size over this");
 }
 std::unique_ptr<ConstraintSet> make_disturbance_clearance(const ConstraintSetup& setup) {
-    const Layout layout = read_layout(setup, true);
-    return std::make_unique<WithElementCounts<DisturbanceClearance>>(layout, setup.parameters.real("p_x"), setup.parameters.real("p_y"));
+    const LayoutFactors o = disturbance_clearance_options().read(setup.parameters);
+    return std::make_unique<WithElementCounts<DisturbanceClearance>>(read_layout(setup, o.layout, true), o.x, o.y);
 }
 }  // namespace flexloc::constraints

@@ -2,12 +2,14 @@
 // plugins/constraints/common/pzt_constraints.hpp).
 #pragma once
 
+#include "layout.hpp"
+
 #include "flexloc/plugin.hpp"
 
 #include <memory>
 #include <vector>
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> disturbance_clearance_parameters();
+Options<LayoutFactors> disturbance_clearance_options();
 std::unique_ptr<ConstraintSet> make_disturbance_clearance(const ConstraintSetup& setup);
 }  // namespace flexloc::constraints

@@ -5,24 +5,17 @@
 #include <fmt/format.h>
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> linear_parameters() {
-    std::vector<ParameterSpec> p;
-    ParameterSpec A;
-    A.name = "A";
-    A.type = ParamType::real_list;
-    A.unit = "";
-    A.description = "m x n coefficients, row-major (n = number of design variables)";
-    p.push_back(A);
-    ParameterSpec b = A;
-    b.name = "b";
-    b.description = "m right-hand sides of A x <= b";
-    p.push_back(b);
-    return p;
+Options<LinearOptions> linear_options() {
+    Options<LinearOptions> o;
+    o.real_list("A", &LinearOptions::A, "", "m x n coefficients, row-major (n = number of design variables)").required();
+    o.real_list("b", &LinearOptions::b, "", "m right-hand sides of A x <= b").required();
+    return o;
 }
 std::unique_ptr<ConstraintSet> make_linear(const ConstraintSetup& setup) {
     const ParameterSet& ps = setup.parameters;
-    const auto& a = ps.real_list("A");
-    const auto& b = ps.real_list("b");
+    const LinearOptions o = linear_options().read(ps);
+    const auto& a = o.A;
+    const auto& b = o.b;
     const int n = static_cast<int>(setup.variables.size());
     const int m = static_cast<int>(b.size());
     if (m == 0) throw ps.error("b", "is empty", "give one right-hand side per inequality");

@@ -8,6 +8,9 @@
 #include <vector>
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> linear_parameters();
+struct LinearOptions {
+    std::vector<double> A, b;  ///< row-major m x n coefficients, m right-hand sides
+};
+Options<LinearOptions> linear_options();
 std::unique_ptr<ConstraintSet> make_linear(const ConstraintSetup& setup);
 }  // namespace flexloc::constraints

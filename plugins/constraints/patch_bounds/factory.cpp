@@ -3,15 +3,16 @@
 #include "pzt_constraints.hpp"
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> patch_bounds_parameters() {
-    auto p = layout_parameters();
-    p.push_back(real_parameter("margin", 0.01, "side length",
-                               "distance kept from the structure's edges, as a fraction of its side length (epsilon)",
-                               0.0, false));
-    return p;
+Options<PatchBoundsOptions> patch_bounds_options() {
+    Options<PatchBoundsOptions> o;
+    o.include(&PatchBoundsOptions::layout, layout_options());
+    o.real("margin", &PatchBoundsOptions::margin, "side length",
+           "distance kept from the structure's edges, as a fraction of its side length (epsilon)")
+        .at_least(0.0);
+    return o;
 }
 std::unique_ptr<ConstraintSet> make_patch_bounds(const ConstraintSetup& setup) {
-    const Layout layout = read_layout(setup, false);
-    return std::make_unique<WithElementCounts<PatchBounds>>(layout, setup.parameters.real("margin"));
+    const PatchBoundsOptions o = patch_bounds_options().read(setup.parameters);
+    return std::make_unique<WithElementCounts<PatchBounds>>(read_layout(setup, o.layout, false), o.margin);
 }
 }  // namespace flexloc::constraints

@@ -2,12 +2,14 @@
 // plugins/constraints/common/pzt_constraints.hpp).
 #pragma once
 
+#include "layout.hpp"
+
 #include "flexloc/plugin.hpp"
 
 #include <memory>
 #include <vector>
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> patch_overlap_parameters();
+Options<LayoutFactors> patch_overlap_options();
 std::unique_ptr<ConstraintSet> make_patch_overlap(const ConstraintSetup& setup);
 }  // namespace flexloc::constraints

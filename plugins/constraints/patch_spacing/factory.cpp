@@ -3,14 +3,12 @@
 #include "pzt_constraints.hpp"
 
 namespace flexloc::constraints {
-std::vector<ParameterSpec> patch_spacing_parameters() {
-    auto p = layout_parameters();
-    p.push_back(real_parameter("p_x", 3.0, "", "x: gap between two separated patches is at least the patch size over this", 0.0, true));
-    p.push_back(real_parameter("p_y", 3.0, "", "y (plates): gap between two separated patches is at least the patch size over this", 0.0, true));
-    return p;
+Options<LayoutFactors> patch_spacing_options() {
+    return layout_factor_options("p_x", "x: gap between two separated patches is at least the patch size over this",
+                                 "p_y", "y (plates): gap between two separated patches is at least the patch size over this");
 }
 std::unique_ptr<ConstraintSet> make_patch_spacing(const ConstraintSetup& setup) {
-    const Layout layout = read_layout(setup, true);
-    return std::make_unique<WithElementCounts<PatchSpacing>>(layout, setup.parameters.real("p_x"), setup.parameters.real("p_y"));
+    const LayoutFactors o = patch_spacing_options().read(setup.parameters);
+    return std::make_unique<WithElementCounts<PatchSpacing>>(read_layout(setup, o.layout, true), o.x, o.y);
 }
 }  // namespace flexloc::constraints

@@ -16,14 +16,6 @@
 
 namespace flexloc::coprime {
 
-std::vector<ParameterSpec> parameter_specs() {
-    ParameterSpec alpha{"alpha", ParamType::real, 100.0, "", "plant augmentation P_a = alpha P_yu (Fig. 4.1): larger rejects disturbances harder", 0.0, {}, true};
-    ParameterSpec beta{"beta", ParamType::real, 1.02, "", "suboptimality gamma = beta gamma_min; must exceed 1", 1.0, {}, true};
-    return {alpha, beta};
-}
-
-Parameters read_parameters(const ParameterSet& set) { return {set.real("alpha"), set.real("beta")}; }
-
 AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha) {
     const DVec lc = diagonal_gramian(plant, plant.B2, true);
     const DVec lo = diagonal_gramian(plant, plant.C2, false);

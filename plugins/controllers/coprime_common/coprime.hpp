@@ -7,7 +7,7 @@
 
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/controller.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 #include <vector>
 
@@ -18,9 +18,20 @@ struct Parameters {
     double beta = 1.02;    ///< gamma = beta gamma_min, beta > 1 (suboptimal design)
 };
 
-/// The `alpha` and `beta` declarations shared by the coprime plugins.
-std::vector<ParameterSpec> parameter_specs();
-Parameters read_parameters(const ParameterSet& set);
+/// The `alpha` and `beta` options of the coprime plugins, declared on any struct P with members
+/// alpha and beta (Parameters here, hiramoto::Parameters).
+template <class P>
+Options<P>& add_alpha_beta(Options<P>& o) {
+    o.real("alpha", &P::alpha, "", "plant augmentation P_a = alpha P_yu (Fig. 4.1): larger rejects disturbances harder")
+        .above(0.0);
+    o.real("beta", &P::beta, "", "suboptimality gamma = beta gamma_min").above(1.0);
+    return o;
+}
+/// The options of coprime_improved and coprime_exact.
+inline Options<Parameters> options() {
+    Options<Parameters> o;
+    return add_alpha_beta(o);
+}
 
 enum class AreSolution { diagonal, exact };
 

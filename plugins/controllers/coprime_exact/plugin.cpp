@@ -6,7 +6,7 @@ namespace {
 
 class CoprimeExact final : public flexloc::ControllerObjective {
 public:
-    explicit CoprimeExact(const flexloc::ParameterSet& set) : p_(flexloc::coprime::read_parameters(set)) {}
+    explicit CoprimeExact(flexloc::coprime::Parameters p) : p_(p) {}
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::coprime::evaluate(c.plant, p_, flexloc::coprime::AreSolution::exact, r);
     }
@@ -18,7 +18,7 @@ private:
 flexloc::PluginDescriptor describe() {
     return flexloc::controller_plugin<CoprimeExact>("coprime_exact", "1.0",
                                            "Coprime controller (4.77) with the AREs (4.9)-(4.10) solved exactly (SLICOT), ARE derivatives (5.28)-(5.29); J = closed-loop H2^2",
-                                           flexloc::coprime::parameter_specs());
+                                           flexloc::coprime::options());
 }
 
 }  // namespace

@@ -7,21 +7,14 @@
 
 namespace flexloc::hiramoto {
 
-std::vector<ParameterSpec> parameter_specs() {
-    std::vector<ParameterSpec> specs = coprime::parameter_specs();
-    specs.push_back({"evaluate_on", ParamType::string, std::string("weighted_plant"), "",
-                     "plant J is evaluated on: weighted_plant (the case's weights and damping) or design_plant "
-                     "(Hiramoto's: undamped, unweighted, z = [u; e])",
-                     {}, {}, false, {"weighted_plant", "design_plant"}});
-    return specs;
-}
-
-Parameters read_parameters(const ParameterSet& set) {
-    Parameters p;
-    p.alpha = set.real("alpha");
-    p.beta = set.real("beta");
-    p.evaluate_on = set.string("evaluate_on") == "design_plant" ? EvaluateOn::design_plant : EvaluateOn::weighted_plant;
-    return p;
+Options<Parameters> options() {
+    Options<Parameters> o;
+    coprime::add_alpha_beta(o);
+    o.choice("evaluate_on", &Parameters::evaluate_on,
+             {{"weighted_plant", EvaluateOn::weighted_plant}, {"design_plant", EvaluateOn::design_plant}},
+             "plant J is evaluated on: weighted_plant (the case's weights and damping) or design_plant (Hiramoto's: "
+             "undamped, unweighted, z = [u; e])");
+    return o;
 }
 
 namespace {

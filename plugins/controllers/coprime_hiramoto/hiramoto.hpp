@@ -5,7 +5,7 @@
 
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/controller.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 namespace flexloc::hiramoto {
 
@@ -20,8 +20,8 @@ struct Parameters {
     EvaluateOn evaluate_on = EvaluateOn::weighted_plant;
 };
 
-std::vector<ParameterSpec> parameter_specs();
-Parameters read_parameters(const ParameterSet& set);
+/// coprime's alpha and beta, and evaluate_on.
+Options<Parameters> options();
 
 /// (4.15)-(4.17) in the generalized plant's sign convention (y = -measured rate): A_K = A_Ka,
 /// B_K = -B_Ka, C_K = alpha C_Ka, on the physical states of `modal` with damping neglected.

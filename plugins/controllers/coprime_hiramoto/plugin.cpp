@@ -6,7 +6,7 @@ namespace {
 
 class Hiramoto final : public flexloc::ControllerObjective {
 public:
-    explicit Hiramoto(const flexloc::ParameterSet& s) : p_(flexloc::hiramoto::read_parameters(s)) {}
+    explicit Hiramoto(flexloc::hiramoto::Parameters p) : p_(p) {}
     bool needs_block_diagonal_plant() const override { return false; }
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::hiramoto::evaluate(c, p_, r);
@@ -19,7 +19,7 @@ private:
 flexloc::PluginDescriptor describe() {
     return flexloc::controller_plugin<Hiramoto>("coprime_hiramoto", "1.0",
                                            "Coprime controller of Hiramoto et al. (Lemma 4.1.2, (4.15)-(4.17)): damping neglected, no weights; baseline of Figs. 6.7-6.8",
-                                           flexloc::hiramoto::parameter_specs());
+                                           flexloc::hiramoto::options());
 }
 
 }  // namespace

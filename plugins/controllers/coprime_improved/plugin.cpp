@@ -6,7 +6,7 @@ namespace {
 
 class CoprimeImproved final : public flexloc::ControllerObjective {
 public:
-    explicit CoprimeImproved(const flexloc::ParameterSet& set) : p_(flexloc::coprime::read_parameters(set)) {}
+    explicit CoprimeImproved(flexloc::coprime::Parameters p) : p_(p) {}
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::coprime::evaluate(c.plant, p_, flexloc::coprime::AreSolution::diagonal, r);
     }
@@ -18,7 +18,7 @@ private:
 flexloc::PluginDescriptor describe() {
     return flexloc::controller_plugin<CoprimeImproved>("coprime_improved", "1.0",
                                            "Improved coprime controller (Sec. 4.2): diagonal AREs (4.71)-(4.72), controller (4.77); J = closed-loop H2^2",
-                                           flexloc::coprime::parameter_specs());
+                                           flexloc::coprime::options());
 }
 
 }  // namespace

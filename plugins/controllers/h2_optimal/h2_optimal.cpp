@@ -59,6 +59,16 @@ const Mat& tangent(const DMat& m, int k) {
 
 }  // namespace
 
+Options<Parameters> options() {
+    Options<Parameters> o;
+    o.choice("gradient", &Parameters::gradient,
+             {{"envelope", GradientMethod::envelope}, {"are_sensitivities", GradientMethod::are_sensitivities}},
+             "dJ/dx through the ARE sensitivities (are_sensitivities: long-double Lyapunov solves, exact to the AREs' "
+             "accuracy) or with the optimal controller held fixed (envelope: no ARE derivative, less accurate at tiny "
+             "sensor noise)");
+    return o;
+}
+
 Design design(const GeneralizedPlant& g, GradientMethod method, bool derivatives) {
     if (nonzero(g.D11.value))
         throw NumericalError("h2_feedthrough", "H2-optimal design: D11 != 0, so every closed loop has a direct feedthrough "

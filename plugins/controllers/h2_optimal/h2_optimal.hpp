@@ -6,6 +6,7 @@
 
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/controller.hpp"
+#include "flexloc/options.hpp"
 
 namespace flexloc::h2_optimal {
 
@@ -18,6 +19,12 @@ namespace flexloc::h2_optimal {
 ///   ((5.28)-(5.29) for these AREs, control::care_derivatives) chained through the closed loop, as
 ///   coprime_exact does. Same value up to the ARE solutions' accuracy; kept as the cross-check.
 enum class GradientMethod { envelope, are_sensitivities };
+
+struct Parameters {
+    GradientMethod gradient = GradientMethod::are_sensitivities;
+};
+/// The plugin's options.
+Options<Parameters> options();
 
 /// The design at one plant. With D12'C1 = 0, B1 D21' = 0, R1 = D12'D12, R2 = D21 D21':
 ///   A'X + XA - X B2 R1^-1 B2' X + C1'C1 = 0,   AY + YA' - Y C2' R2^-1 C2 Y + B1 B1' = 0,

@@ -10,22 +10,23 @@
 
 namespace flexloc::hinf {
 
-std::vector<ParameterSpec> parameter_specs(double default_factor) {
-    ParameterSpec factor{"gamma_factor", ParamType::real, default_factor, "",
-                         "suboptimality: the controller is designed at gamma = gamma_factor * gamma_min", 1.0, {}, true};
-    ParameterSpec tol{"gamma_tolerance", ParamType::real, 1e-4, "",
-                      "relative width of the gamma bisection bracket before the active condition is refined", 0.0, 0.1, true};
-    ParameterSpec gmax{"gamma_max", ParamType::real, 1e8, "",
-                       "largest gamma tried; no feasible gamma below it is NumericalError(gamma_infeasible)", 0.0, {}, true};
-    ParameterSpec verdicts{"gamma_verdicts", ParamType::integer, 200LL, "",
-                           "most Riccati solves gamma_min may spend (bracket, bisection and root-finder together) before "
-                           "NumericalError(gamma_min_work_limit)", 1.0, 10000.0};
-    return {factor, tol, gmax, verdicts};
-}
-
-Parameters read_parameters(const ParameterSet& set) {
-    return {set.real("gamma_factor"), set.real("gamma_tolerance"), set.real("gamma_max"),
-            set.integer_as_int("gamma_verdicts")};
+Options<Parameters> options() {
+    Options<Parameters> o;
+    o.real("gamma_factor", &Parameters::gamma_factor, "",
+           "suboptimality: the controller is designed at gamma = gamma_factor * gamma_min")
+        .above(1.0);
+    o.real("gamma_tolerance", &Parameters::gamma_tolerance, "",
+           "relative width of the gamma bisection bracket before the active condition is refined")
+        .above(0.0)
+        .at_most(0.1);
+    o.real("gamma_max", &Parameters::gamma_max, "",
+           "largest gamma tried; no feasible gamma below it is NumericalError(gamma_infeasible)")
+        .above(0.0);
+    o.integer("gamma_verdicts", &Parameters::max_verdicts,
+              "most Riccati solves gamma_min may spend (bracket, bisection and root-finder together) before "
+              "NumericalError(gamma_min_work_limit)")
+        .in(1, 10000);
+    return o;
 }
 
 DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,

@@ -7,7 +7,7 @@
 
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/controller.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 #include <functional>
 #include <string>
@@ -23,8 +23,8 @@ struct Parameters {
     double gamma_max = 1e8;         ///< largest gamma tried before "gamma_infeasible"
     int max_verdicts = 200;         ///< Riccati solves per gamma_min, all loops together, before "gamma_min_work_limit"
 };
-std::vector<ParameterSpec> parameter_specs(double default_factor);
-Parameters read_parameters(const ParameterSet& set);
+/// The options of low_authority_hinf and hinf_exact.
+Options<Parameters> options();
 
 /// Scaled plant (4.82) with T_w = T_z = I: u~ = S_u u, y~ = S_y y with S_u = (D12'D12)^(1/2),
 /// S_y = (D21 D21')^(-1/2), so D12~'D12~ = I and D21~ D21~' = I. A rotation T_w, T_z changes

@@ -6,7 +6,7 @@ namespace {
 
 class HinfExact final : public flexloc::ControllerObjective {
 public:
-    explicit HinfExact(const flexloc::ParameterSet& set) : p_(flexloc::hinf::read_parameters(set)) {}
+    explicit HinfExact(flexloc::hinf::Parameters p) : p_(p) {}
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::hinf::evaluate(c.plant, flexloc::hinf::Method::exact, p_, r);
     }
@@ -18,7 +18,7 @@ private:
 flexloc::PluginDescriptor describe() {
     return flexloc::controller_plugin<HinfExact>("hinf_exact", "1.0",
                                            "Central H-infinity controller (4.25) from the exact AREs (4.23)-(4.24) (SLICOT SB02OD) at gamma = gamma_factor * gamma_min; J = closed-loop H2^2",
-                                           flexloc::hinf::parameter_specs(1.01));
+                                           flexloc::hinf::options());
 }
 
 }  // namespace

@@ -6,7 +6,7 @@ namespace {
 
 class LowAuthorityHinf final : public flexloc::ControllerObjective {
 public:
-    explicit LowAuthorityHinf(const flexloc::ParameterSet& set) : p_(flexloc::hinf::read_parameters(set)) {}
+    explicit LowAuthorityHinf(flexloc::hinf::Parameters p) : p_(p) {}
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::hinf::evaluate(c.plant, flexloc::hinf::Method::diagonal, p_, r);
     }
@@ -18,7 +18,7 @@ private:
 flexloc::PluginDescriptor describe() {
     return flexloc::controller_plugin<LowAuthorityHinf>("low_authority_hinf", "1.0",
                                            "Low-authority H-infinity controller (Sec. 4.3): scaling (4.78)-(4.82), diagonal AREs (4.83)-(4.84), central controller (4.25)/(4.85); J = closed-loop H2^2",
-                                           flexloc::hinf::parameter_specs(1.01));
+                                           flexloc::hinf::options());
 }
 
 }  // namespace

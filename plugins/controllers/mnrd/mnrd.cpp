@@ -12,26 +12,19 @@
 
 namespace flexloc::mnrd {
 
-std::vector<ParameterSpec> parameter_specs() {
-    ParameterSpec objective{"objective", ParamType::string, std::string("h2"), "",
-                            "J = optimistic H2^2 (4.59) (\"h2\", Sec. 3.3 step 6) or optimistic H-inf value (4.58) (\"hinf\")"};
-    objective.choices = {"h2", "hinf"};
-    ParameterSpec wmin{"w_min", ParamType::real, 0.1, "rad/s", "start of the log grid for the peak search (4.58)", 0.0, {}, true};
-    ParameterSpec wmax{"w_max", ParamType::real, 1e4, "rad/s", "end of the log grid for the peak search (4.58)", 0.0, {}, true};
-    ParameterSpec points{"grid_points", ParamType::integer, 500LL, "", "log-spaced grid points (resonances are added)", 10.0, 1e6};
-    ParameterSpec tol{"h2_tolerance", ParamType::real, 1e-10, "", "relative error target of the H2 integral (4.59)", 0.0, 1e-2, true};
-    return {objective, wmin, wmax, points, tol};
-}
-
-Parameters read_parameters(const ParameterSet& set) {
-    Parameters p;
-    p.objective = set.string("objective") == "hinf" ? Objective::hinf : Objective::h2;
-    p.w_min = set.real("w_min");
-    p.w_max = set.real("w_max");
-    p.grid_points = set.integer_as_int("grid_points");
-    p.h2_tolerance = set.real("h2_tolerance");
-    if (!(p.w_max > p.w_min)) throw set.error("w_max", "w_max must exceed w_min", "set w_max > w_min");
-    return p;
+Options<Parameters> options() {
+    Options<Parameters> o;
+    o.choice("objective", &Parameters::objective, {{"h2", Objective::h2}, {"hinf", Objective::hinf}},
+             "J = optimistic H2^2 (4.59) (\"h2\", Sec. 3.3 step 6) or optimistic H-inf value (4.58) (\"hinf\")");
+    o.real("w_min", &Parameters::w_min, "rad/s", "start of the log grid for the peak search (4.58)").above(0.0);
+    o.real("w_max", &Parameters::w_max, "rad/s", "end of the log grid for the peak search (4.58)").above(0.0);
+    o.integer("grid_points", &Parameters::grid_points, "log-spaced grid points (resonances are added)").in(10, 1e6);
+    o.real("h2_tolerance", &Parameters::h2_tolerance, "", "relative error target of the H2 integral (4.59)")
+        .above(0.0)
+        .at_most(1e-2);
+    o.check("w_max", [](const Parameters& p) { return p.w_max > p.w_min; }, "w_max must exceed w_min",
+            "set w_max > w_min");
+    return o;
 }
 
 using frequency_response::CMat;

@@ -5,7 +5,7 @@
 #pragma once
 
 #include "flexloc/controller.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 #include "frequency_response.hpp"
 
 #include <vector>
@@ -21,8 +21,8 @@ struct Parameters {
     int grid_points = 500;       ///< log-spaced points between w_min and w_max (plus resonances)
     double h2_tolerance = 1e-10; ///< relative error target of the adaptive Gauss-Kronrod integral
 };
-std::vector<ParameterSpec> parameter_specs();
-Parameters read_parameters(const ParameterSet& set);
+/// The plugin's options (defaults from the struct above); w_max > w_min is checked.
+Options<Parameters> options();
 
 /// (4.59)-(4.60): (1/pi) int_0^inf ||T(jw)||_F^2 dw by globally adaptive Gauss-Kronrod (15-31,
 /// Boost.Math nodes) on panels placed from the modal data: each lightly damped resonance

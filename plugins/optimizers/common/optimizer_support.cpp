@@ -46,11 +46,6 @@ void RunBook::finish(OptimizationResult& result, const Vec& x, double J, int ite
     result.converged = converged;
 }
 
-ParameterSpec optimizer_parameter(std::string name, ParamType type, ParameterValue def, std::string unit,
-                                  std::string text, std::optional<double> min, bool min_exclusive) {
-    return ParameterSpec{std::move(name), type, std::move(def), std::move(unit), std::move(text), min, {}, min_exclusive, {}};
-}
-
 const ConstraintSet* check_start(const Problem& problem, const Vec& x0, const std::string& who) {
     require_inside_bounds(problem, x0, who);
     const ConstraintSet* constraints = problem.constraints();

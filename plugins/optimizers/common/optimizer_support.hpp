@@ -3,10 +3,9 @@
 #pragma once
 
 #include "flexloc/optimizer.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 #include <chrono>
-#include <optional>
 #include <string>
 
 namespace flexloc::optim {
@@ -38,9 +37,17 @@ private:
 /// the length scale that relative step parameters refer to.
 double bound_scale(const Bounds& bounds, int n);
 
-/// A declared optimizer parameter (the plugins' parameter lists).
-ParameterSpec optimizer_parameter(std::string name, ParamType type, ParameterValue def, std::string unit,
-                                  std::string text, std::optional<double> min = {}, bool min_exclusive = false);
+/// The backtracking line-search keys of gradient_descent and mfd (Sec. 3.3 step 7), declared on
+/// any options struct P with the members alpha_hat, beta_hat, initial_step and max_iterations.
+template <class P>
+void add_line_search_options(Options<P>& o) {
+    o.real("alpha_hat", &P::alpha_hat, "", "Armijo sufficient-decrease fraction alpha_hat").in_open(0.0, 0.5);
+    o.real("beta_hat", &P::beta_hat, "", "backtracking step reduction factor beta_hat").in_open(0.0, 1.0);
+    o.real("initial_step", &P::initial_step, "bound scale",
+           "first trial step of every line search, as a fraction of the smallest bound width")
+        .above(0.0);
+    o.integer("max_iterations", &P::max_iterations, "maximum number of iterations (accepted steps)").at_least(1);
+}
 
 /// The checks every optimizer makes before its first evaluation: x0 inside the bounds, and
 /// feasible for the problem's constraints (Sec. 3.5 step 2; branches chosen at x0). Returns the

@@ -12,42 +12,17 @@
 
 namespace flexloc::optim {
 
-std::vector<ParameterSpec> gradient_descent_parameters() {
-    std::vector<ParameterSpec> p;
-    auto add = [&](std::string name, ParamType type, ParameterValue def, std::string unit, std::string text,
-                   std::optional<double> min, std::optional<double> max, bool min_exclusive) {
-        ParameterSpec s = optimizer_parameter(std::move(name), type, std::move(def), std::move(unit), std::move(text), min,
-                                              min_exclusive);
-        s.max = max;
-        p.push_back(std::move(s));
-    };
-    add("alpha_hat", ParamType::real, 0.3, "", "Armijo sufficient-decrease fraction alpha_hat in (0, 0.5)", 0.0, 0.5,
-        true);
-    add("beta_hat", ParamType::real, 0.5, "", "backtracking step reduction factor beta_hat in (0, 1)", 0.0, 1.0, true);
-    add("initial_step", ParamType::real, 0.1, "bound scale",
-        "first trial step t0 of every line search, as a fraction of the smallest bound width", 0.0, {}, true);
-    add("step_tolerance", ParamType::real, 1e-6, "bound scale",
-        "stop when ||x_{k+1} - x_k|| < step_tolerance * smallest bound width", 0.0, {}, true);
-    add("min_step", ParamType::real, 1e-12, "bound scale",
-        "line search gives up when t < min_step * smallest bound width", 0.0, {}, true);
-    add("max_iterations", ParamType::integer, 200LL, "", "maximum number of accepted steps", 1.0, {}, false);
-    add("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0, {}, false);
-    return p;
-}
-
-GradientDescentOptions gradient_descent_options(const ParameterSet& parameters) {
-    GradientDescentOptions o;
-    o.alpha_hat = parameters.real("alpha_hat");
-    o.beta_hat = parameters.real("beta_hat");
-    o.initial_step = parameters.real("initial_step");
-    o.step_tolerance = parameters.real("step_tolerance");
-    o.min_step = parameters.real("min_step");
-    o.max_iterations = parameters.integer_as_int("max_iterations");
-    // Open intervals the declared (closed) max cannot express.
-    if (!(o.alpha_hat < 0.5)) throw parameters.error("alpha_hat", "must be < 0.5", "use e.g. 0.3");
-    if (!(o.beta_hat < 1.0)) throw parameters.error("beta_hat", "must be < 1", "use e.g. 0.5");
-    if (!(o.min_step < o.initial_step))
-        throw parameters.error("min_step", "must be smaller than initial_step", "use e.g. 1e-12");
+Options<GradientDescentOptions> gradient_descent_options() {
+    using O = GradientDescentOptions;
+    Options<O> o;
+    add_line_search_options(o);
+    o.real("step_tolerance", &O::step_tolerance, "bound scale",
+           "stop when ||x_{k+1} - x_k|| < step_tolerance * smallest bound width")
+        .above(0.0);
+    o.real("min_step", &O::min_step, "bound scale", "line search gives up when t < min_step * smallest bound width")
+        .above(0.0);
+    o.check("min_step", [](const O& v) { return v.min_step < v.initial_step; }, "must be smaller than initial_step",
+            "use e.g. 1e-12");
     return o;
 }
 

@@ -2,9 +2,7 @@
 #pragma once
 
 #include "flexloc/optimizer.hpp"
-#include "flexloc/parameters.hpp"
-
-#include <vector>
+#include "flexloc/options.hpp"
 
 namespace flexloc::optim {
 
@@ -17,9 +15,8 @@ struct GradientDescentOptions {
     int max_iterations = 200;
 };
 
-/// The declared parameters (names, defaults, units, ranges) of the plugin.
-std::vector<ParameterSpec> gradient_descent_parameters();
-GradientDescentOptions gradient_descent_options(const ParameterSet& parameters);
+/// The plugin's options: keys, ranges and descriptions (defaults from the struct above).
+Options<GradientDescentOptions> gradient_descent_options();
 
 /// Minimizes J over the box bounds. Direction s = -P g / ||P g|| where P zeroes the components
 /// pressing against an active bound; the first trial step is cut so x + t s stays in the box.

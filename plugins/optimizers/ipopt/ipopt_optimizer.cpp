@@ -192,36 +192,21 @@ private:
 
 }  // namespace
 
-std::vector<ParameterSpec> ipopt_parameters() {
-    std::vector<ParameterSpec> p;
-    p.push_back(optimizer_parameter("tolerance", ParamType::real, 1e-8, "", "Ipopt tol (scaled NLP error)", 0.0, true));
-    p.push_back(optimizer_parameter("acceptable_tolerance", ParamType::real, 1e-6, "", "Ipopt acceptable_tol", 0.0, true));
-    p.push_back(optimizer_parameter("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
-                          "Ipopt constr_viol_tol; the final point is also checked against it", 0.0, true));
-    p.push_back(optimizer_parameter("max_iterations", ParamType::integer, 500LL, "", "Ipopt max_iter", 1.0));
-    p.push_back(optimizer_parameter("limited_memory_history", ParamType::integer, 6LL, "",
-                          "Ipopt limited_memory_max_history (L-BFGS pairs)", 1.0));
-    ParameterSpec mu = optimizer_parameter("mu_strategy", ParamType::string, std::string("monotone"), "",
-                                 "Ipopt mu_strategy (barrier parameter update)");
-    mu.choices = {"monotone", "adaptive"};
-    p.push_back(mu);
-    p.push_back(optimizer_parameter("scale_objective", ParamType::boolean, true, "",
-                          "scale J by 1/|J(x0)| inside Ipopt so its tolerances are relative"));
-    p.push_back(optimizer_parameter("print_level", ParamType::integer, 0LL, "", "Ipopt print_level (0: silent, 5: verbose)", 0.0));
-    p.push_back(optimizer_parameter("seed", ParamType::integer, 1LL, "", "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the method is deterministic", 0.0));
-    return p;
-}
-
-IpoptOptions ipopt_options(const ParameterSet& ps) {
-    IpoptOptions o;
-    o.tolerance = ps.real("tolerance");
-    o.acceptable_tolerance = ps.real("acceptable_tolerance");
-    o.constraint_tolerance = ps.real("constraint_tolerance");
-    o.max_iterations = ps.integer_as_int("max_iterations");
-    o.limited_memory_history = ps.integer_as_int("limited_memory_history");
-    o.mu_strategy = ps.string("mu_strategy");
-    o.scale_objective = ps.boolean("scale_objective");
-    o.print_level = ps.integer_as_int("print_level");
+Options<IpoptOptions> ipopt_options() {
+    using O = IpoptOptions;
+    Options<O> o;
+    o.real("tolerance", &O::tolerance, "", "Ipopt tol (scaled NLP error)").above(0.0);
+    o.real("acceptable_tolerance", &O::acceptable_tolerance, "", "Ipopt acceptable_tol").above(0.0);
+    o.real("constraint_tolerance", &O::constraint_tolerance, "constraint unit",
+           "Ipopt constr_viol_tol; the final point is also checked against it")
+        .above(0.0);
+    o.integer("max_iterations", &O::max_iterations, "Ipopt max_iter").at_least(1);
+    o.integer("limited_memory_history", &O::limited_memory_history, "Ipopt limited_memory_max_history (L-BFGS pairs)")
+        .at_least(1);
+    o.string("mu_strategy", &O::mu_strategy, "Ipopt mu_strategy (barrier parameter update)")
+        .one_of({"monotone", "adaptive"});
+    o.boolean("scale_objective", &O::scale_objective, "scale J by 1/|J(x0)| inside Ipopt so its tolerances are relative");
+    o.integer("print_level", &O::print_level, "Ipopt print_level (0: silent, 5: verbose)").at_least(0);
     return o;
 }
 

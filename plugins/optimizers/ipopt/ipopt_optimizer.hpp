@@ -2,7 +2,7 @@
 #pragma once
 
 #include "flexloc/optimizer.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 #include <string>
 #include <vector>
@@ -20,8 +20,8 @@ struct IpoptOptions {
     int print_level = 0;
 };
 
-std::vector<ParameterSpec> ipopt_parameters();
-IpoptOptions ipopt_options(const ParameterSet& parameters);
+/// The plugin's options (defaults from the struct above).
+Options<IpoptOptions> ipopt_options();
 
 /// Text of an Ipopt ApplicationReturnStatus code, e.g. "Solve_Succeeded".
 std::string ipopt_status_text(int status);

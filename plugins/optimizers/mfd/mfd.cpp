@@ -14,57 +14,18 @@
 
 namespace flexloc::optim {
 
-namespace {
-
-// A real parameter with an exclusive lower bound (most of Sec. 3.5's tolerances and factors).
-ParameterSpec real_spec(std::string name, double def, std::string unit, std::string text, double min,
-                        std::optional<double> max = {}) {
-    ParameterSpec s = optimizer_parameter(std::move(name), ParamType::real, def, std::move(unit), std::move(text), min, true);
-    s.max = max;
-    return s;
-}
-
-}  // namespace
-
-std::vector<ParameterSpec> mfd_parameters() {
-    std::vector<ParameterSpec> p;
-    p.push_back(real_spec("alpha_hat", 0.3, "", "sufficient-decrease fraction alpha_hat in (0, 0.5)", 0.0, 0.5));
-    p.push_back(real_spec("beta_hat", 0.5, "", "backtracking factor beta_hat in (0, 1)", 0.0, 1.0));
-    p.push_back(real_spec("initial_step", 0.1, "bound scale",
-                          "first trial step of every line search, fraction of the smallest bound width", 0.0));
-    p.push_back(real_spec("eps_z", 1e-4, "constraint unit", "constraint j is active when g_j > -eps_z", 0.0));
-    ParameterSpec theta = real_spec("theta", 1.0, "", "push-off factor theta_j of every constraint in the LP", 0.0);
-    theta.min_exclusive = false;
-    p.push_back(theta);
-    p.push_back(real_spec("eps1", 1e-6, "", "stop when the LP optimum alpha* <= eps1 (unit-length gradients)", 0.0));
-    p.push_back(real_spec("eps2", 1e-8, "", "stop when |f_{k+1} - f_k| / |f_k| <= eps2 and the step <= eps3", 0.0));
-    p.push_back(real_spec("eps3", 1e-6, "bound scale", "step-length part of the eps2 stop", 0.0));
-    p.push_back(real_spec("min_step", 1e-8, "bound scale", "stop when the accepted step size t <= min_step", 0.0));
-    p.push_back(optimizer_parameter("max_iterations", ParamType::integer, 200LL, "", "maximum number of iterations", 1.0));
-    p.push_back(optimizer_parameter("keep_element_counts", ParamType::boolean, true, "",
-                                    "reject steps that change the finite-element count of a patch (Sec. 3.5 step 6)"));
-    p.push_back(optimizer_parameter("seed", ParamType::integer, 1LL, "",
-                                    "random seed; accepted for a uniform interface (flexloc compare --seed), unused: the "
-                                    "method is deterministic",
-                                    0.0));
-    return p;
-}
-
-MfdOptions mfd_options(const ParameterSet& ps) {
-    MfdOptions o;
-    o.alpha_hat = ps.real("alpha_hat");
-    o.beta_hat = ps.real("beta_hat");
-    o.initial_step = ps.real("initial_step");
-    o.eps_z = ps.real("eps_z");
-    o.theta = ps.real("theta");
-    o.eps1 = ps.real("eps1");
-    o.eps2 = ps.real("eps2");
-    o.eps3 = ps.real("eps3");
-    o.min_step = ps.real("min_step");
-    o.max_iterations = ps.integer_as_int("max_iterations");
-    o.keep_element_counts = ps.boolean("keep_element_counts");
-    if (!(o.alpha_hat < 0.5)) throw ps.error("alpha_hat", "must be < 0.5", "use e.g. 0.3");
-    if (!(o.beta_hat < 1.0)) throw ps.error("beta_hat", "must be < 1", "use e.g. 0.5");
+Options<MfdOptions> mfd_options() {
+    using O = MfdOptions;
+    Options<O> o;
+    add_line_search_options(o);
+    o.real("eps_z", &O::eps_z, "constraint unit", "constraint j is active when g_j > -eps_z").above(0.0);
+    o.real("theta", &O::theta, "", "push-off factor theta_j of every constraint in the LP").at_least(0.0);
+    o.real("eps1", &O::eps1, "", "stop when the LP optimum alpha* <= eps1 (unit-length gradients)").above(0.0);
+    o.real("eps2", &O::eps2, "", "stop when |f_{k+1} - f_k| / |f_k| <= eps2 and the step <= eps3").above(0.0);
+    o.real("eps3", &O::eps3, "bound scale", "step-length part of the eps2 stop").above(0.0);
+    o.real("min_step", &O::min_step, "bound scale", "stop when the accepted step size t <= min_step").above(0.0);
+    o.boolean("keep_element_counts", &O::keep_element_counts,
+              "reject steps that change the finite-element count of a patch (Sec. 3.5 step 6)");
     return o;
 }
 

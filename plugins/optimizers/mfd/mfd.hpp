@@ -2,7 +2,7 @@
 #pragma once
 
 #include "flexloc/optimizer.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 #include <string>
 #include <vector>
@@ -23,8 +23,8 @@ struct MfdOptions {
     bool keep_element_counts = true;  ///< reject steps that change a patch's element count (step 6)
 };
 
-std::vector<ParameterSpec> mfd_parameters();
-MfdOptions mfd_options(const ParameterSet& parameters);
+/// The plugin's options (defaults from the struct above).
+Options<MfdOptions> mfd_options();
 
 /// Solution of the direction-finding LP (step 5a).
 struct DirectionLp {

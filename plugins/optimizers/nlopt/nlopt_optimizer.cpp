@@ -131,45 +131,26 @@ using OptPtr = std::unique_ptr<std::remove_pointer_t<nlopt_opt>, decltype(&nlopt
 
 }  // namespace
 
-std::vector<ParameterSpec> nlopt_parameters() {
-    std::vector<ParameterSpec> p;
-    ParameterSpec alg = optimizer_parameter("algorithm", ParamType::string, std::string("LD_SLSQP"), "",
-                                  "NLopt algorithm (LD_* gradient-based, LN_* derivative-free, G* global)");
-    alg.choices = {"LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LN_COBYLA", "GN_ISRES", "G_MLSL_LDS", "GN_DIRECT_L"};
-    p.push_back(alg);
-    ParameterSpec local = optimizer_parameter("local_algorithm", ParamType::string, std::string("LD_MMA"), "",
-                                    "local optimizer of G_MLSL_LDS");
-    local.choices = {"LD_MMA", "LD_SLSQP", "LD_CCSAQ", "LD_LBFGS", "LN_COBYLA", "LN_BOBYQA"};
-    p.push_back(local);
-    p.push_back(optimizer_parameter("xtol_rel", ParamType::real, 1e-8, "", "stop on relative change of x", 0.0, true));
-    p.push_back(optimizer_parameter("ftol_rel", ParamType::real, 1e-12, "", "stop on relative change of J", 0.0, true));
+Options<NloptOptions> nlopt_options() {
+    using O = NloptOptions;
+    Options<O> o;
+    o.string("algorithm", &O::algorithm, "NLopt algorithm (LD_* gradient-based, LN_* derivative-free, G* global)")
+        .one_of({"LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LN_COBYLA", "GN_ISRES", "G_MLSL_LDS", "GN_DIRECT_L"});
+    o.string("local_algorithm", &O::local_algorithm, "local optimizer of G_MLSL_LDS")
+        .one_of({"LD_MMA", "LD_SLSQP", "LD_CCSAQ", "LD_LBFGS", "LN_COBYLA", "LN_BOBYQA"});
+    o.real("xtol_rel", &O::xtol_rel, "", "stop on relative change of x").above(0.0);
+    o.real("ftol_rel", &O::ftol_rel, "", "stop on relative change of J").above(0.0);
     // NLopt 2.7's SLSQP stops on absolute accuracy tests (NLOPT_ROUNDOFF_LIMITED 10 % above the
     // optimum of beam_pzt_6_3, J ~ 2e4); CCSAQ with a scaled J stalled at the start of a unit test
     // (test_compare_on_patches), so "auto" scales for LD_SLSQP only.
-    ParameterSpec scale = optimizer_parameter("scale_objective", ParamType::string, std::string("auto"), "",
-                                              "NLopt minimizes J / |J(x0)|: yes, no, auto (LD_SLSQP only)");
-    scale.choices = {"auto", "yes", "no"};
-    p.push_back(scale);
-    p.push_back(optimizer_parameter("max_evaluations", ParamType::integer, 2000LL, "", "objective evaluation budget", 1.0));
-    p.push_back(optimizer_parameter("constraint_tolerance", ParamType::real, 1e-8, "constraint unit",
-                          "NLopt constraint tolerance and the final feasibility check", 0.0, true));
-    p.push_back(optimizer_parameter("seed", ParamType::integer, 1LL, "", "random seed of the global algorithms", 0.0));
-    p.push_back(optimizer_parameter("population", ParamType::integer, 0LL, "", "GN_ISRES/MLSL population, 0: NLopt default",
-                          0.0));
-    return p;
-}
-
-NloptOptions nlopt_options(const ParameterSet& ps) {
-    NloptOptions o;
-    o.algorithm = ps.string("algorithm");
-    o.local_algorithm = ps.string("local_algorithm");
-    o.xtol_rel = ps.real("xtol_rel");
-    o.ftol_rel = ps.real("ftol_rel");
-    o.scale_objective = ps.string("scale_objective");
-    o.max_evaluations = ps.integer_as_int("max_evaluations");
-    o.constraint_tolerance = ps.real("constraint_tolerance");
-    o.seed = ps.integer("seed");
-    o.population = ps.integer_as_int("population");
+    o.string("scale_objective", &O::scale_objective, "NLopt minimizes J / |J(x0)|: yes, no, auto (LD_SLSQP only)")
+        .one_of({"auto", "yes", "no"});
+    o.integer("max_evaluations", &O::max_evaluations, "objective evaluation budget").at_least(1);
+    o.real("constraint_tolerance", &O::constraint_tolerance, "constraint unit",
+           "NLopt constraint tolerance and the final feasibility check")
+        .above(0.0);
+    o.integer("seed", &O::seed, "random seed of the global algorithms").at_least(0);
+    o.integer("population", &O::population, "GN_ISRES/MLSL population, 0: NLopt default").at_least(0);
     return o;
 }
 

@@ -2,7 +2,7 @@
 #pragma once
 
 #include "flexloc/optimizer.hpp"
-#include "flexloc/parameters.hpp"
+#include "flexloc/options.hpp"
 
 #include <string>
 #include <vector>
@@ -21,8 +21,8 @@ struct NloptOptions {
     int population = 0;  ///< GN_ISRES / MLSL population, 0: NLopt's default
 };
 
-std::vector<ParameterSpec> nlopt_parameters();
-NloptOptions nlopt_options(const ParameterSet& parameters);
+/// The plugin's options (defaults from the struct above).
+Options<NloptOptions> nlopt_options();
 /// "NLOPT_XTOL_REACHED" etc. for an nlopt_result code.
 std::string nlopt_result_text(int result);
 

@@ -23,7 +23,8 @@ Vec BeamModal::initial_design() const {
 
 Bounds BeamModal::design_bounds() const {
     const auto n = static_cast<Eigen::Index>(spec_.pairs.size());
-    return {Vec::Constant(n, spec_.edge_margin), Vec::Constant(n, spec_.length - spec_.edge_margin)};
+    const double margin = spec_.edge_margin * spec_.length;
+    return {Vec::Constant(n, margin), Vec::Constant(n, spec_.length - margin)};
 }
 
 double BeamModal::mode_shape(int i, double xi) const {
@@ -91,54 +92,65 @@ ModalPlant BeamModal::modal_plant(const Vec& x, bool derivatives) const {
     return p;
 }
 
+Options<BeamSpec> beam_options() {
+    Options<BeamSpec> o;
+    o.real("length", &BeamSpec::length, "m", "beam length L").above(0.0);
+    o.real("EI", &BeamSpec::EI, "N m^2", "flexural rigidity E I").above(0.0);
+    o.real("rhoA", &BeamSpec::rhoA, "kg/m", "mass per unit length rho S").above(0.0);
+    o.integer("modes", &BeamSpec::modes, "number of assumed modes N").in(1, 200);
+    o.real("damping", &BeamSpec::damping, "", "modal damping ratio zeta of every mode").above(0.0).at_most(1.0);
+    o.real("edge_margin", &BeamSpec::edge_margin, "L",
+           "pairs are kept in [margin L, (1 - margin) L]: at a support a pair has no authority and J jumps")
+        .at_least(0.0)
+        .below(0.5);
+    return o;
+}
+
+namespace {
+// The one key of each [[actuator]] and [[disturbance]].
+struct Point {
+    double position = 0.0;
+};
+Options<Point> position_options(std::string description) {
+    Options<Point> o;
+    o.real("position", &Point::position, "m", std::move(description)).required();
+    return o;
+}
+}  // namespace
+
 PluginInfo plugin_info() {
     PluginInfo info;
     info.name = "beam_modal";
     info.kind = PluginKind::structure;
     info.version = "1.0";
     info.description = "Simply supported beam by assumed modes (Sec. 6.1, (6.1)-(6.3)) with point pairs and point disturbances";
-    info.parameters = {
-        {"length", ParamType::real, 1.0, "m", "beam length L", 0.0, {}, true},
-        {"EI", ParamType::real, 1.0, "N m^2", "flexural rigidity E I", 0.0, {}, true},
-        {"rhoA", ParamType::real, 1.0, "kg/m", "mass per unit length rho S", 0.0, {}, true},
-        {"modes", ParamType::integer, 10LL, "", "number of assumed modes N", 1.0, 200.0},
-        {"damping", ParamType::real, 0.001, "", "modal damping ratio zeta of every mode", 0.0, 1.0, true},
-        {"edge_margin", ParamType::real, 0.01, "L", "pairs are kept in [margin L, (1 - margin) L]: at a support a pair has no authority and J jumps", 0.0, 0.5, false},
-    };
-    info.pair_parameters = {{"position", ParamType::real, {}, "m", "start position of the pair along the beam", {}, {}}};
-    info.disturbance_parameters = {{"position", ParamType::real, {}, "m", "position of the point disturbance", {}, {}}};
+    info.parameters = beam_options().specs();
+    info.pair_parameters = position_options("start position of the pair along the beam").specs();
+    info.disturbance_parameters = position_options("position of the point disturbance").specs();
     return info;
 }
 
 BeamSpec spec_from_setup(const StructureSetup& setup) {
-    BeamSpec spec;
     const ParameterSet& s = setup.structure;
-    spec.length = s.real("length");
-    spec.EI = s.real("EI");
-    spec.rhoA = s.real("rhoA");
-    spec.modes = s.integer_as_int("modes");
-    spec.damping = s.real("damping");
-    spec.edge_margin = s.real("edge_margin") * spec.length;
-    if (2.0 * spec.edge_margin >= spec.length)
-        throw s.error("edge_margin", fmt::format("{} leaves no room on the beam", s.real("edge_margin")),
-                      "use an edge margin below 0.5 (a fraction of the length)");
+    BeamSpec spec = beam_options().read(s);
     if (setup.pairs.empty())
         throw ConfigError(s.where("plugin"), "actuator", "no actuator/sensor pair is given",
                           "add at least one [[actuator]] entry with position = <metres>");
     if (setup.disturbances.empty())
         throw ConfigError(s.where("plugin"), "disturbance", "no disturbance is given",
                           "add at least one [[disturbance]] entry with position = <metres>");
+    const double margin = spec.edge_margin * spec.length;
+    const Options<Point> point = position_options("");
     for (const ParameterSet& pair : setup.pairs) {
-        const double x = pair.real("position");
-        if (x < spec.edge_margin || x > spec.length - spec.edge_margin)
+        const double x = point.read(pair).position;
+        if (x < margin || x > spec.length - margin)
             throw pair.error("position", fmt::format("{} m is outside the beam's admissible range [{}, {}] m", x,
-                                                     spec.edge_margin, spec.length - spec.edge_margin),
-                             fmt::format("put the pair between {} and {} m", spec.edge_margin,
-                                         spec.length - spec.edge_margin));
+                                                     margin, spec.length - margin),
+                             fmt::format("put the pair between {} and {} m", margin, spec.length - margin));
         spec.pairs.push_back(x);
     }
     for (const ParameterSet& d : setup.disturbances) {
-        const double x = d.real("position");
+        const double x = point.read(d).position;
         if (x <= 0.0 || x >= spec.length)
             throw d.error("position", fmt::format("{} m is not inside the beam (0, {}) m", x, spec.length),
                           fmt::format("put the disturbance strictly between 0 and {} m (at a support it does nothing)",

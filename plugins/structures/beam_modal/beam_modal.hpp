@@ -15,7 +15,7 @@ struct BeamSpec {
     double rhoA = 1.0;         ///< mass per length [kg/m]
     int modes = 10;            ///< N assumed modes
     double damping = 0.001;    ///< modal damping ratio, every mode
-    double edge_margin = 0.0;  ///< [m] pairs stay in [margin, L - margin]
+    double edge_margin = 0.01; ///< fraction of L: pairs stay in [margin L, (1 - margin) L]
     std::vector<double> pairs;         ///< start positions of the collocated pairs [m]
     std::vector<double> disturbances;  ///< point disturbance positions [m]
 };
@@ -37,6 +37,8 @@ private:
     BeamSpec spec_;
 };
 
+/// The [structure] keys (pairs and disturbances come from their own sections).
+Options<BeamSpec> beam_options();
 /// Reads and checks the config (pairs and disturbances on the beam).
 BeamSpec spec_from_setup(const StructureSetup& setup);
 PluginInfo plugin_info();

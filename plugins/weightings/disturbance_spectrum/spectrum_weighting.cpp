@@ -117,16 +117,31 @@ SpectrumSamples read_spectrum(const std::string& path, const std::string& config
     return s;
 }
 
-std::vector<ParameterSpec> disturbance_spectrum_parameters() {
-    std::vector<ParameterSpec> specs = {
-        {"spectrum", ParamType::string, std::string(""), "", "CSV file of the disturbance power spectrum, lines `frequency, psd` (the PSD is fitted as |W_dist(jw)|^2), relative to the config file's directory; for every [[disturbance]] without a spectrum of its own", {}, {}},
-        {"frequency_unit", ParamType::string, std::string("rad/s"), "", "unit of the file's frequency column (the PSD column is used as given)", {}, {}, false, {"rad/s", "Hz"}},
-        {"order", ParamType::integer, 2LL, "", "poles of the fitted W_dist", 1.0, 8.0},
-        {"numerator_order", ParamType::integer, 0LL, "", "zeros of the fitted W_dist (at most order)", 0.0, 8.0},
-        {"max_error_db", ParamType::real, 3.0, "dB", "largest accepted fit error max |10 log10(|W_dist(jw)|^2 / PSD)| over the samples; a worse fit is a config error", 0.0, {}, true},
-    };
-    for (ParameterSpec& s : channel_weight_parameters()) specs.push_back(std::move(s));
-    return specs;
+Options<SpectrumOptions> disturbance_spectrum_options() {
+    using S = SpectrumOptions;
+    Options<S> o;
+    o.string("spectrum", &S::spectrum,
+             "CSV file of the disturbance power spectrum, lines `frequency, psd` (the PSD is fitted as |W_dist(jw)|^2), "
+             "relative to the config file's directory; for every [[disturbance]] without a spectrum of its own");
+    o.choice("frequency_unit", &S::hertz, {{"rad/s", false}, {"Hz", true}},
+             "unit of the file's frequency column (the PSD column is used as given)");
+    o.integer("order", &S::order, "poles of the fitted W_dist").in(1, 8);
+    o.integer("numerator_order", &S::numerator_order, "zeros of the fitted W_dist (at most order)").in(0, 8);
+    o.real("max_error_db", &S::max_error_db, "dB",
+           "largest accepted fit error max |10 log10(|W_dist(jw)|^2 / PSD)| over the samples; a worse fit is a config "
+           "error")
+        .above(0.0);
+    o.include(&S::channels, channel_weight_options());
+    o.check("numerator_order", [](const S& s) { return s.numerator_order <= s.order; },
+            "more zeros than poles would make W_dist improper", "give numerator_order <= order");
+    return o;
+}
+
+Options<DisturbanceSpectrum> disturbance_spectrum_disturbance_options() {
+    Options<DisturbanceSpectrum> o;
+    o.string("spectrum", &DisturbanceSpectrum::spectrum,
+             "CSV file of this disturbance's power spectrum (as [weights] spectrum; \"\": the one of [weights])");
+    return o;
 }
 
 namespace {
@@ -138,10 +153,10 @@ struct FittedSpectrum {
     TransferFunction weight;
     std::vector<std::string> notes;
 };
-FittedSpectrum fit_spectrum_file(const ParameterSet& ws, const ParameterSet& set, const std::string& name,
-                                 const std::string& config_path, const std::string& label) {
-    const int poles = ws.integer_as_int("order"), zeros = ws.integer_as_int("numerator_order");
-    const SpectrumSamples s = read_spectrum(set.string(name), config_path, ws.string("frequency_unit") == "Hz", set, name);
+FittedSpectrum fit_spectrum_file(const SpectrumOptions& ws, const std::string& file, const ParameterSet& set,
+                                 const std::string& name, const std::string& config_path, const std::string& label) {
+    const int poles = ws.order, zeros = ws.numerator_order;
+    const SpectrumSamples s = read_spectrum(file, config_path, ws.hertz, set, name);
     const int needed = poles + zeros + 2;
     if (static_cast<int>(s.omega.size()) < needed)
         throw set.error(name,
@@ -155,7 +170,7 @@ FittedSpectrum fit_spectrum_file(const ParameterSet& ws, const ParameterSet& set
         throw set.error(name, fmt::format("fitting W_dist to {}: {}", s.file, e.what()),
                         "try another order or numerator_order (fewer for a noisy spectrum), or smooth the spectrum");
     }
-    const double limit = ws.real("max_error_db");
+    const double limit = ws.max_error_db;
     if (!(fit.max_error_db <= limit))
         throw set.error(name,
                         fmt::format("W_dist with {} poles and {} zeros misses the spectrum of {} by up to {:.3g} dB (at w = "
@@ -177,27 +192,27 @@ FittedSpectrum fit_spectrum_file(const ParameterSet& ws, const ParameterSet& set
 
 std::unique_ptr<Weighting> make_disturbance_spectrum_weighting(const WeightingSetup& setup) {
     const ParameterSet& ws = setup.parameters;
-    const int poles = ws.integer_as_int("order"), zeros = ws.integer_as_int("numerator_order");
-    if (zeros > poles)
-        throw ws.error("numerator_order", fmt::format("{} zeros for {} poles would make W_dist improper", zeros, poles),
-                       "give numerator_order <= order");
+    const SpectrumOptions options = disturbance_spectrum_options().read(ws);
+    std::vector<std::string> own_files;
+    const Options<DisturbanceSpectrum> entry_options = disturbance_spectrum_disturbance_options();
+    for (const ParameterSet& entry : setup.disturbances) own_files.push_back(entry_options.read(entry).spectrum);
     // A [[disturbance]] with a spectrum of its own gets its own fit; the others share the fit of
     // [weights] spectrum (made once, when one of them needs it).
     const auto channels = static_cast<size_t>(setup.start.disturbance_input.value.cols());
     std::vector<size_t> shared_channels;  // 1-based, as the config numbers the entries
     for (size_t i = 0; i < channels; ++i)
-        if (i >= setup.disturbances.size() || setup.disturbances[i].string("spectrum").empty())
+        if (i >= own_files.size() || own_files[i].empty())
             shared_channels.push_back(i + 1);
     std::vector<std::string> notes;
     std::vector<TransferFunction> disturbance(channels);
     if (!shared_channels.empty()) {
-        if (ws.string("spectrum").empty()) {
+        if (options.spectrum.empty()) {
             const ParameterSet& first = setup.disturbances.at(shared_channels.front() - 1);
             throw first.error("spectrum", "this disturbance has no spectrum, and [weights] names none",
                               "give spectrum = \"file.csv\" here or in [weights] (a CSV file of frequency, psd)");
         }
         const FittedSpectrum shared = fit_spectrum_file(
-            ws, ws, "spectrum", setup.config_path,
+            options, options.spectrum, ws, "spectrum", setup.config_path,
             shared_channels.size() == channels ? std::string("W_dist")
                                                : fmt::format("W_dist (disturbance {})", fmt::join(shared_channels, ", ")));
         for (size_t i : shared_channels) disturbance[i - 1] = shared.weight;
@@ -205,25 +220,21 @@ std::unique_ptr<Weighting> make_disturbance_spectrum_weighting(const WeightingSe
     }
     for (size_t i = 0; i < channels && i < setup.disturbances.size(); ++i) {
         const ParameterSet& entry = setup.disturbances[i];
-        if (entry.string("spectrum").empty()) continue;
-        FittedSpectrum own = fit_spectrum_file(ws, entry, "spectrum", setup.config_path,
+        if (own_files[i].empty()) continue;
+        FittedSpectrum own = fit_spectrum_file(options, own_files[i], entry, "spectrum", setup.config_path,
                                                fmt::format("W_dist (disturbance {})", i + 1));
         disturbance[i] = std::move(own.weight);
         notes.insert(notes.end(), own.notes.begin(), own.notes.end());
     }
-    return std::make_unique<FittedWeighting>(channel_weights(setup, std::move(disturbance)), std::move(notes));
-}
-
-std::vector<ParameterSpec> disturbance_spectrum_disturbance_parameters() {
-    return {{"spectrum", ParamType::string, std::string(""), "",
-             "CSV file of this disturbance's power spectrum (as [weights] spectrum; \"\": the one of [weights])", {}, {}}};
+    return std::make_unique<FittedWeighting>(channel_weights(setup, options.channels, std::move(disturbance)),
+                                             std::move(notes));
 }
 
 PluginDescriptor disturbance_spectrum_plugin() {
     return weighting_plugin("disturbance_spectrum",
                             "W_dist fitted to a measured disturbance power spectrum (CSV): a stable, minimum-phase "
                             "rational filter with |W_dist(jw)|^2 ~ PSD; W_er, W_in, W_sn as in transfer_function",
-                            disturbance_spectrum_parameters(), disturbance_spectrum_disturbance_parameters(),
+                            disturbance_spectrum_options().specs(), disturbance_spectrum_disturbance_options().specs(),
                             make_disturbance_spectrum_weighting);
 }
 

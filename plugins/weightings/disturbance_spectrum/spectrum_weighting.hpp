@@ -2,6 +2,7 @@
 // (a CSV file), the other weights as in the transfer_function plugin.
 #pragma once
 
+#include "channel_weights.hpp"
 #include "flexloc/plugin.hpp"
 
 #include <memory>
@@ -26,10 +27,21 @@ SpectrumSamples read_spectrum(const std::string& path, const std::string& config
                               const ParameterSet& set, const std::string& name);
 
 /// Keys of [weights]: the spectrum file, its frequency unit, the orders and the accepted error,
-/// and the other weights (channel_weight_parameters()).
-std::vector<ParameterSpec> disturbance_spectrum_parameters();
+/// and the other weights (channel_weight_options()).
+struct SpectrumOptions {
+    std::string spectrum;                 ///< CSV file; "": every [[disturbance]] names its own
+    bool hertz = false;                   ///< frequency_unit = "Hz" (default "rad/s")
+    int order = 2;                        ///< poles of the fitted W_dist
+    int numerator_order = 0;              ///< its zeros, at most order
+    double max_error_db = 3.0;            ///< largest accepted fit error
+    ChannelWeights channels;              ///< W_er, W_in, W_sn
+};
+Options<SpectrumOptions> disturbance_spectrum_options();
 /// Keys of each [[disturbance]]: `spectrum`, a file of that channel's own (default: [weights]').
-std::vector<ParameterSpec> disturbance_spectrum_disturbance_parameters();
+struct DisturbanceSpectrum {
+    std::string spectrum;
+};
+Options<DisturbanceSpectrum> disturbance_spectrum_disturbance_options();
 
 /// The plugin's weighting: each disturbance channel's W_dist fitted to its own spectrum or to
 /// that of [weights]; its notes() give each fitted W_dist and its fit error.

@@ -9,17 +9,22 @@
 
 namespace flexloc::weightings {
 
-std::vector<ParameterSpec> channel_weight_parameters() {
-    return {
-        {"error", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "", "W_er: weight of every performance output (number or {num, den})", {}, {}},
-        {"control", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "", "W_in: weight of every control input (number or {num, den})", {}, {}},
-        {"sensor_noise", ParamType::transfer_function, TransferFunction{{1e-5}, {1.0}}, "", "W_sn: weight of every sensor noise (number or {num, den}); nonzero keeps D21 full rank", {}, {}},
-    };
+Options<ChannelWeights> channel_weight_options() {
+    Options<ChannelWeights> o;
+    o.transfer_function("error", &ChannelWeights::error, "",
+                        "W_er: weight of every performance output (number or {num, den})");
+    o.transfer_function("control", &ChannelWeights::control, "",
+                        "W_in: weight of every control input (number or {num, den})");
+    o.transfer_function("sensor_noise", &ChannelWeights::sensor_noise, "",
+                        "W_sn: weight of every sensor noise (number or {num, den}); nonzero keeps D21 full rank");
+    return o;
 }
 
-ParameterSpec disturbance_weight_parameter() {
-    return {"weight", ParamType::transfer_function, TransferFunction{{1.0}, {1.0}}, "",
-            "W_dist of this disturbance channel (number or {num = [...], den = [...]})", {}, {}};
+Options<DisturbanceWeight> disturbance_weight_options() {
+    Options<DisturbanceWeight> o;
+    o.transfer_function("weight", &DisturbanceWeight::weight, "",
+                        "W_dist of this disturbance channel (number or {num = [...], den = [...]})");
+    return o;
 }
 
 void check_weight(const TransferFunction& tf, const ParameterSet& set, const std::string& name) {
@@ -39,14 +44,17 @@ void check_weight(const TransferFunction& tf, const ParameterSet& set, const std
     }
 }
 
-SignalWeights channel_weights(const WeightingSetup& setup, std::vector<TransferFunction> disturbance) {
+SignalWeights channel_weights(const WeightingSetup& setup, const ChannelWeights& channels,
+                              std::vector<TransferFunction> disturbance) {
     const ParameterSet& ws = setup.parameters;
-    for (const char* key : {"error", "control", "sensor_noise"}) check_weight(ws.transfer_function(key), ws, key);
+    check_weight(channels.error, ws, "error");
+    check_weight(channels.control, ws, "control");
+    check_weight(channels.sensor_noise, ws, "sensor_noise");
     SignalWeights w;
     w.disturbance = std::move(disturbance);
-    w.error.assign(setup.start.error_output.value.rows(), ws.transfer_function("error"));
-    w.control.assign(setup.start.control_input.value.cols(), ws.transfer_function("control"));
-    w.sensor_noise.assign(setup.start.sensor_output.value.rows(), ws.transfer_function("sensor_noise"));
+    w.error.assign(setup.start.error_output.value.rows(), channels.error);
+    w.control.assign(setup.start.control_input.value.cols(), channels.control);
+    w.sensor_noise.assign(setup.start.sensor_output.value.rows(), channels.sensor_noise);
     return w;
 }
 
@@ -62,18 +70,21 @@ PluginDescriptor weighting_plugin(std::string name, std::string description, std
 
 std::unique_ptr<Weighting> make_transfer_function_weighting(const WeightingSetup& setup) {
     std::vector<TransferFunction> disturbance;
+    const Options<DisturbanceWeight> entry_options = disturbance_weight_options();
     for (const ParameterSet& entry : setup.disturbances) {
-        check_weight(entry.transfer_function("weight"), entry, "weight");
-        disturbance.push_back(entry.transfer_function("weight"));
+        disturbance.push_back(entry_options.read(entry).weight);
+        check_weight(disturbance.back(), entry, "weight");
     }
-    return std::make_unique<TransferFunctionWeighting>(channel_weights(setup, std::move(disturbance)));
+    const ChannelWeights channels = channel_weight_options().read(setup.parameters);
+    return std::make_unique<TransferFunctionWeighting>(channel_weights(setup, channels, std::move(disturbance)));
 }
 
 PluginDescriptor transfer_function_plugin() {
     return weighting_plugin("transfer_function",
                             "SISO transfer-function weights per channel (Sec. 2.5, Fig. 2.8): W_dist per [[disturbance]], "
                             "W_er, W_in and W_sn in [weights]",
-                            channel_weight_parameters(), {disturbance_weight_parameter()}, make_transfer_function_weighting);
+                            channel_weight_options().specs(), disturbance_weight_options().specs(),
+                            make_transfer_function_weighting);
 }
 
 }  // namespace flexloc::weightings

@@ -15,9 +15,17 @@ namespace flexloc::weightings {
 
 /// [weights] keys of every channel weight but the disturbance's: error (W_er), control (W_in),
 /// sensor_noise (W_sn).
-std::vector<ParameterSpec> channel_weight_parameters();
+struct ChannelWeights {
+    TransferFunction error{{1.0}, {1.0}};
+    TransferFunction control{{1.0}, {1.0}};
+    TransferFunction sensor_noise{{1e-5}, {1.0}};
+};
+Options<ChannelWeights> channel_weight_options();
 /// The [[disturbance]] key `weight` (W_dist of that channel).
-ParameterSpec disturbance_weight_parameter();
+struct DisturbanceWeight {
+    TransferFunction weight{{1.0}, {1.0}};
+};
+Options<DisturbanceWeight> disturbance_weight_options();
 
 /// Refuses a weight that cannot be one, as a ConfigError at `set`'s key `name`: a negated weight
 /// (same norms as its positive twin, so a slip in the config) and one realize_modal refuses
@@ -25,9 +33,10 @@ ParameterSpec disturbance_weight_parameter();
 void check_weight(const TransferFunction& weight, const ParameterSet& set, const std::string& name);
 
 /// The weights of a case: `disturbance` (one per [[disturbance]], already checked) and, sized from
-/// the start plant's channels, W_er, W_in and W_sn from the [weights] keys of
-/// channel_weight_parameters() (checked here).
-SignalWeights channel_weights(const WeightingSetup& setup, std::vector<TransferFunction> disturbance);
+/// the start plant's channels, W_er, W_in and W_sn from `channels` (read from setup.parameters,
+/// checked here).
+SignalWeights channel_weights(const WeightingSetup& setup, const ChannelWeights& channels,
+                              std::vector<TransferFunction> disturbance);
 
 /// The descriptor of a weighting plugin (version 1.0) whose weighting `create` makes.
 PluginDescriptor weighting_plugin(std::string name, std::string description, std::vector<ParameterSpec> parameters,

@@ -11,7 +11,6 @@ using flexloc::Vec;
 namespace {
 std::unique_ptr<flexloc::ConstraintSet> make() {
     auto s = flexloc::testing::plate_setup(2.4, 2.4, 1, 0.24, 0.24, {{1.2, 1.2}});
-    flexloc::testing::apply_defaults(s, flexloc::constraints::disturbance_clearance_parameters());
     return flexloc::constraints::make_disturbance_clearance(s);
 }
 Vec xy(double x, double y) {
@@ -73,7 +72,6 @@ TEST(DisturbanceClearance, BranchFixedAtTheBranchPoint) {
 
 TEST(DisturbanceClearance, BeamTwoDisturbancesTwoPatches) {
     auto s = flexloc::testing::beam_setup(1.0, 2, 0.1, {0.35, 0.45});
-    flexloc::testing::apply_defaults(s, flexloc::constraints::disturbance_clearance_parameters());
     auto set = flexloc::constraints::make_disturbance_clearance(s);
     ASSERT_EQ(set->size(), 8);
     Vec x(2);

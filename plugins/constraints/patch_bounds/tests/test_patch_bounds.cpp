@@ -8,7 +8,6 @@ using flexloc::Vec;
 
 namespace {
 std::unique_ptr<flexloc::ConstraintSet> make(flexloc::ConstraintSetup s) {
-    flexloc::testing::apply_defaults(s, flexloc::constraints::patch_bounds_parameters());
     return flexloc::constraints::make_patch_bounds(s);
 }
 }  // namespace

@@ -10,7 +10,6 @@ using flexloc::Vec;
 
 namespace {
 std::unique_ptr<flexloc::ConstraintSet> make(flexloc::ConstraintSetup s) {
-    flexloc::testing::apply_defaults(s, flexloc::constraints::patch_overlap_parameters());
     return flexloc::constraints::make_patch_overlap(s);
 }
 Vec v4(double a, double b, double c, double d) {
@@ -65,8 +64,7 @@ TEST(PatchOverlap, BeamBothOrders) {
 TEST(ConstraintUnion, StacksRowsAndForwardsBranches) {
     using namespace flexloc::constraints;
     auto s = flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {});
-    flexloc::testing::apply_defaults(s, patch_overlap_parameters());
-    const Layout layout = read_layout(s, true);
+    const Layout layout = read_layout(s, LayoutOptions{}, true);
     flexloc::engine::ConstraintUnion both({std::make_shared<WithElementCounts<PatchSpacing>>(layout, 3.0, 3.0),
                           std::make_shared<WithElementCounts<PatchOverlap>>(layout, 3.0, 3.0)});
     ASSERT_EQ(both.size(), 7);

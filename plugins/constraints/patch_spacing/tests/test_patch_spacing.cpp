@@ -9,7 +9,6 @@ using flexloc::Vec;
 
 namespace {
 std::unique_ptr<flexloc::ConstraintSet> make(flexloc::ConstraintSetup s) {
-    flexloc::testing::apply_defaults(s, flexloc::constraints::patch_spacing_parameters());
     return flexloc::constraints::make_patch_spacing(s);
 }
 Vec v4(double a, double b, double c, double d) {

@@ -223,7 +223,8 @@ TEST(GradientDescent, KeepsGeneralConstraintsByRejectingTrials) {
 }
 
 TEST(GradientDescent, ParametersDeclaredWithDefaults) {
-    const auto specs = flexloc::optim::gradient_descent_parameters();
+    const auto options = flexloc::optim::gradient_descent_options();
+    const auto specs = options.specs();
     flexloc::ParameterSet set("optimizer", {});
     std::vector<std::string> names;
     for (const auto& s : specs) {
@@ -232,14 +233,26 @@ TEST(GradientDescent, ParametersDeclaredWithDefaults) {
         EXPECT_FALSE(s.required());
         set.set(s.name, s.default_value);
     }
-    EXPECT_EQ(names, (std::vector<std::string>{"alpha_hat", "beta_hat", "initial_step", "step_tolerance", "min_step",
-                                               "max_iterations", "seed"}));
-    const auto o = flexloc::optim::gradient_descent_options(set);
+    // No `seed`: the method is deterministic, so a config giving one is an unknown key.
+    EXPECT_EQ(names, (std::vector<std::string>{"alpha_hat", "beta_hat", "initial_step", "max_iterations",
+                                               "step_tolerance", "min_step"}));
+    // alpha_hat in (0, 0.5) and beta_hat in (0, 1): open at both ends, checked by the host.
+    for (const auto& s : specs)
+        if (s.name == "alpha_hat" || s.name == "beta_hat") {
+            EXPECT_TRUE(s.min_exclusive && s.max_exclusive) << s.name;
+        }
+    const auto o = options.read(set);
     EXPECT_EQ(o.alpha_hat, 0.3);
     EXPECT_EQ(o.beta_hat, 0.5);
     EXPECT_EQ(o.initial_step, 0.1);
     EXPECT_EQ(o.step_tolerance, 1e-6);
     EXPECT_EQ(o.max_iterations, 200);
-    set.set("beta_hat", 1.0);
-    EXPECT_THROW(flexloc::optim::gradient_descent_options(set), flexloc::ConfigError);
+    set.set("min_step", 0.1, flexloc::SourceLocation{"case.toml", 7, 1});
+    try {
+        (void)options.read(set);
+        ADD_FAILURE() << "min_step = initial_step accepted";
+    } catch (const flexloc::ConfigError& e) {
+        EXPECT_EQ(e.key(), "optimizer.min_step");
+        EXPECT_EQ(e.where().line, 7);
+    }
 }

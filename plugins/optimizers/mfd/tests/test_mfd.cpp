@@ -136,7 +136,8 @@ TEST(Mfd, TwoBeamPatchesPulledTogetherStopAtTheSpacingConstraint) {
     // active with patch 1 first. Optimum: x2 = x1 + 0.1 + 0.1/3, x1 = 0.5 - (0.1 + 0.1/3)/2.
     auto setup = flexloc::testing::beam_setup(1.0, 2, 0.1, {});
     setup.parameters.set("position_reference", std::string("corner"));
-    const auto layout = flexloc::constraints::read_layout(setup, true);
+    const auto own = flexloc::constraints::layout_options().read(setup.parameters);
+    const auto layout = flexloc::constraints::read_layout(setup, own, true);
     flexloc::testing::AnalyticProblem p(
         2, [](const Vec& x) { return std::pow(x[0] - 0.5, 2) + std::pow(x[1] - 0.5, 2); },
         [](const Vec& x) { return vec2(2 * (x[0] - 0.5), 2 * (x[1] - 0.5)); });
@@ -169,7 +170,7 @@ TEST(Mfd, AlignedStepKeepsTheElementCountAndReachesTheOptimum) {
     // optimum. From 0.12 the steps go 0.22, then t = 0.1 (to 0.32) would cut the patch off its
     // node; the aligned step t = 0.08 (Fig. 3.7 (b)) lands exactly on x1 = 0.3.
     auto setup = flexloc::testing::beam_setup(1.0, 1, 0.1, {0.35});
-    const auto layout = flexloc::constraints::read_layout(setup, true);
+    const auto layout = flexloc::constraints::read_layout(setup, flexloc::constraints::LayoutOptions{}, true);
     flexloc::testing::AnalyticProblem p(
         1, [](const Vec& x) { return std::pow(x[0] - 0.3, 2); }, [](const Vec& x) { return Vec(2 * (x.array() - 0.3)); });
     p.box.lower = Vec::Zero(1);
@@ -187,7 +188,7 @@ TEST(Mfd, AlignedStepKeepsTheElementCountAndReachesTheOptimum) {
 
 TEST(AlignedSteps, BeamPatchMeetingADisturbanceLine) {
     auto setup = flexloc::testing::beam_setup(1.0, 1, 0.1, {0.35});
-    const auto layout = flexloc::constraints::read_layout(setup, true);
+    const auto layout = flexloc::constraints::read_layout(setup, flexloc::constraints::LayoutOptions{}, true);
     Vec x(1), s(1);
     x << 0.22;
     s << 1.0;

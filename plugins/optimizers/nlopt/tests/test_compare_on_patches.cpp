@@ -23,7 +23,7 @@ namespace {
 
 std::unique_ptr<flexloc::testing::AnalyticProblem> make_problem() {
     auto setup = flexloc::testing::plate_setup(2.4, 2.4, 2, 0.24, 0.24, {{1.2, 1.2}});
-    const Layout layout = read_layout(setup, true);
+    const Layout layout = read_layout(setup, flexloc::constraints::LayoutOptions{}, true);
     auto p = std::make_unique<flexloc::testing::AnalyticProblem>(
         4, [](const Vec& x) { return (x.array() - 0.5).square().sum(); },
         [](const Vec& x) { return Vec(2 * (x.array() - 0.5)); });

@@ -41,6 +41,8 @@ struct BeamDisturbance {
 
 struct BeamConfig {
     double length = 1.0;
+    double E = 1.0;            ///< [Pa], with thickness and width gives EI unless EI is given
+    double rho = 1.0;          ///< [kg/m^3], with thickness and width gives rhoA unless rhoA is given
     double EI = 1.0;           ///< flexural rigidity [N m^2]
     double rhoA = 1.0;         ///< mass per length [kg/m]
     double thickness = 0.01;   ///< h, for the patches' lever arm [m]
@@ -76,8 +78,9 @@ private:
 /// Builds the config from the validated parameter sections; checks what the declarations cannot
 /// (positions against the length, patches inside the beam, enough DOFs for the modes...).
 BeamConfig beam_config_from(const StructureSetup& setup);
-std::vector<ParameterSpec> beam_parameters();
-std::vector<ParameterSpec> beam_pair_parameters();
-std::vector<ParameterSpec> beam_disturbance_parameters();
+/// The keys of [structure], of each [[actuator]] and of each [[disturbance]] (README.md lists them).
+Options<BeamConfig> beam_options();
+Options<BeamPair> beam_pair_options();
+Options<BeamDisturbance> beam_disturbance_options();
 
 }  // namespace flexloc::fe

@@ -1,6 +1,5 @@
 // Config keys of beam_fe and their checks (README.md lists them).
 #include "fe_common/model_size.hpp"
-#include "fe_common/parameter_specs.hpp"
 #include "beam_fe/beam_model.hpp"
 
 #include <fmt/format.h>
@@ -11,9 +10,6 @@
 namespace flexloc::fe {
 
 namespace {
-using spec::choice;
-using spec::integer;
-using spec::real;
 // The memory estimate of the mesh the config asks for, refused before anything is built when it
 // cannot fit (names elements, or the [[actuator]] count when the pairs dominate).
 void refuse_oversized_beam(const BeamConfig& c, const StructureSetup& setup) {
@@ -39,85 +35,67 @@ void refuse_oversized_beam(const BeamConfig& c, const StructureSetup& setup) {
 
 }  // namespace
 
-std::vector<ParameterSpec> beam_parameters() {
-    return {
-        real("length", 1.0, "m", "beam length L", 0.0, true),
-        real("E", 1.0, "Pa", "Young's modulus (with thickness and width gives EI unless EI is set)", 0.0, true),
-        real("rho", 1.0, "kg/m^3", "density (with thickness and width gives rhoA unless rhoA is set)", 0.0, true),
-        real("thickness", 0.01, "m", "beam thickness h (also sets the PZT lever arm)", 0.0, true),
-        real("width", 0.01, "m", "beam width b (also the default PZT patch width)", 0.0, true),
-        real("EI", 1.0, "N m^2", "flexural rigidity; overrides E * width * thickness^3 / 12 when given", 0.0, true),
-        real("rhoA", 1.0, "kg/m", "mass per length; overrides rho * width * thickness when given", 0.0, true),
-        integer("modes", 10, "number of modes N kept in the modal plant", 1),
-        real("damping", 0.001, "", "modal damping ratio zeta of every mode", 0.0, true),
-        integer("elements", 10, "base mesh: elements are at most length / elements long (Sec. 5.2)", 1),
-        spec::support("left", "support at x = 0"),
-        spec::support("right", "support at x = L"),
-        choice("eigen_solver", "auto", "auto: dense up to dense_limit DOFs, else sparse shift-invert (Spectra)",
-               {"auto", "dense", "sparse"}),
-        integer("dense_limit", 100, "largest model (free DOFs) the auto eigen solver treats densely", 1),
-    };
+Options<BeamConfig> beam_options() {
+    using C = BeamConfig;
+    Options<C> o;
+    o.real("length", &C::length, "m", "beam length L").above(0.0);
+    o.real("E", &C::E, "Pa", "Young's modulus (with thickness and width gives EI unless EI is set)").above(0.0);
+    o.real("rho", &C::rho, "kg/m^3", "density (with thickness and width gives rhoA unless rhoA is set)").above(0.0);
+    o.real("thickness", &C::thickness, "m", "beam thickness h (also sets the PZT lever arm)").above(0.0);
+    o.real("width", &C::width, "m", "beam width b (also the default PZT patch width)").above(0.0);
+    o.real("EI", &C::EI, "N m^2", "flexural rigidity; overrides E * width * thickness^3 / 12 when given").above(0.0);
+    o.real("rhoA", &C::rhoA, "kg/m", "mass per length; overrides rho * width * thickness when given").above(0.0);
+    add_modes_options(o);
+    o.integer("elements", &C::elements, "base mesh: elements are at most length / elements long (Sec. 5.2)").at_least(1);
+    support_option(o, "left", &C::left, "support at x = 0");
+    support_option(o, "right", &C::right, "support at x = L");
+    o.include(&C::modal, eigen_solver_options());
+    return o;
 }
 
-std::vector<ParameterSpec> beam_pair_parameters() {
-    return {
-        choice("type", "point", "point force/rate sensor, or a PZT patch pair (actuator on top, sensor below)",
-               {"point", "patch"}),
-        real("position", std::monostate{}, "m", "point: x of the pair; patch: x of the patch's left end", 0.0),
-        real("patch_length", 0.1, "m", "patch length", 0.0, true),
-        integer("patch_elements", 2, "elements across the patch, kept as it moves (Sec. 5.4)", 1),
-        real("patch_thickness", 0.002, "m", "patch thickness h_p", 0.0, true),
-        real("patch_width", 0.0, "m", "patch width b_pzt; 0: the beam width", 0.0),
-        real("patch_E", 6.3e9, "Pa", "patch Young's modulus", 0.0, true),
-        real("patch_rho", 7500.0, "kg/m^3", "patch density", 0.0, true),
-        real("e31", -12.0, "C/m^2", "piezoelectric coupling e31"),
-        real("eps33", 0.7, "F/m", "permittivity eps33", 0.0, true),
-        real("lever_arm", 0.0, "m",
-             "lever arm of the PZT moment, multiplies K_uphi only (the thesis omits it: 1 reproduces it); "
-             "0: (thickness + patch_thickness) / 2",
-             0.0),
-    };
+namespace {
+Options<BeamPatch> beam_patch_options() {
+    using P = BeamPatch;
+    Options<P> o;
+    o.real("patch_length", &P::length, "m", "patch length").above(0.0);
+    o.integer("patch_elements", &P::elements, "elements across the patch, kept as it moves (Sec. 5.4)").at_least(1);
+    o.real("patch_width", &P::width, "m", "patch width b_pzt; 0: the beam width").at_least(0.0);
+    o.real("patch_E", &P::E, "Pa", "patch Young's modulus").above(0.0);
+    add_pzt_options(o);
+    return o;
+}
+}  // namespace
+
+Options<BeamPair> beam_pair_options() {
+    Options<BeamPair> o;
+    add_pair_type_option(o);
+    o.real("position", &BeamPair::position, "m", "point: x of the pair; patch: x of the patch's left end")
+        .required()
+        .at_least(0.0);
+    o.include(&BeamPair::patch, beam_patch_options());
+    return o;
 }
 
-std::vector<ParameterSpec> beam_disturbance_parameters() {
-    return {real("position", std::monostate{}, "m", "x of the point disturbance", 0.0)};
+Options<BeamDisturbance> beam_disturbance_options() {
+    Options<BeamDisturbance> o;
+    o.real("position", &BeamDisturbance::position, "m", "x of the point disturbance").required().at_least(0.0);
+    return o;
 }
 
 BeamConfig beam_config_from(const StructureSetup& setup) {
     const ParameterSet& s = setup.structure;
-    BeamConfig c;
-    c.length = s.real("length");
-    c.thickness = s.real("thickness");
-    c.width = s.real("width");
-    c.EI = s.given("EI") ? s.real("EI") : s.real("E") * c.width * std::pow(c.thickness, 3) / 12.0;
-    c.rhoA = s.given("rhoA") ? s.real("rhoA") : s.real("rho") * c.width * c.thickness;
-    c.modes = s.integer_as_int("modes");
-    c.damping = s.real("damping");
-    c.elements = s.integer_as_int("elements");
-    c.left = support_from(s.string("left"));
-    c.right = support_from(s.string("right"));
-    const std::string& solver = s.string("eigen_solver");
-    c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
-    c.modal.dense_limit = s.integer_as_int("dense_limit");
+    BeamConfig c = beam_options().read(s);
+    if (!s.given("EI")) c.EI = c.E * c.width * std::pow(c.thickness, 3) / 12.0;
+    if (!s.given("rhoA")) c.rhoA = c.rho * c.width * c.thickness;
 
     if (setup.pairs.empty()) throw s.error("plugin", "beam_fe needs at least one [[actuator]] entry", "add an [[actuator]] with a position");
+    const Options<BeamPair> pair_options = beam_pair_options();
     for (std::size_t i = 0; i < setup.pairs.size(); ++i) {
         const ParameterSet& p = setup.pairs[i];
-        BeamPair pair;
+        BeamPair pair = pair_options.read(p);
         pair.label = fmt::format("pair{}", i + 1);
-        pair.position = p.real("position");
-        pair.is_patch = p.string("type") == "patch";
         if (pair.is_patch) {
-            BeamPatch& patch = pair.patch;
-            patch.length = p.real("patch_length");
-            patch.elements = p.integer_as_int("patch_elements");
-            patch.thickness = p.real("patch_thickness");
-            patch.width = p.real("patch_width");
-            patch.E = p.real("patch_E");
-            patch.rho = p.real("patch_rho");
-            patch.e31 = p.real("e31");
-            patch.eps33 = p.real("eps33");
-            patch.lever_arm = p.real("lever_arm");
+            const BeamPatch& patch = pair.patch;
             if (patch.length >= c.length)
                 throw p.error("patch_length", fmt::format("patch of {} m does not fit on a {} m beam", patch.length, c.length),
                               "use a patch shorter than structure.length");
@@ -132,9 +110,11 @@ BeamConfig beam_config_from(const StructureSetup& setup) {
         }
         c.pairs.push_back(pair);
     }
+    const Options<BeamDisturbance> disturbance_options = beam_disturbance_options();
     for (std::size_t d = 0; d < setup.disturbances.size(); ++d) {
         const ParameterSet& p = setup.disturbances[d];
-        BeamDisturbance dist{fmt::format("d{}", d + 1), p.real("position")};
+        BeamDisturbance dist = disturbance_options.read(p);
+        dist.label = fmt::format("d{}", d + 1);
         if (dist.position > c.length)
             throw p.error("position", fmt::format("disturbance at {} m lies outside the beam [0, {}] m", dist.position, c.length),
                           fmt::format("use a position in [0, {}]", c.length));

@@ -14,11 +14,11 @@ namespace {
 StructureSetup setup_from(const std::string& toml) {
     const engine::Config config = engine::Config::parse(toml, "test.toml");
     StructureSetup setup;
-    setup.structure = config.parameters("structure", beam_parameters());
+    setup.structure = config.parameters("structure", beam_options().specs());
     for (int i = 0; i < config.array_size("actuator"); ++i)
-        setup.pairs.push_back(config.array_entry("actuator", i, beam_pair_parameters()));
+        setup.pairs.push_back(config.array_entry("actuator", i, beam_pair_options().specs()));
     for (int i = 0; i < config.array_size("disturbance"); ++i)
-        setup.disturbances.push_back(config.array_entry("disturbance", i, beam_disturbance_parameters(), {"weight"}));
+        setup.disturbances.push_back(config.array_entry("disturbance", i, beam_disturbance_options().specs(), {"weight"}));
     return setup;
 }
 

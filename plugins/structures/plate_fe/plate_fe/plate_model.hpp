@@ -72,8 +72,9 @@ private:
 };
 
 PlateConfig plate_config_from(const StructureSetup& setup);
-std::vector<ParameterSpec> plate_parameters();
-std::vector<ParameterSpec> plate_pair_parameters();
-std::vector<ParameterSpec> plate_disturbance_parameters();
+/// The keys of [structure], of each [[actuator]] and of each [[disturbance]] (README.md lists them).
+Options<PlateConfig> plate_options();
+Options<PlatePair> plate_pair_options();
+Options<PlateDisturbance> plate_disturbance_options();
 
 }  // namespace flexloc::fe

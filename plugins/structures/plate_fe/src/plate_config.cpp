@@ -1,6 +1,5 @@
 // Config keys of plate_fe and their checks (README.md lists them).
 #include "fe_common/model_size.hpp"
-#include "fe_common/parameter_specs.hpp"
 #include "plate_fe/plate_model.hpp"
 
 #include <fmt/format.h>
@@ -11,9 +10,6 @@
 namespace flexloc::fe {
 
 namespace {
-using spec::choice;
-using spec::integer;
-using spec::real;
 // The memory estimate of the mesh the config asks for, refused before anything is built when it
 // cannot fit (names elements_x/elements_y, or the [[actuator]] count when the pairs dominate).
 void refuse_oversized_plate(const PlateConfig& c, const StructureSetup& setup) {
@@ -49,113 +45,80 @@ void refuse_oversized_plate(const PlateConfig& c, const StructureSetup& setup) {
 
 }  // namespace
 
-std::vector<ParameterSpec> plate_parameters() {
-    return {
-        real("length_x", 2.4, "m", "plate side L_x", 0.0, true),
-        real("length_y", 2.4, "m", "plate side L_y", 0.0, true),
-        real("thickness", 0.005, "m", "plate thickness h", 0.0, true),
-        real("E", 21e10, "Pa", "Young's modulus", 0.0, true),
-        real("rho", 7800.0, "kg/m^3", "density", 0.0, true),
-        real("nu", 0.3, "", "Poisson's ratio, in (-1, 0.5)", -1.0, true),
-        integer("modes", 10, "number of modes N kept in the modal plant", 1),
-        real("damping", 0.001, "", "modal damping ratio zeta of every mode", 0.0, true),
-        integer("elements_x", 8, "base mesh: element sides along x at most length_x / elements_x", 1),
-        integer("elements_y", 8, "base mesh: element sides along y at most length_y / elements_y", 1),
-        spec::support("left", "support of the edge x = 0"),
-        spec::support("right", "support of the edge x = L_x"),
-        spec::support("bottom", "support of the edge y = 0"),
-        spec::support("top", "support of the edge y = L_y"),
-        choice("eigen_solver", "auto", "auto: dense up to dense_limit DOFs, else sparse shift-invert (Spectra)",
-               {"auto", "dense", "sparse"}),
-        integer("dense_limit", 100, "largest model (free DOFs) the auto eigen solver treats densely", 1),
-        choice("repeated_modes", "refuse",
-               "(nearly) repeated frequencies with derivatives: refuse (say why), or degenerate_pair (exact for a J "
-               "invariant to rotations of the repeated modes, e.g. coprime_exact; see plate_fe README)",
-               {"refuse", "degenerate_pair"}),
-    };
+Options<PlateConfig> plate_options() {
+    using C = PlateConfig;
+    Options<C> o;
+    o.real("length_x", &C::length_x, "m", "plate side L_x").above(0.0);
+    o.real("length_y", &C::length_y, "m", "plate side L_y").above(0.0);
+    o.real("thickness", &C::thickness, "m", "plate thickness h").above(0.0);
+    o.real("E", &C::E, "Pa", "Young's modulus").above(0.0);
+    o.real("rho", &C::rho, "kg/m^3", "density").above(0.0);
+    o.real("nu", &C::nu, "", "Poisson's ratio").in_open(-1.0, 0.5);
+    add_modes_options(o);
+    o.integer("elements_x", &C::elements_x, "base mesh: element sides along x at most length_x / elements_x").at_least(1);
+    o.integer("elements_y", &C::elements_y, "base mesh: element sides along y at most length_y / elements_y").at_least(1);
+    support_option(o, "left", &C::left, "support of the edge x = 0");
+    support_option(o, "right", &C::right, "support of the edge x = L_x");
+    support_option(o, "bottom", &C::bottom, "support of the edge y = 0");
+    support_option(o, "top", &C::top, "support of the edge y = L_y");
+    Options<ModalOptions> modal = eigen_solver_options();
+    modal.choice("repeated_modes", &ModalOptions::repeated,
+                 {{"refuse", RepeatedModes::refuse}, {"degenerate_pair", RepeatedModes::degenerate_pair}},
+                 "(nearly) repeated frequencies with derivatives: refuse (say why), or degenerate_pair (exact for a J "
+                 "invariant to rotations of the repeated modes, e.g. coprime_exact; see plate_fe README)");
+    o.include(&C::modal, modal);
+    return o;
 }
 
-std::vector<ParameterSpec> plate_pair_parameters() {
-    return {
-        choice("type", "point", "point force/rate sensor, or a PZT patch pair (actuator on top, sensor below)",
-               {"point", "patch"}),
-        real("x", std::monostate{}, "m", "point: x of the pair; patch: x of its lower-left corner", 0.0),
-        real("y", std::monostate{}, "m", "point: y of the pair; patch: y of its lower-left corner", 0.0),
-        real("patch_length_x", 0.24, "m", "patch side along x (2a of Table 6.10)", 0.0, true),
-        real("patch_length_y", 0.24, "m", "patch side along y (2b of Table 6.10)", 0.0, true),
-        integer("patch_elements_x", 2, "elements across the patch along x, kept as it moves (Sec. 5.4)", 1),
-        integer("patch_elements_y", 2, "elements across the patch along y", 1),
-        real("patch_thickness", 0.003, "m", "patch thickness h_p", 0.0, true),
-        real("patch_rho", 7500.0, "kg/m^3", "patch density", 0.0, true),
-        real("c11", 1.4e11, "Pa", "patch elastic constant c11", 0.0, true),
-        real("c12", 7.8e10, "Pa", "patch elastic constant c12"),
-        real("c22", 1.4e11, "Pa", "patch elastic constant c22", 0.0, true),
-        real("c66", 3.9e9, "Pa", "patch elastic constant c66", 0.0, true),
-        real("e31", -5.2, "C/m^2", "piezoelectric coupling e31"),
-        real("e32", 5.2, "C/m^2", "piezoelectric coupling e32"),
-        real("eps33", 0.75, "F/m", "permittivity eps33", 0.0, true),
-        real("lever_arm", 0.0, "m",
-             "lever arm of the PZT moment, multiplies K_uphi only (the thesis omits it: 1 reproduces it); "
-             "0: (thickness + patch_thickness) / 2",
-             0.0),
-    };
+namespace {
+Options<PlatePatch> plate_patch_options() {
+    using P = PlatePatch;
+    Options<P> o;
+    o.real("patch_length_x", &P::length_x, "m", "patch side along x (2a of Table 6.10)").above(0.0);
+    o.real("patch_length_y", &P::length_y, "m", "patch side along y (2b of Table 6.10)").above(0.0);
+    o.integer("patch_elements_x", &P::elements_x, "elements across the patch along x, kept as it moves (Sec. 5.4)")
+        .at_least(1);
+    o.integer("patch_elements_y", &P::elements_y, "elements across the patch along y").at_least(1);
+    o.real("c11", &P::c11, "Pa", "patch elastic constant c11").above(0.0);
+    o.real("c12", &P::c12, "Pa", "patch elastic constant c12");
+    o.real("c22", &P::c22, "Pa", "patch elastic constant c22").above(0.0);
+    o.real("c66", &P::c66, "Pa", "patch elastic constant c66").above(0.0);
+    o.real("e32", &P::e32, "C/m^2", "piezoelectric coupling e32");
+    add_pzt_options(o);
+    return o;
+}
+}  // namespace
+
+Options<PlatePair> plate_pair_options() {
+    Options<PlatePair> o;
+    add_pair_type_option(o);
+    o.real("x", &PlatePair::x, "m", "point: x of the pair; patch: x of its lower-left corner").required().at_least(0.0);
+    o.real("y", &PlatePair::y, "m", "point: y of the pair; patch: y of its lower-left corner").required().at_least(0.0);
+    o.include(&PlatePair::patch, plate_patch_options());
+    return o;
 }
 
-std::vector<ParameterSpec> plate_disturbance_parameters() {
-    return {real("x", std::monostate{}, "m", "x of the point disturbance", 0.0),
-            real("y", std::monostate{}, "m", "y of the point disturbance", 0.0)};
+Options<PlateDisturbance> plate_disturbance_options() {
+    Options<PlateDisturbance> o;
+    o.real("x", &PlateDisturbance::x, "m", "x of the point disturbance").required().at_least(0.0);
+    o.real("y", &PlateDisturbance::y, "m", "y of the point disturbance").required().at_least(0.0);
+    return o;
 }
 
 PlateConfig plate_config_from(const StructureSetup& setup) {
     const ParameterSet& s = setup.structure;
-    PlateConfig c;
-    c.length_x = s.real("length_x");
-    c.length_y = s.real("length_y");
-    c.thickness = s.real("thickness");
-    c.E = s.real("E");
-    c.rho = s.real("rho");
-    c.nu = s.real("nu");
-    if (!(c.nu < 0.5))
-        throw s.error("nu", fmt::format("Poisson's ratio {} is outside (-1, 0.5)", c.nu), "use a value in (-1, 0.5)");
-    c.modes = s.integer_as_int("modes");
-    c.damping = s.real("damping");
-    c.elements_x = s.integer_as_int("elements_x");
-    c.elements_y = s.integer_as_int("elements_y");
-    c.left = support_from(s.string("left"));
-    c.right = support_from(s.string("right"));
-    c.bottom = support_from(s.string("bottom"));
-    c.top = support_from(s.string("top"));
-    const std::string& solver = s.string("eigen_solver");
-    c.modal.path = solver == "dense" ? EigenPath::dense : solver == "sparse" ? EigenPath::sparse : EigenPath::automatic;
-    c.modal.dense_limit = s.integer_as_int("dense_limit");
-    c.modal.repeated = s.string("repeated_modes") == "degenerate_pair" ? RepeatedModes::degenerate_pair : RepeatedModes::refuse;
+    PlateConfig c = plate_options().read(s);
 
     if (setup.pairs.empty())
         throw s.error("plugin", "plate_fe needs at least one [[actuator]] entry", "add an [[actuator]] with x and y");
+    const Options<PlatePair> pair_options = plate_pair_options();
     for (std::size_t i = 0; i < setup.pairs.size(); ++i) {
         const ParameterSet& p = setup.pairs[i];
-        PlatePair pair;
+        PlatePair pair = pair_options.read(p);
         pair.label = fmt::format("pair{}", i + 1);
-        pair.x = p.real("x");
-        pair.y = p.real("y");
-        pair.is_patch = p.string("type") == "patch";
         double wx = 0.0, wy = 0.0;
         if (pair.is_patch) {
-            PlatePatch& q = pair.patch;
-            q.length_x = p.real("patch_length_x");
-            q.length_y = p.real("patch_length_y");
-            q.elements_x = p.integer_as_int("patch_elements_x");
-            q.elements_y = p.integer_as_int("patch_elements_y");
-            q.thickness = p.real("patch_thickness");
-            q.rho = p.real("patch_rho");
-            q.c11 = p.real("c11");
-            q.c12 = p.real("c12");
-            q.c22 = p.real("c22");
-            q.c66 = p.real("c66");
-            q.e31 = p.real("e31");
-            q.e32 = p.real("e32");
-            q.eps33 = p.real("eps33");
-            q.lever_arm = p.real("lever_arm");
+            const PlatePatch& q = pair.patch;
             if (q.length_x >= c.length_x || q.length_y >= c.length_y)
                 throw p.error(q.length_x >= c.length_x ? "patch_length_x" : "patch_length_y",
                               fmt::format("patch of {} x {} m does not fit on the {} x {} m plate", q.length_x,
@@ -176,9 +139,11 @@ PlateConfig plate_config_from(const StructureSetup& setup) {
         }
         c.pairs.push_back(pair);
     }
+    const Options<PlateDisturbance> disturbance_options = plate_disturbance_options();
     for (std::size_t d = 0; d < setup.disturbances.size(); ++d) {
         const ParameterSet& p = setup.disturbances[d];
-        PlateDisturbance dist{fmt::format("d{}", d + 1), p.real("x"), p.real("y")};
+        PlateDisturbance dist = disturbance_options.read(p);
+        dist.label = fmt::format("d{}", d + 1);
         if (dist.x > c.length_x) throw p.error("x", fmt::format("disturbance x = {} m lies outside the plate", dist.x), fmt::format("use x in [0, {}]", c.length_x));
         if (dist.y > c.length_y) throw p.error("y", fmt::format("disturbance y = {} m lies outside the plate", dist.y), fmt::format("use y in [0, {}]", c.length_y));
         for (const PlatePair& pair : c.pairs) {

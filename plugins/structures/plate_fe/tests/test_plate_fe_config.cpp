@@ -11,11 +11,11 @@ namespace {
 StructureSetup setup_from(const std::string& toml) {
     const engine::Config config = engine::Config::parse(toml, "test.toml");
     StructureSetup setup;
-    setup.structure = config.parameters("structure", plate_parameters());
+    setup.structure = config.parameters("structure", plate_options().specs());
     for (int i = 0; i < config.array_size("actuator"); ++i)
-        setup.pairs.push_back(config.array_entry("actuator", i, plate_pair_parameters()));
+        setup.pairs.push_back(config.array_entry("actuator", i, plate_pair_options().specs()));
     for (int i = 0; i < config.array_size("disturbance"); ++i)
-        setup.disturbances.push_back(config.array_entry("disturbance", i, plate_disturbance_parameters(), {"weight"}));
+        setup.disturbances.push_back(config.array_entry("disturbance", i, plate_disturbance_options().specs(), {"weight"}));
     return setup;
 }
 
