@@ -25,12 +25,41 @@ using CMat = Eigen::MatrixXcd;
 /// - `full_control`: P11 (I - P21^+ P21), the same for the Y-ARE (4.24) (the dual problem).
 enum class Part { optimistic, full_information, full_control };
 
-/// T(jw) of the generalized plant's part and, when `derivatives`, dT/dx_k. The plant must be
-/// stable: a pole with Re >= 0 is NumericalError("mnrd_unstable_plant").
+/// T(jw) of the generalized plant's part and, when `derivatives`, its derivatives with respect to
+/// the design variables x_k. The plant must be stable: a pole with Re >= 0 is
+/// NumericalError("mnrd_unstable_plant").
 class PlantResponse {
 public:
     PlantResponse(const GeneralizedPlant& plant, bool derivatives, Part part = Part::optimistic);
-    /// T(jw); dT filled with one matrix per design variable when derivatives were requested.
+
+    /// T(jw) at one frequency with the factors that a contracted derivative needs (`contract`).
+    /// Reuse one Point for many frequencies: once its matrices have their sizes, `evaluate` and
+    /// `contract` allocate nothing.
+    class Point {
+    public:
+        const CMat& T() const { return T_; }
+
+    private:
+        friend class PlantResponse;
+        Eigen::VectorXcd D_;          // d_i = 1 / (jw - lambda_i)
+        Vec u_, v_, u2_, v2_, re_, im_;  // the real pair forms of d and of d^2 (see Kr_), Kr u, Kr v (or Lr u, Lr v)
+        CMat P_;                      // [P11 P12; P21 P22] (P22 without D22: not used)
+        CMat Q12_, R12_, Pi12_, pinv12_;  // P12 = Q12 R12, Pi12 = P12 P12^+ = Q12 Q12*, P12^+ = R12^-1 Q12*
+        CMat Q21_, R21_, Pi21_, pinv21_;  // the same for P21*: Pi21 = P21^+ P21
+        CMat M_, T_;                  // M = P11 Pi21
+        CMat PW_, X_, S_, Wb_;        // contract's workspace
+    };
+    /// T(jw) into `point`.
+    void evaluate(double w, Point& point) const;
+    /// g_k = Re tr(W* dT/dx_k) at the frequency of the last `evaluate(w, point)`, for every design
+    /// variable k, W of T's size (2 T for the H2 integrand, u v* for a singular value), without
+    /// forming dT_k: W is pushed back through the projectors once (reverse mode) to a weight Wb on
+    /// P = [P11 P12; P21 .], and all vec dP_k come from two real matrix-vector products (dA by
+    /// partial fractions, see Kr_ and L2r_), so per k only an inner product of Wb with dP_k remains.
+    /// Needs `derivatives`.
+    void contract(Point& point, const CMat& W, Eigen::Ref<Vec> g) const;
+    /// T(jw); dT filled with one matrix per design variable when derivatives were requested
+    /// (forward mode, Sec. 5.11: the full matrices; `contract` is the fast way to their inner products).
     CMat at(double w, std::vector<CMat>* dT) const;
     /// Frequencies (|Im lambda|) and half-widths (|Re lambda|) of the lightly damped poles of A.
     const std::vector<std::pair<double, double>>& resonances() const { return resonances_; }
@@ -39,12 +68,35 @@ public:
     int design_size() const { return nd_; }
 
 private:
-    int nd_ = 0;
+    int nd_ = 0, nw_ = 0, nu_ = 0, ne_ = 0, ny_ = 0;
     Part part_ = Part::optimistic;
+    bool x_side_ = true, y_side_ = true;  // Pi12 (false: I), Pi21 (false: I) in T = P11 - Pi12 P11 Pi21
     Eigen::VectorXcd lambda_;  // eigenvalues of A = V diag(lambda) V^-1
-    CMat C1V_, C2V_, G1_, G2_; // C V and V^-1 B: T needs O(n m) work per frequency
-    CMat D11_, D12_, D21_;
-    std::vector<CMat> dC1V_, dC2V_, E_, dG1_, dG2_, dD11_, dD12_, dD21_;  // E_k = V^-1 dA V
+    // P(jw) = [C1; C2] (jw I - A)^-1 [B1 B2] + [D11 D12; D21 0] = sum_i d_i c_i g_i^T + D with
+    // d_i = 1 / (jw - lambda_i), c_i the columns of CV = [C1; C2] V and g_i^T the rows of
+    // G = V^-1 [B1 B2]: vec P = K d + vec D, K's column i = vec(c_i g_i^T). A is real, so the
+    // columns of a conjugate pair are conjugate: K_i d_i + conj(K_i) d_j = a (x + x') - b (y - y')
+    // + j [a (y + y') + b (x - x')] (K_i = a + j b, d_i = x + j y, d_j = x' + j y'): two real
+    // matrix-vector products with Kr = [Re K_t | Im K_t] over the terms t (a pair or a real pole).
+    std::vector<std::pair<int, int>> terms_;  // eigenvalue index (Im >= 0) and its conjugate's (-1: real)
+    CMat CV_, G_;
+    Mat Kr_;
+    Eigen::VectorXcd Dvec_;
+    // The same for the derivatives: vec dP_k = L_k d + vec dD_k + (the dA term, second order in d),
+    // L_k's column i = vec(dc_i g_i^T + c_i dg_i^T); Lr = [Lr_1; ...; Lr_nd] stacked, dDvec likewise.
+    // With dA: by partial fractions a part of Lr, the d_i^2 terms in L2r (same real pair form) and
+    // the d_i d_j terms of nearly equal eigenvalues in close_ (see the constructor).
+    Mat Lr_, L2r_;
+    Eigen::VectorXcd dDvec_;
+    struct CloseTerm {
+        int k, i, j;
+        Eigen::VectorXcd coefficient;  // E_k,ij vec(c_i g_j^T)
+    };
+    std::vector<CloseTerm> close_;
+    // Per design variable (the forward-mode `at` and the dA term); a derivative that is exactly
+    // zero is an empty matrix.
+    std::vector<CMat> dCV_, E_, dG_, dDst_;  // dCV_k = [dC1; dC2] V, E_k = V^-1 dA V, dG_k = V^-1 [dB1 dB2]
+    bool any_E_ = false;
     std::vector<std::pair<double, double>> resonances_;
     std::vector<double> corners_;
 };

@@ -33,15 +33,17 @@ using frequency_response::Value;
 
 namespace {
 
-// The integrand vector [||T||_F^2, 2 Re tr(T* dT_1), ...] at w.
-Vec integrand(const PlantResponse& T, double w, bool gradient) {
-    std::vector<CMat> dT;
-    const CMat t = T.at(w, gradient ? &dT : nullptr);
-    Vec f(1 + (gradient ? T.design_size() : 0));
+// The integrand vector f = [||T||_F^2, 2 Re tr(T* dT_1), ...] at w (`point` and `weight` are
+// reused workspace).
+void integrand(const PlantResponse& T, double w, bool gradient, PlantResponse::Point& point, CMat& weight, Vec& f) {
+    T.evaluate(w, point);
+    const CMat& t = point.T();
+    f.resize(1 + (gradient ? T.design_size() : 0));
     f[0] = t.squaredNorm();
-    if (gradient)
-        for (int k = 0; k < T.design_size(); ++k) f[1 + k] = 2.0 * (t.conjugate().cwiseProduct(dT[k])).sum().real();
-    return f;
+    if (gradient) {
+        weight = 2.0 * t;
+        T.contract(point, weight, f.tail(T.design_size()));
+    }
 }
 
 // How a panel's variable t maps to the frequency w (|dw/dt| multiplies the integrand). Near a
@@ -178,18 +180,24 @@ Value optimistic_h2sq(const PlantResponse& T, const Parameters& p, bool gradient
     const auto& wk = GK::weights();
     const auto& wg = G15::weights();
     Value out;
+    PlantResponse::Point point;
+    CMat weight;
+    Vec f_plus, f_minus, fs;
+    auto f = [&](const Panel& panel, double t, Vec& out_f) {  // the integrand at t times |dw/dt|
+        ++out.evaluations;
+        double jacobian = 1.0;
+        const double w = panel.frequency(t, jacobian);
+        integrand(T, w, gradient, point, weight, out_f);
+        out_f *= jacobian;
+    };
     auto rule = [&](Segment& s) {
         const double c = 0.5 * (s.a + s.b), h = 0.5 * (s.b - s.a);
-        auto f = [&](double t) {
-            ++out.evaluations;
-            double jacobian = 1.0;
-            const double w = s.panel.frequency(t, jacobian);
-            return Vec(integrand(T, w, gradient) * jacobian);
-        };
-        const Vec f0 = f(c);
-        Vec K = wk[0] * f0, G = wg[0] * f0;
+        f(s.panel, c, fs);
+        Vec K = wk[0] * fs, G = wg[0] * fs;
         for (size_t i = 1; i < x.size(); ++i) {
-            const Vec fs = f(c + h * x[i]) + f(c - h * x[i]);
+            f(s.panel, c + h * x[i], f_plus);
+            f(s.panel, c - h * x[i], f_minus);
+            fs = f_plus + f_minus;
             K += wk[i] * fs;
             if (i % 2 == 0) G += wg[i / 2] * fs;  // the 15-point Gauss nodes are the even ones
         }

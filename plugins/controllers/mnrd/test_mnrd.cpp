@@ -1,12 +1,16 @@
 // MNRD: T_zw against the normal-equation formula, the H2 integral against an independent brute
-// force rule, Thm 4.1.7 (optimistic value <= gamma_min of the exact H-infinity design), and both
-// gradients against central finite differences.
+// force rule, Thm 4.1.7 (optimistic value <= gamma_min of the exact H-infinity design), both
+// gradients against central finite differences, and the reverse-mode contraction of
+// frequency_response::PlantResponse against its forward-mode matrices dT.
 #include "mnrd.hpp"
 #include "finite_difference.hpp"
 #include "synthetic_plant.hpp"
 
 #include "hinf.hpp"
 
+#include "flexloc/engine/config.hpp"
+#include "flexloc/engine/pipeline.hpp"
+#include "flexloc/engine/plugin_host.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
 #include "flexloc/weights.hpp"
@@ -14,6 +18,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <string>
 
 using namespace flexloc;
 using test_support::fd_relative_error;
@@ -122,4 +128,107 @@ TEST(Mnrd, GradientsMatchFiniteDifferences) {
             }
         }
     }
+}
+namespace {
+
+// Every derivative of the plant (A, B1, B2, C1, C2, D11, D12, D21) replaced by a dense random
+// matrix: the contraction is linear in the derivative data, so this exercises every term of it,
+// including those the thesis plants leave zero (dA, dB1, dD of point actuators).
+GeneralizedPlant with_random_derivatives(GeneralizedPlant g, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> normal;
+    for (DMat* m : {&g.A, &g.B1, &g.B2, &g.C1, &g.C2, &g.D11, &g.D12, &g.D21})
+        for (Mat& d : m->d) d = Mat::NullaryExpr(m->value.rows(), m->value.cols(), [&] { return normal(rng); });
+    return g;
+}
+
+frequency_response::CMat random_complex(Eigen::Index rows, Eigen::Index cols, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> normal;
+    return frequency_response::CMat::NullaryExpr(rows, cols, [&] { return cd(normal(rng), normal(rng)); });
+}
+
+// The size of the terms whose sum is dT_k (Sec. 5.11, chain rule through the projectors, with
+// ||d(P P^+)|| <= 2 ||dP|| ||P^+||), from P and dP in long double straight from the state space:
+// any evaluation of Re tr(W* dT_k) carries a rounding error of about eps ||W|| times this, however
+// much the terms cancel.
+std::vector<double> term_sizes(const GeneralizedPlant& g, double w, frequency_response::Part part) {
+    auto lift = [](const Mat& m) -> LMat { return m.cast<long double>().cast<cld>(); };
+    auto norm = [](const LMat& m) { return double(m.norm()); };
+    auto pinv_norm = [](const LMat& P) {  // 1 / sigma_min(P)
+        const Eigen::JacobiSVD<LMat> svd(P);
+        return double(1.0L / svd.singularValues()(svd.singularValues().size() - 1));
+    };
+    const int n = g.states();
+    const Eigen::PartialPivLU<LMat> lu(cld(0, w) * LMat::Identity(n, n) - lift(g.A.value));
+    const LMat RB1 = lu.solve(lift(g.B1.value)), RB2 = lu.solve(lift(g.B2.value));
+    const LMat C1 = lift(g.C1.value), C2 = lift(g.C2.value);
+    const LMat P11 = C1 * RB1 + lift(g.D11.value), P12 = C1 * RB2 + lift(g.D12.value), P21 = C2 * RB1 + lift(g.D21.value);
+    const bool x_side = part != frequency_response::Part::full_control, y_side = part != frequency_response::Part::full_information;
+    const double p12 = pinv_norm(P12), p21 = pinv_norm(P21.adjoint());
+    std::vector<double> sizes;
+    for (int k = 0; k < g.design_size(); ++k) {
+        // d[(sI - A)^-1 B] = (sI - A)^-1 (dA (sI - A)^-1 B + dB)
+        const LMat dA = lift(g.A.d[k]);
+        const LMat dRB1 = lu.solve(dA * RB1 + lift(g.B1.d[k])), dRB2 = lu.solve(dA * RB2 + lift(g.B2.d[k]));
+        const double dP11 = norm(lift(g.C1.d[k]) * RB1 + C1 * dRB1 + lift(g.D11.d[k]));
+        const double dP12 = norm(lift(g.C1.d[k]) * RB2 + C1 * dRB2 + lift(g.D12.d[k]));
+        const double dP21 = norm(lift(g.C2.d[k]) * RB1 + C2 * dRB1 + lift(g.D21.d[k]));
+        const double dM = dP11 + (y_side ? 2.0 * norm(P11) * dP21 * p21 : 0.0);  // ||Pi|| <= 1
+        sizes.push_back(dP11 + dM + (x_side ? 2.0 * dP12 * p12 * norm(P11) : 0.0));
+    }
+    return sizes;
+}
+
+// contract(W) against Re tr(W* dT_k) of the forward-mode matrices, at the frequencies given and
+// at every resonance, for W = 2 T (the H2 integrand), u v* (a singular value) and a random W.
+void expect_contraction_matches_forward(const GeneralizedPlant& g, const std::vector<double>& frequencies, const std::string& what) {
+    for (frequency_response::Part part : {frequency_response::Part::optimistic, frequency_response::Part::full_information, frequency_response::Part::full_control}) {
+        const frequency_response::PlantResponse T(g, true, part);
+        std::vector<double> ws = frequencies;
+        for (const auto& [w, d] : T.resonances()) ws.push_back(w);
+        frequency_response::PlantResponse::Point point;
+        for (double w : ws) {
+            std::vector<frequency_response::CMat> dT;
+            const frequency_response::CMat t = T.at(w, &dT);
+            T.evaluate(w, point);
+            const std::vector<double> sizes = term_sizes(g, w, part);
+            ASSERT_EQ(static_cast<int>(dT.size()), T.design_size());
+            const Eigen::JacobiSVD<frequency_response::CMat> svd(t, Eigen::ComputeThinU | Eigen::ComputeThinV);
+            const frequency_response::CMat uv = svd.matrixU().col(0) * svd.matrixV().col(0).adjoint();
+            for (const frequency_response::CMat& W : {frequency_response::CMat(2.0 * t), uv, random_complex(t.rows(), t.cols(), 7)}) {
+                Vec g_reverse(T.design_size());
+                T.contract(point, W, g_reverse);
+                for (int k = 0; k < T.design_size(); ++k) {
+                    const double g_forward = (W.conjugate().cwiseProduct(dT[k])).sum().real();
+                    // 1e-10 of the terms' size: measured up to 1.6e-11 (w = 0 with sensor noise
+                    // 1e-5, where P itself is a sum of much larger modal terms); relative to |g_k| the
+                    // two agree to ~1e-14 where the terms do not cancel, but at a resonance with
+                    // noise 1e-5 both carry errors of up to 100 % of a g_k that is 1e-7 of its terms.
+                    EXPECT_LE(std::abs(g_reverse[k] - g_forward), 1e-10 * W.norm() * sizes[k])
+                        << what << ", part " << static_cast<int>(part) << ", w = " << w << ", k = " << k << ": " << g_reverse[k] << " vs " << g_forward;
+                }
+            }
+        }
+    }
+}
+
+// The Sec. 6.1 beam of configs/thesis/beam_6_1_mnrd.toml (Table 6.2 weights, sensor noise 1e-5).
+GeneralizedPlant thesis_beam(const Vec& x) {
+    engine::PluginHost host({std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"});
+    const engine::Case c = engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1_mnrd.toml"), host);
+    return c.weighting->generalized_plant(c.structure->modal_plant(x, true));
+}
+
+}  // namespace
+
+TEST(Mnrd, ContractedDerivativeEqualsTheForwardMatrices) {
+    const std::vector<double> frequencies{0.0, 0.3, 1.0, 4.4, 17.0, 250.0};
+    expect_contraction_matches_forward(plant_at(x0, true), frequencies, "synthetic x0");
+    expect_contraction_matches_forward(plant_at(x1, true, 0.01, 1e-5), frequencies, "synthetic x1, noise 1e-5");
+    expect_contraction_matches_forward(with_random_derivatives(plant_at(x0, true), 3), frequencies, "synthetic, every derivative");
+    expect_contraction_matches_forward(block_diagonalize(plant_at(x1, true)), frequencies, "block-diagonalized");
+    const std::vector<double> beam_frequencies{0.0, 0.5, 9.87, 39.5, 200.0, 3000.0};
+    for (const Vec& x : {Vec((Vec(2) << 0.25, 0.65).finished()), Vec((Vec(2) << 0.35, 0.35).finished())})
+        expect_contraction_matches_forward(thesis_beam(x), beam_frequencies, "beam_6_1");
 }
