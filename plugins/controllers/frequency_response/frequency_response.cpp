@@ -69,10 +69,25 @@ void project(const Eigen::MatrixBase<Derived>& P, CMat& Q, CMat& R, CMat& Pi, CM
         }
     }
 }
+// Orthogonal projector onto range(P) (P tall, full column rank) and P^+ = R^-1 Q*, from a thin QR
+// (no normal equations: with a sensor-noise weight of 1e-5 P21 P21* is nearly singular).
+struct Projector {
+    CMat Pi, pinv;
+};
+Projector projector(const CMat& P) {
+    const Eigen::HouseholderQR<CMat> qr(P);
+    const int m = static_cast<int>(P.cols());
+    const CMat Q = qr.householderQ() * CMat::Identity(P.rows(), m);
+    const CMat R = qr.matrixQR().topLeftCorner(m, m).triangularView<Eigen::Upper>();
+    Projector pr;
+    pr.Pi = Q * Q.adjoint();
+    pr.pinv = R.triangularView<Eigen::Upper>().solve(Q.adjoint());
+    return pr;
+}
 // d(P P^+) = (I - Pi) dP P^+ + (P^+)* dP* (I - Pi).
-CMat d_projector(const CMat& Pi, const CMat& pinv, const CMat& dP) {
-    const CMat I = CMat::Identity(Pi.rows(), Pi.cols());
-    const CMat a = (I - Pi) * dP * pinv;
+CMat d_projector(const Projector& pr, const CMat& dP) {
+    const CMat I = CMat::Identity(pr.Pi.rows(), pr.Pi.cols());
+    const CMat a = (I - pr.Pi) * dP * pr.pinv;
     return a + a.adjoint();
 }
 
@@ -112,6 +127,15 @@ PlantResponse::PlantResponse(const GeneralizedPlant& g, bool derivatives, Part p
     const double cond = 1.0 / std::max(1e-300, Vlu.rcond());
     if (!(cond < 1e12))
         throw NumericalError("mnrd_defective_a", fmt::format("MNRD: A is (nearly) defective, eigenvector condition {:.3g}", cond));
+    // The forward-mode `at` (the reference; peak and singular_value_at, shared with hinf_common,
+    // keep its numerics): C V, V^-1 B and D per block.
+    C1V_ = complex_of(g.C1.value) * V;
+    C2V_ = complex_of(g.C2.value) * V;
+    G1_ = Vlu.solve(complex_of(g.B1.value));
+    G2_ = Vlu.solve(complex_of(g.B2.value));
+    D11_ = complex_of(g.D11.value);
+    D12_ = complex_of(g.D12.value);
+    D21_ = complex_of(g.D21.value);
     const Mat none;
     CV_ = blocks(g.C1.value, none, g.C2.value, none, ne_, ny_, n, 0) * V;
     G_ = Vlu.solve(blocks(g.B1.value, g.B2.value, none, none, n, 0, nw_, nu_));
@@ -169,12 +193,20 @@ PlantResponse::PlantResponse(const GeneralizedPlant& g, bool derivatives, Part p
         const Mat& dC2 = g.C2.d[k];
         const Mat& dB1 = g.B1.d[k];
         const Mat& dB2 = g.B2.d[k];
-        dCV_.push_back(zero(dC1) && zero(dC2) ? CMat() : CMat(blocks(dC1, none, dC2, none, ne_, ny_, n, 0) * V));
-        dG_.push_back(zero(dB1) && zero(dB2) ? CMat() : CMat(Vlu.solve(blocks(dB1, dB2, none, none, n, 0, nw_, nu_))));
-        E_.push_back(zero(g.A.d[k]) ? CMat() : CMat(Vlu.solve(CMat(complex_of(g.A.d[k]) * V))));
-        const bool no_dD = zero(g.D11.d[k]) && zero(g.D12.d[k]) && zero(g.D21.d[k]);
-        dDst_.push_back(no_dD ? CMat() : blocks(g.D11.d[k], g.D12.d[k], g.D21.d[k], none, ne_, ny_, nw_, nu_));
-        if (dDst_.back().size()) dDvec_.segment(k * q, q) = vec(dDst_.back());
+        auto or_empty = [&](const Mat& d, auto&& make) { return zero(d) ? CMat() : make(complex_of(d)); };
+        dC1V_.push_back(or_empty(dC1, [&](const CMat& d) -> CMat { return d * V; }));
+        dC2V_.push_back(or_empty(dC2, [&](const CMat& d) -> CMat { return d * V; }));
+        E_.push_back(or_empty(g.A.d[k], [&](const CMat& d) -> CMat { return Vlu.solve(CMat(d * V)); }));
+        dG1_.push_back(or_empty(dB1, [&](const CMat& d) -> CMat { return Vlu.solve(d); }));
+        dG2_.push_back(or_empty(dB2, [&](const CMat& d) -> CMat { return Vlu.solve(d); }));
+        dD11_.push_back(or_empty(g.D11.d[k], [](const CMat& d) -> CMat { return d; }));
+        dD12_.push_back(or_empty(g.D12.d[k], [](const CMat& d) -> CMat { return d; }));
+        dD21_.push_back(or_empty(g.D21.d[k], [](const CMat& d) -> CMat { return d; }));
+        // The stacked forms of the matrix-vector products.
+        const CMat dCV = zero(dC1) && zero(dC2) ? CMat() : CMat(blocks(dC1, none, dC2, none, ne_, ny_, n, 0) * V);
+        const CMat dG = zero(dB1) && zero(dB2) ? CMat() : CMat(Vlu.solve(blocks(dB1, dB2, none, none, n, 0, nw_, nu_)));
+        if (!(zero(g.D11.d[k]) && zero(g.D12.d[k]) && zero(g.D21.d[k])))
+            dDvec_.segment(k * q, q) = vec(blocks(g.D11.d[k], g.D12.d[k], g.D21.d[k], none, ne_, ny_, nw_, nu_));
         // The dA term CV D E D G: by partial fractions d_i d_j = (d_i - d_j) / (lambda_i - lambda_j)
         // it is linear in d, sum_i d_i vec(c_i h_i^T - f_i g_i^T) with h_i^T = sum_j Ehat_ij g_j^T,
         // f_i = sum_j c_j Ehat_ji, Ehat_ij = E_ij / (lambda_i - lambda_j), plus sum_i d_i^2 E_ii vec(c_i g_i^T).
@@ -198,8 +230,8 @@ PlantResponse::PlantResponse(const GeneralizedPlant& g, bool derivatives, Part p
         for (Eigen::Index t = 0; t < m; ++t) {
             const int i = terms_[t].first;
             Eigen::VectorXcd c = Eigen::VectorXcd::Zero(q);
-            if (dCV_.back().size()) c += outer_column(dCV_.back(), G_, i);
-            if (dG_.back().size()) c += outer_column(CV_, dG_.back(), i);
+            if (dCV.size()) c += outer_column(dCV, G_, i);
+            if (dG.size()) c += outer_column(CV_, dG, i);
             if (E.size()) c += outer_column(CV_, H, i) - outer_pair(F, G_, i, i);
             Lr_.block(k * q, t, q, 1) = c.real();
             Lr_.block(k * q, m + t, q, 1) = c.imag();
@@ -327,29 +359,40 @@ CMat d_transfer(const CMat& dCV, const CMat& DG, const CMat& CV, const CMat& dDG
 }  // namespace
 
 CMat PlantResponse::at(double w, std::vector<CMat>* dT) const {
-    Point p;
-    evaluate(w, p);
-    if (!dT) return p.T_;
-    // Forward mode: the stacked dP = [dP11 dP12; dP21 .] per design variable, then dT by the chain
-    // rule through the projectors.
-    dT->clear();
-    const CMat DG = p.D_.asDiagonal() * G_;
-    const CMat P11 = p.P_.topLeftCorner(ne_, nw_);
-    for (int k = 0; k < nd_; ++k) {
-        // d[(sI - A)^-1 B] = (sI - A)^-1 (dA (sI - A)^-1 B + dB), in eigen-coordinates.
-        const CMat dDG = d_resolvent_times(p.D_, E_[k], DG, dG_[k]);
-        const CMat dP = d_transfer(dCV_[k], DG, CV_, dDG, dDst_[k]);
-        const CMat dP11 = dP.topLeftCorner(ne_, nw_);
-        CMat dP11Pi21 = dP11;
-        if (y_side_)
-            dP11Pi21 = dP11 * p.Pi21_ + P11 * d_projector(p.Pi21_, p.pinv21_, dP.bottomLeftCorner(ny_, nw_).adjoint());
-        if (!x_side_) {
-            dT->push_back(dP11 - dP11Pi21);
-            continue;
+    // (jw I - A)^-1 = V D V^-1 with D = diag(1 / (jw - lambda)).
+    const cd s(0.0, w);
+    const Eigen::VectorXcd D = (s - lambda_.array()).inverse().matrix();
+    const CMat DG1 = D.asDiagonal() * G1_, DG2 = D.asDiagonal() * G2_;
+    const CMat P11 = C1V_ * DG1 + D11_;
+    const CMat P12 = C1V_ * DG2 + D12_;
+    const CMat P21 = C2V_ * DG1 + D21_;
+    const bool x_side = part_ != Part::full_control, y_side = part_ != Part::full_information;
+    const Projector pr12 = x_side ? projector(P12) : Projector{};
+    const Projector pr21 = y_side ? projector(P21.adjoint()) : Projector{};  // P21^+ P21 = projector onto range(P21*)
+    // T = P11 - Pi12 P11 Pi21 with Pi21 = I (full information) or Pi12 = I (full control).
+    const CMat P11Pi21 = y_side ? CMat(P11 * pr21.Pi) : P11;
+    const CMat T = x_side ? CMat(P11 - pr12.Pi * P11Pi21) : CMat(P11 - P11Pi21);
+    if (dT) {
+        dT->clear();
+        for (int k = 0; k < nd_; ++k) {
+            // d[(sI - A)^-1 B] = (sI - A)^-1 (dA (sI - A)^-1 B + dB), in eigen-coordinates.
+            const CMat dDG1 = d_resolvent_times(D, E_[k], DG1, dG1_[k]);
+            const CMat dP11 = d_transfer(dC1V_[k], DG1, C1V_, dDG1, dD11_[k]);
+            CMat dP11Pi21 = dP11;
+            if (y_side) {
+                const CMat dP21 = d_transfer(dC2V_[k], DG1, C2V_, dDG1, dD21_[k]);
+                dP11Pi21 = dP11 * pr21.Pi + P11 * d_projector(pr21, dP21.adjoint());
+            }
+            if (!x_side) {
+                dT->push_back(dP11 - dP11Pi21);
+                continue;
+            }
+            const CMat dDG2 = d_resolvent_times(D, E_[k], DG2, dG2_[k]);
+            const CMat dP12 = d_transfer(dC1V_[k], DG2, C1V_, dDG2, dD12_[k]);
+            dT->push_back(dP11 - d_projector(pr12, dP12) * P11Pi21 - pr12.Pi * dP11Pi21);
         }
-        dT->push_back(dP11 - d_projector(p.Pi12_, p.pinv12_, dP.topRightCorner(ne_, nu_)) * p.M_ - p.Pi12_ * dP11Pi21);
     }
-    return p.T_;
+    return T;
 }
 
 namespace {
@@ -368,30 +411,6 @@ Sample top_singular(const CMat& T) {
     }
     return s;
 }
-// sigma_max(T) = sqrt(lambda_max(H)) with H the smaller Gram matrix, T* T or T T*: its rounding
-// error is a few eps ||T||_F^2 <= 3 eps lambda_max for these ranks, so sigma_max keeps a relative
-// accuracy of a few eps (no SVD needed where the singular vectors are not). `work` is reused.
-struct GramWork {
-    CMat H;
-    Eigen::SelfAdjointEigenSolver<CMat> eigen;
-};
-double largest_singular_value(const CMat& T, GramWork& work) {
-    if (T.size() == 0) return 0.0;
-    if (T.rows() >= T.cols()) work.H.noalias() = T.adjoint().lazyProduct(T);
-    else work.H.noalias() = T.lazyProduct(T.adjoint());
-    const CMat& H = work.H;
-    double lambda = 0.0;
-    if (H.rows() == 1) {
-        lambda = H(0, 0).real();
-    } else if (H.rows() == 2) {
-        const double a = H(0, 0).real(), d = H(1, 1).real();
-        lambda = 0.5 * (a + d) + std::hypot(0.5 * (a - d), std::abs(H(1, 0)));
-    } else {
-        work.eigen.compute(H, Eigen::EigenvaluesOnly);
-        lambda = work.eigen.eigenvalues().maxCoeff();
-    }
-    return std::sqrt(std::max(0.0, lambda));
-}
 
 }  // namespace
 
@@ -409,13 +428,7 @@ Value peak(const PlantResponse& T, const PeakGrid& p, bool gradient) {
     std::sort(grid.begin(), grid.end());
     grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
     Value out;
-    PlantResponse::Point point;
-    GramWork gram;
-    auto sigma = [&](double w) {
-        ++out.evaluations;
-        T.evaluate(w, point);
-        return largest_singular_value(point.T(), gram);
-    };
+    auto sigma = [&](double w) { ++out.evaluations; return top_singular(T.at(w, nullptr)).sigma; };
     std::vector<double> samples(grid.size());
     double best_sample = -1.0;
     for (size_t i = 0; i < grid.size(); ++i) {
@@ -456,16 +469,15 @@ Value peak(const PlantResponse& T, const PeakGrid& p, bool gradient) {
 }
 
 Value singular_value_at(const PlantResponse& T, double w, bool gradient) {
-    PlantResponse::Point point;
-    T.evaluate(w, point);
-    const Sample s = top_singular(point.T());
+    std::vector<CMat> dT;
+    const Sample s = top_singular(T.at(w, gradient ? &dT : nullptr));
     Value out;
     out.value = s.sigma;
     out.frequency = w;
     out.evaluations = 1;
-    if (gradient) {  // Re(u* dT v) = Re tr((u v*)* dT)
+    if (gradient) {
         out.gradient.resize(T.design_size());
-        T.contract(point, s.u * s.v.adjoint(), out.gradient);
+        for (int k = 0; k < T.design_size(); ++k) out.gradient[k] = (s.u.adjoint() * dT[k] * s.v)(0, 0).real();
     }
     return out;
 }

@@ -93,9 +93,10 @@ private:
         Eigen::VectorXcd coefficient;  // E_k,ij vec(c_i g_j^T)
     };
     std::vector<CloseTerm> close_;
-    // Per design variable (the forward-mode `at` and the dA term); a derivative that is exactly
-    // zero is an empty matrix.
-    std::vector<CMat> dCV_, E_, dG_, dDst_;  // dCV_k = [dC1; dC2] V, E_k = V^-1 dA V, dG_k = V^-1 [dB1 dB2]
+    // The forward-mode `at` (which peak and singular_value_at use, keeping hinf_common's numerics
+    // bit for bit): C V, V^-1 B, D per block; a derivative that is exactly zero is an empty matrix.
+    CMat C1V_, C2V_, G1_, G2_, D11_, D12_, D21_;
+    std::vector<CMat> dC1V_, dC2V_, E_, dG1_, dG2_, dD11_, dD12_, dD21_;  // E_k = V^-1 dA V
     bool any_E_ = false;
     std::vector<std::pair<double, double>> resonances_;
     std::vector<double> corners_;
