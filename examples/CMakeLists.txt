@@ -5,7 +5,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(flexloc_examples LANGUAGES CXX)
 
-find_package(flexloc 2 REQUIRED)
+find_package(flexloc 3 REQUIRED)
 message(STATUS "flexloc SDK ${flexloc_SDK_VERSION} from ${flexloc_DIR}; CLI ${flexloc_EXECUTABLE}")
 
 enable_testing()

@@ -47,6 +47,21 @@ inline CliResult run_cli(const std::string& args, const std::string& shell_prefi
     return r;
 }
 
+/// The values of column `label` of table `key` in the "tables" of `eval --tables --json`
+/// ({"<key>": {"columns": [...], "values": [[row], ...]}}); std::runtime_error when either is missing.
+inline std::vector<double> table_column(const nlohmann::json& tables, const std::string& key, const std::string& label) {
+    if (!tables.contains(key)) throw std::runtime_error("no table '" + key + "' in " + tables.dump());
+    const nlohmann::json& t = tables.at(key);
+    const std::vector<std::string> columns = t.at("columns");
+    for (size_t j = 0; j < columns.size(); ++j) {
+        if (columns[j] != label) continue;
+        std::vector<double> out;
+        for (const auto& row : t.at("values")) out.push_back(row.at(j).get<double>());
+        return out;
+    }
+    throw std::runtime_error("table '" + key + "' has no column '" + label + "': " + t.at("columns").dump());
+}
+
 /// An empty output directory FLEXLOC_BINARY_DIR/tests/<group>/<name> for one test (removed if it
 /// exists; its parent is created, the directory itself is left to the command under test).
 inline std::filesystem::path fresh_dir(const std::string& group, const std::string& name) {

@@ -64,13 +64,14 @@ TEST(HinfBeam, LowAuthorityIsCloseToExact) {
         // Table 6.5 style: diagonal X, Y next to the exact ones at the low-authority gamma, on the
         // physical modes (first 20 states), where the diagonal approximation is meant to hold.
         const auto& t = l["tables"];
-        ASSERT_TRUE(t.contains("xinf_exact") && t.contains("xinf_diag")) << x;
-        for (const char* which : {"xinf"}) {
+        for (const char* which : {"X_inf (4.23)"}) {
+            const std::vector<double> diag = flexloc::e2e::table_column(t, "hinf_are_solutions", std::string(which) + " diagonal");
+            const std::vector<double> exact = flexloc::e2e::table_column(t, "hinf_are_solutions", std::string(which) + " exact");
+            ASSERT_GE(diag.size(), 20u);
             double num = 0, den = 0;
-            for (int i = 0; i < 20; ++i) {
-                const double d = t[std::string(which) + "_diag"][i], e = t[std::string(which) + "_exact"][i];
-                num += (d - e) * (d - e);
-                den += e * e;
+            for (size_t i = 0; i < 20; ++i) {
+                num += (diag[i] - exact[i]) * (diag[i] - exact[i]);
+                den += exact[i] * exact[i];
             }
             EXPECT_LT(std::sqrt(num / den), 0.15) << which << " at " << x;
         }

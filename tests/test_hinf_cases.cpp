@@ -82,7 +82,10 @@ TEST(HinfCases, PlateLowAuthorityCloseToExactAndMnrdBelowBoth) {
         EXPECT_GT(Jl, Jh) << x;
         EXPECT_LT(Jl, 1.1 * Jh) << x;
         EXPECT_LT(Jm, Jh) << x;
-        ASSERT_TRUE(l["tables"].contains("xinf_exact") && l["tables"].contains("yinf_diag")) << x;
+        EXPECT_EQ(l["tables"]["hinf_are_solutions"]["columns"],
+                  nlohmann::json::array({"X_inf (4.23) exact", "X_inf (4.23) diagonal", "Y_inf (4.24) exact",
+                                         "Y_inf (4.24) diagonal"}))
+            << x;
     }
 }
 

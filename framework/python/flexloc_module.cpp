@@ -117,8 +117,9 @@ struct PyEvaluation {
     bool closed_loop_stable = false;
     double stability_margin = 0.0;
     std::map<std::string, double> scalars;
-    std::map<std::string, Vec> tables;
+    std::map<std::string, Table> tables;
     std::vector<std::string> warnings;
+    std::vector<std::string> notes;
 };
 
 class PyCase {
@@ -292,6 +293,13 @@ PYBIND11_MODULE(flexloc, m) {
     engine::tune_process();  // one OpenBLAS thread, as the command line: the same bits as `flexloc eval`
     register_errors(m);
 
+    py::class_<Table>(m, "Table", "a labelled table of an evaluation (e.g. Tables 6.3-6.5): values[i, j] is row i, column j")
+        .def_readonly("title", &Table::title)
+        .def_readonly("columns", &Table::columns, "column labels")
+        .def_readonly("rows", &Table::rows, "row labels (e.g. the plant's states)")
+        .def_readonly("values", &Table::values, "len(rows) x len(columns)")
+        .def("__repr__", [](const Table& t) { return fmt::format("<flexloc.Table {}: {} x {}>", t.title, t.rows.size(), t.columns.size()); });
+
     py::class_<PyEvaluation>(m, "Evaluation", "J = H2^2, its gradient and the objective's diagnostics at one x")
         .def_readonly("J", &PyEvaluation::J)
         .def_property_readonly("gradient", [](const PyEvaluation& e) { return e.gradient; },  // a writable copy
@@ -299,8 +307,9 @@ PYBIND11_MODULE(flexloc, m) {
         .def_readonly("closed_loop_stable", &PyEvaluation::closed_loop_stable)
         .def_readonly("stability_margin", &PyEvaluation::stability_margin, "max Re(lambda(A_c))")
         .def_readonly("scalars", &PyEvaluation::scalars, "gamma_min, gamma, closed_loop_hinf (with report=True), ...")
-        .def_readonly("tables", &PyEvaluation::tables, "with tables=True: diagonal vs exact Gramians/AREs (Tables 6.3-6.5)")
+        .def_readonly("tables", &PyEvaluation::tables, "with tables=True: the objective's tables by key (e.g. table_6_3)")
         .def_readonly("warnings", &PyEvaluation::warnings)
+        .def_readonly("notes", &PyEvaluation::notes, "what the objective says its values mean (with report=True)")
         .def("__repr__", [](const PyEvaluation& e) { return fmt::format("<flexloc.Evaluation J={:.9g}>", e.J); });
 
     py::class_<PyCase>(m, "Case", "a case wired from a TOML config (flexloc.load)")
@@ -321,7 +330,8 @@ PYBIND11_MODULE(flexloc, m) {
                 request.report = report;
                 request.tables = tables;
                 const Evaluation ev = self.with_case([&](const engine::Case& c) { return engine::evaluate(c, point, request).evaluation; });
-                PyEvaluation out{ev.J, std::nullopt, ev.closed_loop_stable, ev.stability_margin, ev.scalars, ev.tables, ev.warnings};
+                PyEvaluation out{ev.J, std::nullopt, ev.closed_loop_stable, ev.stability_margin, ev.scalars, ev.tables, ev.warnings,
+                                 ev.notes};
                 if (gradient) out.gradient = ev.gradient;
                 return out;
             },

@@ -9,13 +9,14 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace flexloc {
 
 struct EvaluationRequest {
     bool gradient = true;  ///< compute dJ/dx
-    bool tables = false;   ///< fill Evaluation::tables (diagonal Gramians and AREs, Tables 6.3-6.5)
+    bool tables = false;   ///< fill Evaluation::tables (e.g. diagonal Gramians and AREs, Tables 6.3-6.5)
     bool report = false;   ///< costly diagnostics for people (closed-loop H-inf norm...), not for optimizers
 };
 
@@ -26,6 +27,20 @@ struct EvaluationContext {
     const GeneralizedPlant& plant;
 };
 
+/// A labelled table for people, e.g. the thesis' Tables 6.3-6.5. The host knows nothing about it
+/// but its labels: `flexloc eval --tables` prints the title, a header of column labels and one line
+/// per row; `--json` exports {"title", "columns", "rows", "values" (one array per row)}.
+struct Table {
+    std::string title;                 ///< e.g. "Controllability Gramians (Table 6.3)"
+    std::vector<std::string> columns;  ///< one label per column, e.g. "(A, B1) exact"
+    std::vector<std::string> rows;     ///< one label per row, e.g. state_labels(plant) (plant.hpp)
+    Mat values;                        ///< rows.size() x columns.size() (checked by the host)
+};
+/// A table whose columns are `columns` (label, values), each of rows.size() entries; an entry
+/// count that differs is an Error naming the column.
+Table column_table(std::string title, std::vector<std::string> rows,
+                   const std::vector<std::pair<std::string, Vec>>& columns);
+
 /// The result of one evaluation.
 struct Evaluation {
     double J = 0.0;     ///< the objective (closed-loop H2^2 for controllers)
@@ -34,9 +49,15 @@ struct Evaluation {
     double stability_margin = 0.0;  ///< max Re(lambda(A_c)), negative when stable
     /// Named scalar diagnostics: "gamma_min", "gamma", "closed_loop_hinf", ...
     std::map<std::string, double> scalars;
-    /// Named vectors, e.g. "lc1_exact", "care_diag": diagonal entries in state order.
-    std::map<std::string, Vec> tables;
+    /// With request.tables: tables for people by key, the key naming each in `eval --json`
+    /// ("tables": {"<key>": ...}) and ordering them in print, e.g. "table_6_3".
+    std::map<std::string, Table> tables;
+    /// Something is wrong or doubtful (printed as "warning: ...").
     std::vector<std::string> warnings;
+    /// Nothing is wrong: what a value means, for people (printed as "note: ..." by eval and run, and
+    /// in their JSON "notes"), e.g. that a reported gamma is not a bound on closed_loop_hinf.
+    /// Objectives may leave it empty unless request.report.
+    std::vector<std::string> notes;
     /// The closed loop, when the objective designs a controller (for simulation and norms).
     std::optional<ClosedLoop> closed_loop;
     /// The controller x_K' = A x_K + B y, u = C x_K + D y (A_K, B_K, C_K, D_K) for the plant the
@@ -53,6 +74,10 @@ public:
     /// J finite; with request.gradient, one finite dJ/dx_k per design variable (plugin.hpp, "Contract"). Throws
     /// NumericalError naming the failed condition (no stabilizing ARE solution, unstable closed loop, infeasible gamma...).
     virtual Evaluation evaluate(const EvaluationContext& context, const EvaluationRequest& request) const = 0;
+    /// What to try when evaluate() finds the closed loop unstable, in this objective's terms (e.g.
+    /// "a smaller alpha or a larger beta"): the host appends it, naming the plugin, to a
+    /// NumericalError("closed_loop_unstable") thrown by evaluate(). Empty (the default): no hint.
+    virtual std::string instability_hint() const { return {}; }
 };
 
 }  // namespace flexloc

@@ -36,6 +36,12 @@ struct GeneralizedPlant {
     int design_size() const { return static_cast<int>(A.d.size()); }
 };
 
+/// The names of the plant's states in order, for tables and exports: "mode1.q", "mode1.v" (a
+/// physical mode's q and v = qdot/omega, first modal form), "W_dist1" (a 1x1 weight state),
+/// "W_er1.a", "W_er1.b" (a 2x2 weight block), likewise W_in, W_sn with the channel number; "x<i>"
+/// for a state no block describes.
+std::vector<std::string> state_labels(const GeneralizedPlant& plant);
+
 /// A constant state-space system x' = A x + B u, y = C x + D u.
 struct StateSpace {
     Mat A, B, C, D;

@@ -33,7 +33,8 @@
 //   n_e x N; labels empty or one per channel; all finite; with `derivatives`, omega and the four
 //   matrices carry n derivatives each.
 // - ControllerObjective::evaluate: J finite; with request.gradient, `gradient` has n finite
-//   entries (without, it is empty). Signs: the plant measures y = -(measured rate + noise)
+//   entries (without, it is empty); each of `tables` has one label per row and per column of its
+//   values. Signs: the plant measures y = -(measured rate + noise)
 //   (eq. 2.56, docs/design.md "Conventions"), so u = k y with k > 0 is damping rate feedback.
 // - ControllerMatrices given to close_loop / evaluate_observer_closed_loop: A_K nk x nk, B_K
 //   nk x n_y, C_K n_u x nk, each with exactly plant.design_size() derivatives.

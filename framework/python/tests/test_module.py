@@ -46,6 +46,19 @@ def test_evaluate_is_bit_for_bit_the_cli(cfg, x, sets):
     assert case.evaluate(None if x is None else np.array(x), gradient=False).gradient is None
 
 
+def test_tables_and_notes_are_the_cli_s(beam):
+    # The objective's labelled tables (coprime: Tables 6.3-6.5) and notes, as `eval --tables --json` has them.
+    want = cli_json("eval", BEAM, "--tables")
+    ev = beam.evaluate(tables=True, report=True)
+    assert ev.notes == want["notes"] and len(ev.notes) > 0
+    assert sorted(ev.tables) == sorted(want["tables"]) and "table_6_3" in ev.tables
+    for key, t in ev.tables.items():
+        w = want["tables"][key]
+        assert t.title == w["title"] and t.columns == w["columns"] and t.rows == w["rows"]
+        assert np.array_equal(t.values, np.array(w["values"])), key
+    assert beam.evaluate(tables=False).tables == {}
+
+
 def test_plant_and_closed_loop(beam):
     x = np.array([0.3, 0.6])
     p = beam.plant(x)

@@ -102,36 +102,42 @@ void print_specs(const char* title, const std::vector<ParameterSpec>& specs) {
     }
 }
 
-const char* origin_label(BlockOrigin o) {
-    switch (o) {
-        case BlockOrigin::physical: return "mode";
-        case BlockOrigin::disturbance_weight: return "W_dist";
-        case BlockOrigin::error_weight: return "W_er";
-        case BlockOrigin::control_weight: return "W_in";
-        case BlockOrigin::noise_weight: return "W_sn";
-    }
-    return "?";
+// A table entry as the thesis prints Tables 6.3-6.5 (9 decimals); outside [1e-9, 1e12), where
+// fixed decimals would lose it, in exponent form.
+std::string table_number(double v) {
+    const double a = std::abs(v);
+    return v == 0.0 || (a >= 1e-9 && a < 1e12) ? fmt::format("{:.9f}", v) : fmt::format("{:.9e}", v);
 }
 
-// Tables 6.3-6.5 layout: one row per state, exact next to diagonal.
-void print_tables(const engine::PipelineResult& r) {
-    const auto& t = r.evaluation.tables;
-    std::vector<std::string> state_names;
-    for (const ModalBlock& b : r.plant.blocks)
-        for (int s = 0; s < b.size; ++s) state_names.push_back(fmt::format("{} {}{}", origin_label(b.origin), b.channel + 1, b.size == 2 ? (s ? "b" : "a") : ""));
-    auto table = [&](const char* title, const char* h1, const char* a, const char* b, const char* h2, const char* c, const char* d) {
-        if (!t.count(a) || !t.count(b) || !t.count(c) || !t.count(d)) return;
-        fmt::print("\n{}\n", title);
-        fmt::print("  {:<12} {:>36} {:>36}\n", "state", h1, h2);
-        fmt::print("  {:<12} {:>18}{:>18} {:>18}{:>18}\n", "", "exact", "diagonal", "exact", "diagonal");
-        for (size_t i = 0; i < state_names.size(); ++i)
-            fmt::print("  {:<12} {:>18.9f}{:>18.9f} {:>18.9f}{:>18.9f}\n", state_names[i], t.at(a)[i], t.at(b)[i], t.at(c)[i], t.at(d)[i]);
-    };
-    table("Controllability Gramians (Table 6.3)", "(A, B1)", "lc1_exact", "lc1_diag", "(A, B2)", "lc2_exact", "lc2_diag");
-    table("Observability Gramians (Table 6.4)", "(C1, A)", "lo1_exact", "lo1_diag", "(C2, A)", "lo2_exact", "lo2_diag");
-    table("ARE solutions (Table 6.5)", "CARE", "care_exact", "care_diag", "FARE", "fare_exact", "fare_diag");
-    table("H-infinity ARE solutions at gamma (diagonals, Table 6.5 style)", "X_inf (4.23)", "xinf_exact", "xinf_diag",
-          "Y_inf (4.24)", "yinf_exact", "yinf_diag");
+// Every table the objective returned, by its own labels: title, a header of column labels, one
+// line per row (label, values right-aligned under their column's label).
+void print_tables(const Evaluation& ev) {
+    for (const auto& [key, t] : ev.tables) {
+        size_t label_width = 0;
+        for (const std::string& r : t.rows) label_width = std::max(label_width, r.size());
+        std::vector<size_t> widths;
+        for (const std::string& c : t.columns) widths.push_back(std::max<size_t>(c.size(), 16) + 2);
+        fmt::print("\n{}\n  {:<{}}", t.title, "", label_width);
+        for (size_t j = 0; j < t.columns.size(); ++j) fmt::print("{:>{}}", t.columns[j], widths[j]);
+        fmt::print("\n");
+        for (size_t i = 0; i < t.rows.size(); ++i) {
+            fmt::print("  {:<{}}", t.rows[i], label_width);
+            for (size_t j = 0; j < t.columns.size(); ++j)
+                fmt::print("{:>{}}", table_number(t.values(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j))), widths[j]);
+            fmt::print("\n");
+        }
+    }
+}
+
+// `eval --json` "tables": {"<key>": {"title", "columns", "rows", "values": [[row 1], ...]}}.
+json tables_json(const std::map<std::string, Table>& tables) {
+    json out = json::object();
+    for (const auto& [key, t] : tables) {
+        json values = json::array();
+        for (Eigen::Index i = 0; i < t.values.rows(); ++i) values.push_back(engine::vector_json(Vec(t.values.row(i).transpose())));
+        out[key] = {{"title", t.title}, {"columns", t.columns}, {"rows", t.rows}, {"values", values}};
+    }
+    return out;
 }
 
 json evaluation_json(const engine::Case& c, const Vec& x, const engine::PipelineResult& r, bool tables) {
@@ -139,14 +145,11 @@ json evaluation_json(const engine::Case& c, const Vec& x, const engine::Pipeline
     json j{{"structure", c.structure_plugin}, {"controller", c.controller_plugin}, {"variables", c.variables},
            {"x", engine::vector_json(x)}, {"J", ev.J}, {"gradient", engine::vector_json(ev.gradient)},
            {"closed_loop_stable", ev.closed_loop_stable}, {"stability_margin", ev.stability_margin},
-           {"warnings", ev.warnings}, {"weighting", c.weighting_plugin}, {"weighting_notes", c.weighting->notes()}};
+           {"warnings", ev.warnings}, {"notes", ev.notes}, {"weighting", c.weighting_plugin},
+           {"weighting_notes", c.weighting->notes()}};
     j["gamma_min"] = ev.scalars.count("gamma_min") ? json(ev.scalars.at("gamma_min")) : json(nullptr);
     for (const auto& [k, v] : ev.scalars) j[k] = v;
-    if (tables) {
-        json t = json::object();
-        for (const auto& [k, v] : ev.tables) t[k] = engine::vector_json(v);
-        j["tables"] = t;
-    }
+    if (tables) j["tables"] = tables_json(ev.tables);
     return j;
 }
 
@@ -267,7 +270,8 @@ int cmd_eval(const Options& opt) {
     fmt::print("closed loop {} (max Re lambda = {:.6g})\n", ev.closed_loop_stable ? "stable" : "UNSTABLE", ev.stability_margin);
     for (const auto& [k, v] : ev.scalars) fmt::print("{:<11} {:.9g}\n", k, v);
     for (const std::string& w : ev.warnings) fmt::print("warning: {}\n", w);
-    if (opt.tables) print_tables(r);
+    for (const std::string& n : ev.notes) fmt::print("note: {}\n", n);
+    if (opt.tables) print_tables(ev);
     return 0;
 }
 
@@ -391,17 +395,15 @@ int cmd_run(const Options& opt) {
         fmt::print("closed loop {} (max Re lambda = {:.6g}); results in {}\n", final_eval.closed_loop_stable ? "stable" : "UNSTABLE",
                    final_eval.stability_margin, dir.string());
         const auto& sc = final_eval.scalars;
-        if (sc.count("closed_loop_hinf"))
-        {
-            // The coprime designs' gamma (Sec. 4.1.1) bounds the normalized-coprime-factor loop, not
-            // the weighted w -> z norm printed here; say so, so that norm > gamma does not read as a failure.
-            const bool coprime = c.controller_plugin.rfind("coprime", 0) == 0;
+        if (sc.count("closed_loop_hinf")) {
+            std::string levels;  // the objective's gamma and gamma_min, when it reports them
+            for (const char* name : {"gamma", "gamma_min"})
+                if (sc.count(name)) levels += fmt::format("{}{} {:.9g}", levels.empty() ? "" : ", ", name, sc.at(name));
             fmt::print("closed-loop H-infinity norm {:.9g}{}\n", sc.at("closed_loop_hinf"),
-                       sc.count("gamma") ? fmt::format(" ({}gamma {:.9g}, gamma_min {:.9g}{})", coprime ? "coprime-factor " : "",
-                                                       sc.at("gamma"), sc.at("gamma_min"),
-                                                       coprime ? "; a robustness level, not a bound on this norm" : "")
-                                         : "");
+                       levels.empty() ? "" : " (" + levels + ")");
         }
+        // What the objective says its values mean (e.g. that its gamma does not bound this norm).
+        for (const std::string& n : final_eval.notes) fmt::print("note: {}\n", n);
     }
     return 0;
 }

@@ -146,8 +146,7 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
             abscissa < 0.0 || std::abs(abscissa) <= 1e-9 * size
                 ? "marginally stable: a mode is neither damped nor reached by any actuator (e.g. every pair on "
                   "a node of an undamped mode), so the H2 norm is infinite; move the pairs or add damping"
-                : "the controller does not stabilize the plant at this design point (approximate ARE solutions "
-                  "do not guarantee stability): try another start point, a smaller alpha or a larger beta";
+                : "the controller does not stabilize the plant at this design point: try another start point";
         throw NumericalError("closed_loop_unstable",
                              fmt::format("closed loop is unstable: max Re(lambda(A_c)) = {:.6g} {}; {}", abscissa,
                                          abscissa < 0.0 ? "is within roundoff of 0" : ">= 0", why));

@@ -109,17 +109,6 @@ std::string field_name(const std::string& key) {
     return out.substr(0, 63);
 }
 
-const char* origin_name(BlockOrigin o) {
-    switch (o) {
-        case BlockOrigin::physical: return "mode";
-        case BlockOrigin::disturbance_weight: return "W_dist";
-        case BlockOrigin::error_weight: return "W_er";
-        case BlockOrigin::control_weight: return "W_in";
-        case BlockOrigin::noise_weight: return "W_sn";
-    }
-    return "x";
-}
-
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
     a.insert(a.end(), b.begin(), b.end());
     return a;
@@ -147,25 +136,6 @@ ExportValue export_weights(const SignalWeights& w) {
 
 }  // namespace
 
-std::vector<std::string> plant_state_labels(const GeneralizedPlant& plant) {
-    std::vector<std::string> labels(static_cast<size_t>(plant.states()));
-    for (int i = 0; i < plant.states(); ++i) labels[static_cast<size_t>(i)] = fmt::format("x{}", i + 1);
-    for (const ModalBlock& b : plant.blocks) {
-        if (b.offset < 0 || b.offset + b.size > plant.states()) continue;
-        const std::string base = fmt::format("{}{}", origin_name(b.origin), b.channel + 1);
-        if (b.origin == BlockOrigin::physical) {
-            labels[static_cast<size_t>(b.offset)] = base + ".q";
-            if (b.size == 2) labels[static_cast<size_t>(b.offset + 1)] = base + ".v";
-        } else if (b.size == 2) {
-            labels[static_cast<size_t>(b.offset)] = base + ".a";
-            labels[static_cast<size_t>(b.offset + 1)] = base + ".b";
-        } else {
-            labels[static_cast<size_t>(b.offset)] = base;
-        }
-    }
-    return labels;
-}
-
 ExportValue export_plant(const GeneralizedPlant& p, bool derivatives) {
     ExportValue r;
     const std::pair<const char*, const DMat*> parts[] = {{"A", &p.A},     {"B1", &p.B1},   {"B2", &p.B2},
@@ -181,7 +151,7 @@ ExportValue export_plant(const GeneralizedPlant& p, bool derivatives) {
     r.add("B", export_matrix(B));
     r.add("C", export_matrix(C));
     r.add("D", export_matrix(D));
-    r.add("state_labels", export_texts(plant_state_labels(p)));
+    r.add("state_labels", export_texts(state_labels(p)));
     r.add("w_labels", export_texts(p.w_labels));
     r.add("z_labels", export_texts(p.z_labels));
     r.add("u_labels", export_texts(p.u_labels));
@@ -251,7 +221,7 @@ ExportValue export_evaluation(const Case& c, const Vec& x, const PipelineResult&
         }
     }
 
-    const std::vector<std::string> plant_states = plant_state_labels(result.plant);
+    const std::vector<std::string> plant_states = state_labels(result.plant);
     std::vector<std::string> controller_states;
     if (ev.controller) {
         const StateSpace& K = *ev.controller;

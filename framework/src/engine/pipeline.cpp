@@ -229,8 +229,12 @@ PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& re
     r.evaluation = in_stage(fmt::format("evaluating the controller ({})", c.controller_plugin), [&] {
         try {
             return c.controller->evaluate(EvaluationContext{r.modal, r.plant}, request);
-        } catch (const NumericalError&) {
-            throw;  // a failed condition at this x: an optimizer's line search rejects the step
+        } catch (const NumericalError& e) {
+            // A failed condition at this x: an optimizer's line search rejects the step. An unstable
+            // loop gets the objective's own hint (which of its parameters to change).
+            const std::string hint = e.condition() == "closed_loop_unstable" ? c.controller->instability_hint() : "";
+            if (hint.empty()) throw;
+            throw NumericalError(e.condition(), fmt::format("{}; controller '{}': {}", e.what(), c.controller_plugin, hint));
         } catch (const ConfigError&) {
             throw;
         } catch (const PluginError&) {

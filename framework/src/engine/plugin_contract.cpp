@@ -179,6 +179,13 @@ void check_evaluation(const std::string& plugin, const Evaluation& evaluation, i
     for (Eigen::Index i = 0; i < size; ++i)
         if (!std::isfinite(evaluation.gradient[i]))
             not_finite("controller", plugin, fmt::format("dJ/dx{} = {}", i, evaluation.gradient[i]));
+    // The host prints tables by their labels: one label per row and per column of values.
+    for (const auto& [key, table] : evaluation.tables)
+        if (table.values.rows() != static_cast<Eigen::Index>(table.rows.size()) ||
+            table.values.cols() != static_cast<Eigen::Index>(table.columns.size()))
+            broken("controller", plugin, "evaluate.tables",
+                   fmt::format("table '{}' has {} values but {} row and {} column labels", key,
+                               shape(table.values.rows(), table.values.cols()), table.rows.size(), table.columns.size()));
 }
 
 }  // namespace flexloc::engine

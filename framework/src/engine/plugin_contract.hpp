@@ -34,7 +34,7 @@ void check_generalized_plant(const std::string& plugin, const GeneralizedPlant& 
                              int design_size, bool derivatives);
 
 /// An Evaluation: J finite; with request.gradient a gradient of `design_size` finite entries
-/// (without, empty or of that size).
+/// (without, empty or of that size); every table with one label per row and per column.
 void check_evaluation(const std::string& plugin, const Evaluation& evaluation, int design_size,
                       const EvaluationRequest& request);
 

@@ -70,7 +70,7 @@ json result_json(const Case& c, const RunResult& r) {
              {"iterations", o.iterations}, {"evaluations", o.f_evals}, {"f_evals", o.f_evals}, {"g_evals", o.g_evals},
              {"wall_s", o.wall_s}, {"stop_reason", o.stop_reason}, {"converged", o.converged},
              {"closed_loop_stable", ev.closed_loop_stable}, {"stability_margin", ev.stability_margin},
-             {"gradient", vector_json(ev.gradient)}};
+             {"gradient", vector_json(ev.gradient)}, {"notes", ev.notes}};
     for (const auto& [k, v] : ev.scalars) out[k] = v;
     out["max_violation"] = r.max_violation;
     out["feasible"] = r.feasible;

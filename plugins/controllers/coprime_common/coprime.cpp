@@ -362,22 +362,30 @@ void fill_tables(const GeneralizedPlant& plant, double alpha, Evaluation& ev) {
     const Mat& A = plant.A.value;
     auto gram_c = [&](const Mat& B) { return Vec(control::lyapunov(A, B * B.transpose()).diagonal()); };
     auto gram_o = [&](const Mat& C) { return Vec(control::lyapunov(A.transpose(), C.transpose() * C).diagonal()); };
-    ev.tables["lc1_exact"] = gram_c(plant.B1.value);
-    ev.tables["lc2_exact"] = gram_c(plant.B2.value);
-    ev.tables["lo1_exact"] = gram_o(plant.C1.value);
-    ev.tables["lo2_exact"] = gram_o(plant.C2.value);
-    ev.tables["lc1_diag"] = diagonal_gramian(plant, plant.B1, true).value;
-    ev.tables["lc2_diag"] = diagonal_gramian(plant, plant.B2, true).value;
-    ev.tables["lo1_diag"] = diagonal_gramian(plant, plant.C1, false).value;
-    ev.tables["lo2_diag"] = diagonal_gramian(plant, plant.C2, false).value;
+    const std::vector<std::string> states = state_labels(plant);
+    ev.tables["table_6_3"] = column_table("Controllability Gramians (Table 6.3), diagonal entries", states,
+                                          {{"(A, B1) exact", gram_c(plant.B1.value)},
+                                           {"(A, B1) diagonal", diagonal_gramian(plant, plant.B1, true).value},
+                                           {"(A, B2) exact", gram_c(plant.B2.value)},
+                                           {"(A, B2) diagonal", diagonal_gramian(plant, plant.B2, true).value}});
+    ev.tables["table_6_4"] = column_table("Observability Gramians (Table 6.4), diagonal entries", states,
+                                          {{"(C1, A) exact", gram_o(plant.C1.value)},
+                                           {"(C1, A) diagonal", diagonal_gramian(plant, plant.C1, false).value},
+                                           {"(C2, A) exact", gram_o(plant.C2.value)},
+                                           {"(C2, A) diagonal", diagonal_gramian(plant, plant.C2, false).value}});
     GeneralizedPlant value_only = plant;  // the tables need no derivatives
     for (DMat* m : {&value_only.A, &value_only.B1, &value_only.B2, &value_only.C1, &value_only.C2}) m->d.clear();
     const AreSolutions exact = exact_ares(value_only, alpha);
     const AreSolutions diag = diagonal_ares(value_only, alpha);
-    ev.tables["care_exact"] = exact.S.value.diagonal();
-    ev.tables["fare_exact"] = exact.T.value.diagonal();
-    ev.tables["care_diag"] = diag.S.value.diagonal();
-    ev.tables["fare_diag"] = diag.T.value.diagonal();
+    ev.tables["table_6_5"] = column_table("ARE solutions (Table 6.5), diagonal entries", states,
+                                          {{"CARE exact", Vec(exact.S.value.diagonal())},
+                                           {"CARE diagonal", Vec(diag.S.value.diagonal())},
+                                           {"FARE exact", Vec(exact.T.value.diagonal())},
+                                           {"FARE diagonal", Vec(diag.T.value.diagonal())}});
+}
+
+std::string instability_hint() {
+    return "a smaller alpha or a larger beta (approximate ARE solutions do not guarantee stability)";
 }
 
 Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolution kind,
@@ -399,6 +407,13 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolut
             "with check-gradient --step {:.1e} or at a point farther from the crossing",
             design.crossing_distance, design.lambda_gap, design.crossing_distance / 4));
     ev.scalars["gamma"] = design.gamma;
+    // gamma is a level of the normalized-coprime-factor loop (Sec. 4.1.1), not of the weighted
+    // w -> z loop whose norm closed_loop_hinf is: a norm above gamma is no failure.
+    if (request.report)
+        ev.notes.push_back(fmt::format("gamma {:.9g} is the coprime-factor gamma (beta gamma_min, Sec. 4.1.1): a "
+                                       "robustness level of the normalized coprime factors, not a bound on the "
+                                       "closed-loop H-infinity norm closed_loop_hinf",
+                                       design.gamma));
     if (request.tables) fill_tables(plant, p.alpha, ev);
     return ev;
 }

@@ -9,6 +9,7 @@
 #include "flexloc/controller.hpp"
 #include "flexloc/options.hpp"
 
+#include <string>
 #include <vector>
 
 namespace flexloc::coprime {
@@ -71,9 +72,14 @@ enum class DesignPath { automatic, dense };
 Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p,
                          DesignPath path = DesignPath::automatic);
 
-/// Tables 6.3-6.5: diagonal entries of the exact Gramians and ARE solutions next to the diagonal
-/// ones ("lc1_exact", "lc1_diag", ..., "care_exact", "fare_diag"), in state order.
+/// Tables 6.3-6.5 as Evaluation::tables "table_6_3" (controllability Gramians of (A, B1) and
+/// (A, B2)), "table_6_4" (observability Gramians of (C1, A) and (C2, A)) and "table_6_5" (CARE and
+/// FARE solutions): the diagonal entries of the exact ones next to the diagonal approximations,
+/// one row per state (state_labels).
 void fill_tables(const GeneralizedPlant& plant, double alpha, Evaluation& ev);
+
+/// The coprime plugins' ControllerObjective::instability_hint (their alpha and beta).
+std::string instability_hint();
 
 /// The objective of coprime_improved / coprime_exact: design, close the loop, J = H2^2.
 Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolution kind,

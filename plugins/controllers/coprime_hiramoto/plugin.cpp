@@ -11,6 +11,10 @@ public:
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::hiramoto::evaluate(c, p_, r);
     }
+    std::string instability_hint() const override {
+        return "a smaller alpha or a larger beta (the design neglects damping and the weights, so it does not "
+               "guarantee stability on this plant)";
+    }
 
 private:
     flexloc::hiramoto::Parameters p_;

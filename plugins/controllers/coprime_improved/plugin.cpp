@@ -10,6 +10,7 @@ public:
     flexloc::Evaluation evaluate(const flexloc::EvaluationContext& c, const flexloc::EvaluationRequest& r) const override {
         return flexloc::coprime::evaluate(c.plant, p_, flexloc::coprime::AreSolution::diagonal, r);
     }
+    std::string instability_hint() const override { return flexloc::coprime::instability_hint(); }
 
 private:
     flexloc::coprime::Parameters p_;

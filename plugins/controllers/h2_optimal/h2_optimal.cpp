@@ -167,10 +167,10 @@ Evaluation evaluate(const GeneralizedPlant& plant, GradientMethod method, const 
         ev.warnings.push_back(fmt::format("tr(B1'XB1) + tr(R1 F Y F') = {:.12g} and the closed-loop Gramians' H2^2 {:.12g} differ by "
                                           "{:.3g} relative: the ARE solutions or the Gramians are inaccurate",
                                           d.J_riccati, J_gramian, std::abs(J_gramian - d.J_riccati) / std::abs(d.J_riccati)));
-    if (request.tables) {
-        ev.tables["x_are"] = d.X.diagonal();
-        ev.tables["y_are"] = d.Y.diagonal();
-    }
+    if (request.tables)
+        ev.tables["h2_are_solutions"] = column_table("H2 ARE solutions (diagonals)", state_labels(plant),
+                                                     {{"X (control ARE)", Vec(d.X.diagonal())},
+                                                      {"Y (filter ARE)", Vec(d.Y.diagonal())}});
     return ev;
 }
 

@@ -88,24 +88,33 @@ namespace {
 
 void fill_tables(const GeneralizedPlant& plant, const ScaledPlant& s, const Riccati& r, Method method, Evaluation& ev) {
     // Table 6.5 style: the diagonal X, Y next to the exact ARE solutions at the same gamma.
-    const std::string tag = method == Method::diagonal ? "diag" : "exact";
-    ev.tables["xinf_" + tag] = r.X.diagonal();
-    ev.tables["yinf_" + tag] = r.Y.diagonal();
-    if (method == Method::diagonal) {
-        Riccati exact;
-        const Check c = solve(plant, s, Method::exact, r.gamma, exact);
-        if (c.ok() || c.kind == "coupling") {
-            ev.tables["xinf_exact"] = exact.X.diagonal();
-            ev.tables["yinf_exact"] = exact.Y.diagonal();
-            ev.scalars["rho_xy_exact"] = exact.rho;
-        } else {
-            ev.warnings.push_back("tables: the exact AREs have no admissible solution at the low-authority gamma: " + c.message);
-        }
-        ev.tables["lc1_diag"] = s.lc1.value;
-        ev.tables["lc2_diag"] = s.lc2.value;
-        ev.tables["lo1_diag"] = s.lo1.value;
-        ev.tables["lo2_diag"] = s.lo2.value;
+    const std::vector<std::string> states = state_labels(plant);
+    const std::string title = fmt::format("H-infinity ARE solutions at gamma = {:.8g} (diagonals, Table 6.5 style)", r.gamma);
+    if (method == Method::exact) {
+        ev.tables["hinf_are_solutions"] =
+            column_table(title, states, {{"X_inf (4.23) exact", Vec(r.X.diagonal())}, {"Y_inf (4.24) exact", Vec(r.Y.diagonal())}});
+        return;
     }
+    Riccati exact;
+    const Check c = solve(plant, s, Method::exact, r.gamma, exact);
+    if (c.ok() || c.kind == "coupling") {
+        ev.tables["hinf_are_solutions"] = column_table(title, states,
+                                                       {{"X_inf (4.23) exact", Vec(exact.X.diagonal())},
+                                                        {"X_inf (4.23) diagonal", Vec(r.X.diagonal())},
+                                                        {"Y_inf (4.24) exact", Vec(exact.Y.diagonal())},
+                                                        {"Y_inf (4.24) diagonal", Vec(r.Y.diagonal())}});
+        ev.scalars["rho_xy_exact"] = exact.rho;
+    } else {
+        ev.tables["hinf_are_solutions"] = column_table(
+            title, states, {{"X_inf (4.23) diagonal", Vec(r.X.diagonal())}, {"Y_inf (4.24) diagonal", Vec(r.Y.diagonal())}});
+        ev.warnings.push_back("tables: the exact AREs have no admissible solution at the low-authority gamma: " + c.message);
+    }
+    // The diagonal Gramians (4.61)-(4.62) the low-authority AREs are built from, of the scaled plant (4.82).
+    ev.tables["diagonal_gramians"] = column_table("Diagonal Gramians of the scaled plant (4.61)-(4.62), (4.82)", states,
+                                                  {{"l_c (A, B1)", s.lc1.value},
+                                                   {"l_c (A, B2~)", s.lc2.value},
+                                                   {"l_o (C1, A)", s.lo1.value},
+                                                   {"l_o (C2~, A)", s.lo2.value}});
 }
 
 }  // namespace

@@ -49,11 +49,6 @@ ExportValue export_matrix(const Mat& m);
 ExportValue export_text(std::string s);
 ExportValue export_texts(std::vector<std::string> s);
 
-/// Labels of the states of a generalized plant, one per state from its blocks:
-/// "mode3.q", "mode3.v" (v = qdot/omega, first modal form), "W_dist1" or "W_dist1.a"/".b" for
-/// a 2x2 weight block, likewise W_er, W_in, W_sn with the channel number.
-std::vector<std::string> plant_state_labels(const GeneralizedPlant& plant);
-
 /// The generalized plant as a record: A, B1, B2, C1, C2, D11, D12, D21, D22, the stacked
 /// B = [B1 B2], C = [C1; C2], D = [D11 D12; D21 D22] (for ss(A, B, C, D)), the labels, and with
 /// `derivatives` dA, dB1, ... (stacks over the design variables).
