@@ -45,6 +45,15 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
         std::fprintf(stderr, "fuzz_config: no plugins in %s\n", FLEXLOC_FUZZ_PLUGIN_DIR);
         std::abort();
     }
+    // A thesis case must load through every stage, or each input would end at the first missing
+    // plugin and only the parser would be fuzzed (it happened once: the weighting kind was new).
+    try {
+        (void)flexloc::engine::load_case(flexloc::engine::Config::load(FLEXLOC_FUZZ_PROBE_CONFIG), host(), false);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "fuzz_config: the probe case %s does not load with this build's plugins: %s\n",
+                     FLEXLOC_FUZZ_PROBE_CONFIG, e.what());
+        std::abort();
+    }
     return 0;
 }
 
