@@ -254,18 +254,33 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, const Ev
     const PlantResponse T(plant, gradient);
     const bool want_h2 = p.objective == Objective::h2;
     Evaluation ev;
-    // Both values are reported; only the objective's gradient is computed.
-    const Value hinf = frequency_response::peak(T, {p.w_min, p.w_max, p.grid_points}, gradient && !want_h2);
-    const Value h2 = optimistic_h2sq(T, p, gradient && want_h2);
-    const Value& J = want_h2 ? h2 : hinf;
+    // The objective's value (with its gradient) always; the other one only for a report (`flexloc
+    // eval`, the final point of a run, Python's report=True): optimizers and sweeps never read it,
+    // and it cost 35-37 % of an evaluation on the Sec. 6.1 beam (the peak search for objective h2,
+    // the H2 integral for hinf).
+    const auto hinf_value = [&] { return frequency_response::peak(T, {p.w_min, p.w_max, p.grid_points}, gradient && !want_h2); };
+    const auto h2_value = [&] { return optimistic_h2sq(T, p, gradient && want_h2); };
+    const Value J = want_h2 ? h2_value() : hinf_value();
     ev.J = J.value;
     if (request.gradient) ev.gradient = gradient ? J.gradient : Vec::Zero(plant.design_size());
     ev.closed_loop_stable = true;  // no controller is designed
     ev.stability_margin = 0.0;
-    ev.scalars["mnrd_hinf"] = hinf.value;
-    ev.scalars["mnrd_hinf_frequency"] = hinf.frequency;
-    ev.scalars["mnrd_h2sq"] = h2.value;
-    ev.scalars["mnrd_evaluations"] = hinf.evaluations + h2.evaluations;
+    int evaluations = J.evaluations;
+    auto record = [&](const Value& v, bool is_hinf) {
+        if (is_hinf) {
+            ev.scalars["mnrd_hinf"] = v.value;
+            ev.scalars["mnrd_hinf_frequency"] = v.frequency;
+        } else {
+            ev.scalars["mnrd_h2sq"] = v.value;
+        }
+    };
+    record(J, !want_h2);
+    if (request.report) {
+        const Value other = want_h2 ? hinf_value() : h2_value();
+        record(other, want_h2);
+        evaluations += other.evaluations;
+    }
+    ev.scalars["mnrd_evaluations"] = evaluations;
     return ev;
 }
 

@@ -110,6 +110,30 @@ TEST(Mnrd, OptimisticValueIsALowerBoundOfGammaMin) {
     }
 }
 
+TEST(Mnrd, TheOtherValueIsComputedOnlyForAReport) {
+    // An optimizer's evaluation (report = false) computes only the objective; a report adds the
+    // other value. J, its gradient and the objective's own scalar are the same either way.
+    for (mnrd::Objective objective : {mnrd::Objective::h2, mnrd::Objective::hinf}) {
+        mnrd::Parameters p;
+        p.objective = objective;
+        const bool h2 = objective == mnrd::Objective::h2;
+        EvaluationRequest plain, report;
+        report.report = true;
+        const GeneralizedPlant g = plant_at(x0, true);
+        const Evaluation a = mnrd::evaluate(g, p, plain), b = mnrd::evaluate(g, p, report);
+        EXPECT_EQ(a.J, b.J);
+        EXPECT_EQ(a.gradient, b.gradient);
+        const char* own = h2 ? "mnrd_h2sq" : "mnrd_hinf";
+        const char* other = h2 ? "mnrd_hinf" : "mnrd_h2sq";
+        ASSERT_TRUE(a.scalars.count(own) && b.scalars.count(own) && b.scalars.count(other));
+        EXPECT_EQ(a.scalars.at(own), a.J);
+        EXPECT_EQ(b.scalars.at(own), b.J);
+        EXPECT_EQ(a.scalars.count(other), 0u) << other << " computed without a report";
+        EXPECT_GT(b.scalars.at(other), 0.0);
+        EXPECT_LT(a.scalars.at("mnrd_evaluations"), b.scalars.at("mnrd_evaluations"));
+    }
+}
+
 TEST(Mnrd, GradientsMatchFiniteDifferences) {
     for (mnrd::Objective objective : {mnrd::Objective::h2, mnrd::Objective::hinf}) {
         mnrd::Parameters p;
