@@ -238,8 +238,15 @@ TEST(HinfCases, BeamWithManyModesEndsInANamedErrorAfterBoundedWork) {
 TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {
     const auto r = run_cli("eval configs/thesis/plate_pzt_6_4_lowauth.toml --tables");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    for (const char* part : {"closed_loop_hinf", "gamma_min", "gamma ", "H-infinity ARE solutions", "X_inf"})
+    for (const char* part : {"closed_loop_hinf", "gamma_min", "gamma ", "H-infinity ARE solutions", "X_inf",
+                             "(closed-loop H-infinity norm of w -> z)"})
         EXPECT_NE(r.out.find(part), std::string::npos) << part << " missing in:\n" << r.out;
+    // The scalars share one column: each value starts where the longest key's value does.
+    const std::size_t solves = r.out.find("\ngamma_min_riccati_solves "), gamma = r.out.find("\ngamma ");
+    ASSERT_NE(solves, std::string::npos) << r.out;
+    ASSERT_NE(gamma, std::string::npos) << r.out;
+    const auto value_column = [&](std::size_t line) { return r.out.find_first_not_of(' ', r.out.find(' ', line + 1)) - line; };
+    EXPECT_EQ(value_column(solves), value_column(gamma)) << r.out;
 }
 
 TEST(HinfCases, BadInputNamesTheFailedCondition) {

@@ -268,7 +268,12 @@ int cmd_eval(const Options& opt) {
     fmt::print("J = H2^2    {:.9g}\n", ev.J);
     for (int i = 0; i < ev.gradient.size(); ++i) fmt::print("dJ/d{:<8} {:.9g}\n", c.variables[i], ev.gradient[i]);
     fmt::print("closed loop {} (max Re lambda = {:.6g})\n", ev.closed_loop_stable ? "stable" : "UNSTABLE", ev.stability_margin);
-    for (const auto& [k, v] : ev.scalars) fmt::print("{:<11} {:.9g}\n", k, v);
+    // Scalars under their keys (the names in --json and Python), in one aligned column; the host's
+    // own closed_loop_hinf also says what it is.
+    std::size_t width = 11;
+    for (const auto& [k, v] : ev.scalars) width = std::max(width, k.size());
+    for (const auto& [k, v] : ev.scalars)
+        fmt::print("{:<{}} {:.9g}{}\n", k, width, v, k == "closed_loop_hinf" ? "  (closed-loop H-infinity norm of w -> z)" : "");
     for (const std::string& w : ev.warnings) fmt::print("warning: {}\n", w);
     for (const std::string& n : ev.notes) fmt::print("note: {}\n", n);
     if (opt.tables) print_tables(ev);
