@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <complex>
 #include <limits>
 
 namespace flexloc::hinf {
@@ -40,8 +41,62 @@ double d_spectral_radius(const SpectralRadius& r, const Mat& X, const Mat& Y, co
     return uv != 0.0 ? r.u.dot((dX * Y + X * dY) * r.v) / uv : 0.0;
 }
 
+// A start for control::refine_care from a solution X of A'X + XA - X G X + Q = 0 (G = P P' - N N')
+// whose closed loop A_c = A - G X has one real eigenvalue or one complex pair mu on the wrong
+// side (plate_6_2's filter ARE: SB02OD's Y has 0.2127 +- 523.6i in extended precision): with
+// A_c' V = V M for that pair (V real, n x k, k = 1 or 2), X + V Z^-1 V' with Z M + M'Z = V'GV
+// solves the same equation when X does and moves the pair to -mu, leaving the other eigenvalues
+// of A_c as they are (A_c'D + D A_c - D G D = 0 for D = V Z^-1 V'; the standard construction of
+// the other ARE solutions from invariant subspaces). One n x n eigenproblem in long double
+// instead of the 2n Hamiltonian of control::care_long_double. Empty when the wrong-side
+// eigenvalues are not one real eigenvalue or one pair.
+Mat mirrored_start(const Mat& A, const Mat& P, const Mat& N, const Mat& X) {
+    using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+    const LMat p = P.cast<long double>(), x = X.cast<long double>();
+    LMat G = p * p.transpose();
+    if (N.size() > 0) G -= LMat(N.cast<long double>()) * N.cast<long double>().transpose();
+    const Eigen::EigenSolver<LMat> es(LMat(A.cast<long double>() - G * x).transpose(), true);
+    if (es.info() != Eigen::Success) return Mat();
+    Eigen::Index wrong = -1, count = 0;
+    for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i)
+        if (!(es.eigenvalues()[i].real() < 0.0L)) {
+            ++count;
+            if (es.eigenvalues()[i].imag() >= 0.0L) wrong = i;
+        }
+    const std::complex<long double> mu = wrong >= 0 ? es.eigenvalues()[wrong] : 0.0L;
+    const Eigen::Index k = mu.imag() > 0.0L ? 2 : 1;
+    if (wrong < 0 || count != k) return Mat();
+    // A_c'(v_r + i v_i) = (alpha + i beta)(v_r + i v_i): A_c' [v_r v_i] = [v_r v_i] [alpha beta; -beta alpha].
+    const Eigen::Matrix<std::complex<long double>, Eigen::Dynamic, 1> v = es.eigenvectors().col(wrong);
+    LMat V(x.rows(), k), M(k, k);
+    V.col(0) = v.real();
+    if (k == 2) {
+        V.col(1) = v.imag();
+        M << mu.real(), mu.imag(), -mu.imag(), mu.real();
+    } else {
+        M << mu.real();
+    }
+    // Z M + M'Z = V'GV as a k^2 x k^2 linear system (column-major vec).
+    const LMat Gv = V.transpose() * G * V;
+    const LMat I = LMat::Identity(k, k);
+    LMat K(k * k, k * k);
+    for (Eigen::Index i = 0; i < k; ++i)
+        for (Eigen::Index j = 0; j < k; ++j)
+            K.block(i * k, j * k, k, k) = M(j, i) * I + (i == j ? LMat(M.transpose()) : LMat::Zero(k, k));
+    const Eigen::FullPivLU<LMat> lu(K);
+    if (!lu.isInvertible()) return Mat();
+    const Eigen::Matrix<long double, Eigen::Dynamic, 1> z = lu.solve(Eigen::Map<const Eigen::Matrix<long double, Eigen::Dynamic, 1>>(Gv.data(), k * k));
+    LMat Z = Eigen::Map<const LMat>(z.data(), k, k);
+    Z = (0.5L * (Z + Z.transpose())).eval();
+    const Eigen::FullPivLU<LMat> z_lu(Z);
+    if (!z_lu.isInvertible()) return Mat();
+    const LMat D = V * z_lu.inverse() * V.transpose();
+    return (x + 0.5L * (D + D.transpose())).cast<double>();
+}
+
 }  // namespace detail
 
+using detail::mirrored_start;
 using detail::spectral_radius;
 
 namespace {
@@ -237,6 +292,11 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             auto refined = [&](const char* kind, const Mat& At, const Mat& P, const Mat& N, const Mat& M, const Mat& B,
                                const Mat& Q, const Mat& R, const Mat& start, Mat& result) {
                 control::CareRefinement f = control::refine_care(At, P, N, M, start);
+                if (!f.start_stabilizing) {
+                    // First the cheap repair of that start, then the long-double Hamiltonian.
+                    const Mat mirrored = mirrored_start(At, P, N, start);
+                    if (mirrored.size() > 0) f = control::refine_care(At, P, N, M, mirrored);
+                }
                 if (!f.start_stabilizing) {
                     try {
                         f = control::refine_care(At, P, N, M, control::care_long_double(At, B, Q, R, Mat(), 1.0));

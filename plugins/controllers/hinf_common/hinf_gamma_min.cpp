@@ -72,6 +72,25 @@ bool are_bound(const GeneralizedPlant& plant, bool x_are, response::Value& out) 
 constexpr double bound_slack = 1e-6;
 double just_above(double L, const Parameters& p) { return std::min(L * (1.0 + bound_slack), p.gamma_max); }
 
+// The verdict at gamma below an ARE's computed bound, without a Riccati solve. The bound is
+// sigma_max of the part at a real frequency w_b, so at w_b the Popov function of the X-ARE,
+// [P12*P12, P12*P11; P11*P12, P11*P11 - gamma^2 I], has nu + 1 positive eigenvalues for every
+// gamma < bound (Schur complement on P12*P12 >= D12'D12 > 0, by D12'C1 = 0 and full column rank
+// of D12, both checked by `scale`), and nu at w = infinity (P11(inf) = D11 = 0, checked by
+// `scale`). It is continuous in w (the plant is stable, or there is no bound), so it is singular
+// at some w in between: the Hamiltonian has the eigenvalue jw and the X-ARE (4.23) has no
+// stabilizing solution. The Y-ARE (4.24) likewise (the dual Popov function, P21 P21* >= D21 D21').
+// This is the verdict the Riccati solver gives there when it resolves the plant; the margin
+// bound_slack keeps the bound's own rounding (a singular value at one frequency) out of it.
+bool below_bound(bool have, const response::Value& bound, double g, bool x_are, Check& c) {
+    if (!have || !(g < bound.value * (1.0 - bound_slack))) return false;
+    c.kind = x_are ? "x_are" : "y_are";
+    c.message = fmt::format("{} at gamma = {:.8g}: below its frequency-domain bound {:.10g} (w = {:.6g} rad/s) the "
+                            "Hamiltonian has an imaginary-axis eigenvalue (no Riccati solve needed)",
+                            x_are ? "X-ARE (4.23)" : "Y-ARE (4.24)", g, bound.value, bound.frequency);
+    return true;
+}
+
 NumericalError work_limit(const char* where, int verdicts, double lo, double hi, const Check& fail) {
     return NumericalError("gamma_min_work_limit",
                           fmt::format("gamma_min: {} after {} Riccati solves (controller.gamma_verdicts), bracket "
@@ -265,12 +284,19 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     // Pass/fail verdicts of the bracket need no refined X, Y (and are remembered: the bound's
     // confirmation asks the bracket's first gamma again); the Illinois iteration on
     // rho(X Y) / g^2 - 1 needs them (it must be smooth in g and x).
+    // Below a computed frequency-domain bound the verdict needs no Riccati solve (the bracket's
+    // check below the bound was a failing X-ARE solve with all of care's retries): see
+    // below_bound. Counted like a solve, it is one of the bracket's verdicts.
     std::vector<std::pair<double, Check>> asked;
+    response::Value x_bound, y_bound;
+    bool have_x = false, have_y = false;  // computed (a bound may be 0: no disturbance reaches z that way)
     auto verdict = [&](double g) {
         for (const auto& [h, c] : asked)
             if (h == g) return c;
         count("bracketing gamma_min");
-        const Check c = solve(plant, s, method, g, r, Accuracy::verdict);
+        Check c;
+        if (!below_bound(have_x, x_bound, g, true, c) && !below_bound(have_y, y_bound, g, false, c))
+            c = solve(plant, s, method, g, r, Accuracy::verdict);
         asked.emplace_back(g, c);
         return c;
     };
@@ -281,8 +307,6 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
     // The frequency-domain bounds (exact method). The Y-ARE's is needed only when the verdict
     // just above the X-ARE's fails (on the thesis' beams and plates the X-ARE's is gamma_min).
     LowerBounds bounds;
-    response::Value x_bound, y_bound;
-    bool have_x = false, have_y = false;  // computed (a bound may be 0: no disturbance reaches z that way)
     if (method == Method::exact && are_bound(plant, true, x_bound)) {
         have_x = true;
         bounds.x_are = x_bound.value;

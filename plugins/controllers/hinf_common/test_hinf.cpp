@@ -2,6 +2,7 @@
 // central finite differences for the diagonal (low-authority) and exact methods, the diagonal
 // solutions next to the exact ones, and bad input.
 #include "hinf.hpp"
+#include "hinf_internal.hpp"
 #include "finite_difference.hpp"
 #include "synthetic_plant.hpp"
 
@@ -15,6 +16,8 @@
 #include "flexloc/weights.hpp"
 
 #include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -315,6 +318,35 @@ TEST(HinfExact, BeamGradientNearTheFilterBumpIsACancellationOfTwoAccurateTerms) 
     }
     // The cancellation: |dJ/dx1|_gamma| ~ 840 against |dJ/dx1| ~ 2.19.
     EXPECT_GT(std::abs(partial.gradient[0]), 100.0 * std::abs(base.evaluation.gradient[0]));
+}
+
+TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {
+    // A'X + XA - X P P' X = 0 (Q = 0): X = 0 solves it with A_c = A; A has one wrong-side real
+    // eigenvalue (0.5) or one pair (0.2 +- 3i). The mirrored start must solve the same equation
+    // with that eigenvalue moved to -mu and the others kept, i.e. be the stabilizing solution
+    // (SB02OD's through control::care).
+    const Mat P = (Mat(3, 2) << 1.0, 0.2, -0.3, 0.8, 0.5, 0.4).finished();
+    const Mat real_case = (Mat(3, 3) << 0.5, 1.0, 0.3, 0.0, -2.0, 0.7, 0.0, 0.0, -1.0).finished();
+    const Mat pair_case = (Mat(3, 3) << 0.2, 3.0, 0.4, -3.0, 0.2, -0.5, 0.0, 0.0, -1.5).finished();
+    for (const Mat& A : {real_case, pair_case}) {
+        const Mat X = hinf::detail::mirrored_start(A, P, Mat(), Mat::Zero(3, 3));
+        ASSERT_EQ(X.rows(), 3);
+        const Mat residual = A.transpose() * X + X * A - X * P * P.transpose() * X;
+        EXPECT_LT(residual.norm(), 1e-13 * (1.0 + X.norm()));
+        Eigen::VectorXcd before = Eigen::EigenSolver<Mat>(A).eigenvalues();
+        Eigen::VectorXcd after = Eigen::EigenSolver<Mat>(A - P * P.transpose() * X).eigenvalues();
+        for (auto& l : before) l = std::complex<double>(-std::abs(l.real()), std::abs(l.imag()));
+        for (auto& l : after) l = std::complex<double>(l.real(), std::abs(l.imag()));
+        auto by_value = [](std::complex<double> a, std::complex<double> b) { return a.real() < b.real() || (a.real() == b.real() && a.imag() < b.imag()); };
+        std::sort(before.begin(), before.end(), by_value);
+        std::sort(after.begin(), after.end(), by_value);
+        EXPECT_LT((before - after).norm(), 1e-12) << before.transpose() << " / " << after.transpose();
+        const Mat reference = control::care(A, P, Mat::Zero(3, 3), Mat::Identity(2, 2), Mat());
+        EXPECT_LT((X - reference).norm(), 1e-10 * reference.norm());
+    }
+    // Two wrong-side eigenvalues (here all of A's) are not repaired: empty.
+    const Mat two = (Mat(3, 3) << 0.5, 1.0, 0.3, 0.0, 0.4, 0.7, 0.0, 0.0, -1.0).finished();
+    EXPECT_EQ(hinf::detail::mirrored_start(two, P, Mat(), Mat::Zero(3, 3)).size(), 0);
 }
 
 // bracket_gamma_min on synthetic verdicts: true gamma_min 2 (coupling below it), so every
