@@ -293,9 +293,14 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
                                const Mat& Q, const Mat& R, const Mat& start, Mat& result) {
                 control::CareRefinement f = control::refine_care(At, P, N, M, start);
                 if (!f.start_stabilizing) {
-                    // First the cheap repair of that start, then the long-double Hamiltonian.
+                    // First the cheap repair of that start, then the long-double Hamiltonian. The
+                    // repair counts only where Newton from it reaches the residual the Hamiltonian's
+                    // solution is held to (care_long_double refuses above 1e-10).
                     const Mat mirrored = mirrored_start(At, P, N, start);
-                    if (mirrored.size() > 0) f = control::refine_care(At, P, N, M, mirrored);
+                    if (mirrored.size() > 0) {
+                        const control::CareRefinement m = control::refine_care(At, P, N, M, mirrored);
+                        if (m.start_stabilizing && m.residual < 1e-10) f = m;
+                    }
                 }
                 if (!f.start_stabilizing) {
                     try {

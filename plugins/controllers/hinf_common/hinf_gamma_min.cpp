@@ -74,7 +74,7 @@ double just_above(double L, const Parameters& p) { return std::min(L * (1.0 + bo
 
 // The verdict at gamma below an ARE's computed bound, without a Riccati solve. The bound is
 // sigma_max of the part at a real frequency w_b, so at w_b the Popov function of the X-ARE,
-// [P12*P12, P12*P11; P11*P12, P11*P11 - gamma^2 I], has nu + 1 positive eigenvalues for every
+// [P12*P12, P12*P11; P11*P12, P11*P11 - gamma^2 I], has >= nu + 1 positive eigenvalues for every
 // gamma < bound (Schur complement on P12*P12 >= D12'D12 > 0, by D12'C1 = 0 and full column rank
 // of D12, both checked by `scale`), and nu at w = infinity (P11(inf) = D11 = 0, checked by
 // `scale`). It is continuous in w (the plant is stable, or there is no bound), so it is singular
