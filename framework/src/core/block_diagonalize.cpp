@@ -7,6 +7,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 namespace flexloc {
 
@@ -146,23 +149,56 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
             }
         }
     }
-    const Mat Tinv = T.partialPivLu().inverse();
-
+    // T = I + N with N's blocks N_ij = T_ij (i placed after j in the topological order) in a few
+    // block columns j (the weight states the modes depend on): products with N and dT (same
+    // pattern) go by those block columns, O(n m) each instead of O(n^2 m), and C T^-1 is a block
+    // back substitution X_j = C_j - X N(:, j) for j from the last block, so
+    // d(C T^-1) = (dC - (C T^-1) dT) T^-1 needs neither T^-1 nor the n^3 T^-1 dT T^-1.
+    const Mat N = T - Mat::Identity(n, n);
+    std::vector<int> columns;  // blocks j with some T_ij != 0, in reverse topological order
+    for (int pj = K - 1; pj >= 0; --pj) {
+        bool any = false;
+        for (int i = 0; i < K && !any; ++i) any = nonzero[i][order[pj]];
+        if (any) columns.push_back(order[pj]);
+    }
+    auto cols = [&](auto& M, int b) { return M.middleCols(g.blocks[b].offset, g.blocks[b].size); };
+    auto rows = [&](auto& M, int b) { return M.middleRows(g.blocks[b].offset, g.blocks[b].size); };
+    // out += Nm M for Nm = N or a dT.
+    auto add_product = [&](const Mat& Nm, const Mat& M, Mat& out) {
+        for (const int j : columns) out.noalias() += cols(Nm, j) * rows(M, j);
+    };
+    Mat scratch, column;
+    auto times_T_inverse = [&](const Mat& M, Mat& out) {
+        out = M;
+        for (const int j : columns) {
+            column.noalias() = out * cols(N, j);
+            cols(out, j) -= column;
+        }
+    };
     GeneralizedPlant out = g;
     out.A.value.setZero();
     for (int i = 0; i < K; ++i) wblk(out.A.value, i, i) = blk(G, i, i);
-    out.B1.value = T * g.B1.value;
-    out.B2.value = T * g.B2.value;
-    out.C1.value = g.C1.value * Tinv;
-    out.C2.value = g.C2.value * Tinv;
+    out.B1.value = g.B1.value;
+    add_product(N, g.B1.value, out.B1.value);
+    out.B2.value = g.B2.value;
+    add_product(N, g.B2.value, out.B2.value);
+    times_T_inverse(g.C1.value, out.C1.value);
+    times_T_inverse(g.C2.value, out.C2.value);
     for (int d = 0; d < nd; ++d) {
         out.A.d[d].setZero();
         for (int i = 0; i < K; ++i) wblk(out.A.d[d], i, i) = blk(g.A.d[d], i, i);
-        out.B1.d[d] = dT[d] * g.B1.value + T * g.B1.d[d];
-        out.B2.d[d] = dT[d] * g.B2.value + T * g.B2.d[d];
-        const Mat dTinv = -Tinv * dT[d] * Tinv;
-        out.C1.d[d] = g.C1.d[d] * Tinv + g.C1.value * dTinv;
-        out.C2.d[d] = g.C2.d[d] * Tinv + g.C2.value * dTinv;
+        for (auto [B, dB, value] : {std::tuple{&out.B1.d[d], &g.B1.d[d], &g.B1.value},
+                                    std::tuple{&out.B2.d[d], &g.B2.d[d], &g.B2.value}}) {
+            *B = *dB;  // d(T B) = T dB + dT B
+            add_product(N, *dB, *B);
+            add_product(dT[d], *value, *B);
+        }
+        for (auto [C, dC, transformed] : {std::tuple{&out.C1.d[d], &g.C1.d[d], &out.C1.value},
+                                          std::tuple{&out.C2.d[d], &g.C2.d[d], &out.C2.value}}) {
+            scratch = *dC;  // dC - (C T^-1) dT
+            for (const int j : columns) cols(scratch, j).noalias() -= *transformed * cols(dT[d], j);
+            times_T_inverse(scratch, *C);
+        }
     }
     out.block_diagonal = true;
     return out;

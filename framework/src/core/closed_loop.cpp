@@ -1,3 +1,4 @@
+#include "core/h2_block_triangular.hpp"
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
@@ -7,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace flexloc {
@@ -164,6 +166,131 @@ const Mat& tangent(const DMat& M, std::size_t k) {
     return k < M.d.size() ? M.d[k] : none;
 }
 
+bool all_zero(const std::vector<Mat>& derivatives) {
+    for (const Mat& d : derivatives)
+        if (d.size() && (d.array() != 0.0).any()) return false;
+    return true;
+}
+
+// Whether the controller's dA_K[k] is dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2 to within the
+// rounding of forming that sum ((m + 5) eps times the Frobenius norms of its terms, which bound
+// the entrywise |products|); `residual` = dA_K - (that sum) either way.
+bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const ControllerMatrices& K, std::size_t k,
+                                        Mat& residual) {
+    const Mat &dA = tangent(plant.A, k), &dB2 = tangent(plant.B2, k), &dC2 = tangent(plant.C2, k);
+    const Mat &dCK = tangent(K.CK, k), &dBK = tangent(K.BK, k);
+    residual = tangent(K.AK, k);
+    double size = residual.norm();
+    if (dA.size()) {
+        residual -= dA;
+        size += dA.norm();
+    }
+    if (dB2.size()) {
+        residual.noalias() += dB2 * K.CK.value;
+        size += dB2.norm() * K.CK.value.norm();
+    }
+    if (dCK.size()) {
+        residual.noalias() += plant.B2.value * dCK;
+        size += plant.B2.value.norm() * dCK.norm();
+    }
+    if (dBK.size()) {
+        residual.noalias() -= dBK * plant.C2.value;
+        size += dBK.norm() * plant.C2.value.norm();
+    }
+    if (dC2.size()) {
+        residual.noalias() -= K.BK.value * dC2;
+        size += K.BK.value.norm() * dC2.norm();
+    }
+    const double m = static_cast<double>(std::max(plant.B2.value.cols(), plant.C2.value.rows()));
+    return residual.norm() <= (m + 5.0) * std::numeric_limits<double>::epsilon() * size;
+}
+
+// The gradient of the observer loop's J from the sensitivities of its block-triangular form
+// A~ = T A_c T^-1 (T = [I 0; I I], (x, x_K) -> (x, x + x_K)), B~ = T B_c, C~ = C_c T^-1:
+// J_Ac = T' J_A~ T^-T, J_Bc = T' J_B~, J_Cc = J_C~ T^-T, i.e. with P = J_A~, H = J_B~, F = J_C~:
+//   J_Ac = [P11 + P21, P12 + P22 - P11 - P21; P21, P22 - P21], J_Bc = [H1 + H2; H2],
+//   J_Cc = [F1, F2 - F1],
+// contracted with dA_c = [dA, dB2 C_K + B2 dC_K; dB_K C2 + B_K dC2, dA_K], dB_c = [dB1; dB_K D21 +
+// B_K dD21], dC_c = [dC1, dD12 C_K + D12 dC_K]. A_K = A - B2 C_K + B_K C2 is checked by the caller,
+// so dA_K is contracted as dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2 through its pieces (plus
+// <G22, the rest> when the controller's dA_K differs from it beyond rounding), and the blocks of
+// J_Ac sum to
+//   <P11 + P22, dA> + <(P12 - P11) C_K', dB2> + <B2' (P12 - P11), dC_K> + <P22 C2', dB_K> + <B_K' P22, dC2>:
+// thin products of P only (P [-C_K' 0; C_K' C2'] and P' [B2 0; 0 B_K]), O(n^2 m); the dense blocks
+// P11 + P22 only when some plant dA is nonzero (structures whose A depends on x), and P22 - P21
+// only for a controller whose dA_K is not that derivative (h2_optimal's envelope gradient).
+Vec observer_gradient(const GeneralizedPlant& plant, const ControllerMatrices& K, control::detail::BlockTriangularH2& h2) {
+    const long n = plant.states(), nu = plant.B2.value.cols(), ny = plant.C2.value.rows();
+    const Mat &B2 = plant.B2.value, &C2 = plant.C2.value, &D12 = plant.D12.value, &D21 = plant.D21.value;
+    const Mat &BK = K.BK.value, &CK = K.CK.value;
+    const std::size_t nd = K.AK.d.size();
+    // Checking dA_K against its pieces costs 2 n^2 (nu + ny) per design variable, the dense blocks
+    // P21 and P22 ~8 n^3 once: with many variables and pairs on a small plant (beam_modal 10 modes,
+    // 16 pairs) G22 = P22 - P21 is contracted with the controller's own dA_K instead, and the
+    // other blocks as before: G11 = P11 + P21 for dA, G12 = P12 + P22 - P11 - P21 and G21 = P21
+    // through thin products.
+    const bool dense_G22 = 4 * n < (nu + ny) * static_cast<long>(nd);
+    Mat right = Mat::Zero(2 * n, nu + ny), left = Mat::Zero(2 * n, nu + ny);
+    right.topLeftCorner(n, nu) = -CK.transpose();
+    right.bottomLeftCorner(n, nu) = CK.transpose();
+    left.topLeftCorner(n, nu) = B2;
+    left.bottomRightCorner(n, ny) = BK;
+    if (dense_G22) {
+        right.topRightCorner(n, ny) = C2.transpose();  // P [-C_K' C2'; C_K' 0], P' [B2 0; B2 B_K]
+        left.bottomLeftCorner(n, nu) = B2;
+    } else {
+        right.bottomRightCorner(n, ny) = C2.transpose();  // P [-C_K' 0; C_K' C2'], P' [B2 0; 0 B_K]
+    }
+    Mat P_right, Pt_left, J_B, J_C;
+    h2.sensitivity_products(right, left, P_right, Pt_left);
+    h2.input_output_sensitivities(J_B, J_C);
+    const Mat E1 = J_B.topRows(n) + J_B.bottomRows(n);
+    const Mat E2 = J_B.bottomRows(n);
+    const Mat K1 = J_C.leftCols(n);
+    const Mat K2 = J_C.rightCols(n) - K1;
+    // dB2: (P12 - P11) C_K' (pieces) or G12 C_K'; dC_K: B2' (P12 - P11) or B2' G12; dB_K: P22 C2'
+    // or G21 C2'; dC2: B_K' P22 or B_K' G21.
+    Mat S_B2 = P_right.topLeftCorner(n, nu);
+    if (dense_G22) S_B2 += P_right.bottomLeftCorner(n, nu);
+    const Mat S_CK = (Pt_left.bottomLeftCorner(n, nu) - Pt_left.topLeftCorner(n, nu)).transpose() + D12.transpose() * K2;
+    const Mat S_BK = P_right.bottomRightCorner(n, ny) + E2 * D21.transpose();
+    const Mat S_C2 = (dense_G22 ? Pt_left.topRightCorner(n, ny) : Pt_left.bottomRightCorner(n, ny)).transpose();
+    const Mat S_D21 = BK.transpose() * E2;
+    const Mat S_D12 = K2 * CK.transpose();
+    Mat S_A, block, G22;
+    auto form_G22 = [&] {
+        if (G22.size()) return;
+        h2.sensitivity_block(1, 1, G22);
+        h2.sensitivity_block(1, 0, block);
+        G22 -= block;
+    };
+    if (!all_zero(plant.A.d)) {
+        // P11 + P22 (pieces) or G11 = P11 + P21.
+        h2.sensitivity_block(0, 0, S_A);
+        h2.sensitivity_block(1, dense_G22 ? 0 : 1, block);
+        S_A += block;
+    }
+    if (dense_G22) form_G22();
+    Vec gradient(static_cast<Eigen::Index>(nd));
+    Mat residual;
+    for (std::size_t k = 0; k < nd; ++k) {
+        double g = (S_A.size() ? inner(S_A, tangent(plant.A, k)) : 0.0) + inner(S_B2, tangent(plant.B2, k)) +
+                   inner(S_CK, tangent(K.CK, k)) + inner(S_BK, tangent(K.BK, k)) + inner(S_C2, tangent(plant.C2, k)) +
+                   inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) +
+                   inner(K1, tangent(plant.C1, k)) + inner(S_D12, tangent(plant.D12, k));
+        if (dense_G22) {
+            g += inner(G22, tangent(K.AK, k));
+        } else if (!dAK_is_derivative_of_observer_form(plant, K, k, residual)) {
+            // A controller's dA_K need not be the derivative of A - B2 C_K + B_K C2 (one held
+            // fixed while the plant moves has dA_K = 0): the rest goes through the dense G22.
+            form_G22();
+            g += inner(G22, residual);
+        }
+        gradient[static_cast<Eigen::Index>(k)] = g;
+    }
+    return gradient;
+}
+
 }  // namespace
 
 Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
@@ -196,48 +323,19 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
     Mat Bt = loop.B, Ct = loop.C;
     Bt.bottomRows(n) += loop.B.topRows(n);
     Ct.leftCols(n) -= loop.C.rightCols(n);
-    control::H2Sensitivities h2;
+    // One solver per thread: its work arrays are kept between evaluations.
+    thread_local control::detail::BlockTriangularH2 h2;
+    double J = 0.0;
     try {
-        h2 = control::h2_sensitivities_block_triangular(A11, B2_CK, A22, Bt, Ct, request.gradient);
+        J = h2.solve_low_rank(A11, B2, CK, A22, Bt, Ct);  // A~12 = B2 C_K, rank m
     } catch (const NumericalError& e) {
         if (e.condition() != "closed_loop_unstable") throw;
         return evaluate_closed_loop(close_loop(plant, K), request);  // the general path words the instability
     }
     Vec gradient;
-    if (request.gradient) {
-        // Sensitivities in the (x, x_K) coordinates: J_Ac = T' J_A~ T^-T, J_Bc = T' J_B~,
-        // J_Cc = J_C~ T^-T, i.e. with P = J_A~, H = J_B~, F = J_C~ in blocks:
-        //   J_Ac = [P11 + P21, P12 + P22 - P11 - P21; P21, P22 - P21], J_Bc = [H1 + H2; H2],
-        //   J_Cc = [F1, F2 - F1].
-        const Mat& P = h2.J_A;
-        const Mat G11 = P.topLeftCorner(n, n) + P.bottomLeftCorner(n, n);
-        const Mat G12 = P.topRightCorner(n, n) + P.bottomRightCorner(n, n) - G11;
-        const Mat G21 = P.bottomLeftCorner(n, n);
-        const Mat G22 = P.bottomRightCorner(n, n) - G21;
-        const Mat E1 = h2.J_B.topRows(n) + h2.J_B.bottomRows(n);
-        const Mat E2 = h2.J_B.bottomRows(n);
-        const Mat K1 = h2.J_C.leftCols(n);
-        const Mat K2 = h2.J_C.rightCols(n) - K1;
-        // dA_c = [dA, dB2 C_K + B2 dC_K; dB_K C2 + B_K dC2, dA_K], dB_c = [dB1; dB_K D21 + B_K dD21],
-        // dC_c = [dC1, dD12 C_K + D12 dC_K]: each product term contracts with a thin matrix formed
-        // once, e.g. <G12, dB2 C_K> = <G12 C_K', dB2>, so no 2n x 2n derivative is assembled.
-        const Mat S_B2 = G12 * CK.transpose();
-        const Mat S_CK = B2.transpose() * G12 + D12.transpose() * K2;
-        const Mat S_BK = G21 * C2.transpose() + E2 * D21.transpose();
-        const Mat S_C2 = BK.transpose() * G21;
-        const Mat S_D21 = BK.transpose() * E2;
-        const Mat S_D12 = K2 * CK.transpose();
-        const std::size_t nd = K.AK.d.size();
-        gradient.resize(static_cast<Eigen::Index>(nd));
-        for (std::size_t k = 0; k < nd; ++k)
-            gradient[static_cast<Eigen::Index>(k)] =
-                inner(G11, tangent(plant.A, k)) + inner(S_B2, tangent(plant.B2, k)) + inner(S_CK, tangent(K.CK, k)) +
-                inner(S_BK, tangent(K.BK, k)) + inner(S_C2, tangent(plant.C2, k)) + inner(G22, tangent(K.AK, k)) +
-                inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) + inner(K1, tangent(plant.C1, k)) +
-                inner(S_D12, tangent(plant.D12, k));
-    }
-    return finished_evaluation(std::move(loop), controller_realization(plant, K), h2.J, std::move(gradient),
-                               h2.spectral_abscissa, request);
+    if (request.gradient) gradient = observer_gradient(plant, K, h2);
+    return finished_evaluation(std::move(loop), controller_realization(plant, K), J, std::move(gradient),
+                               h2.spectral_abscissa(), request);
 }
 
 }  // namespace flexloc

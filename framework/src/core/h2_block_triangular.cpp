@@ -20,132 +20,52 @@
 // C2 ~ 9e4) carried ~6e-7 relative rounding noise in J between designs 1e-9 m apart (now ~1e-10),
 // which broke its finite-difference checks. Two n/2 balancings instead of one of the whole A:
 // the same accuracy there at half of DGEBAL's cost (~5 % of a coprime_improved evaluation).
-#include "core/schur_solvers.hpp"
+//
+// The observer closed loop (closed_loop.cpp) couples the blocks through A12 = B2 C_K of rank m:
+// solve_low_rank keeps it as F~ G~ = (U1' D1^-1 F)(G D2 U2), and needs J_A only in products with
+// thin matrices, J_A W = 2 D^-1 U Y (X (U' D W)), so no n^3 work is left but the two Schur forms
+// and the six quasi-triangular solves (docs/performance.md, branch `thingrad`).
+#include "core/h2_block_triangular.hpp"
+
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 
 namespace flexloc::control {
 
+namespace detail {
+
 namespace {
 
-using detail::SchurFactor;
-
-// Work arrays, kept per thread so repeated evaluations do not allocate once the sizes are known.
-struct BlockWork {
-    SchurFactor f1, f2;
-    Mat balanced, a11, a22, A12s, Bs, Cs, X, Y, rhs, rev, row, product;
-    Vec balance;  // D
-};
+using Work = BlockTriangularH2::Work;
 
 // P X + X Q' = R on the Schur forms (transposed = false), or P' X + X Q = R (transposed = true,
 // solved on the reversed forms). R in, X out.
-void block_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& R, bool transposed, BlockWork& w) {
+void block_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& R, bool transposed, Work& w) {
     if (!transposed) {
-        detail::solve_quasi_triangular_sylvester(p.schur, p.blocks, q.schur, q.blocks, R, w.row);
+        solve_quasi_triangular_sylvester(p.schur, p.blocks, q.schur, q.blocks, R, w.row);
         return;
     }
     w.rev = R.reverse();
-    detail::solve_quasi_triangular_sylvester(p.reversed_schur, p.reversed_blocks, q.reversed_schur, q.reversed_blocks,
-                                             w.rev, w.row);
+    solve_quasi_triangular_sylvester(p.reversed_schur, p.reversed_blocks, q.reversed_schur, q.reversed_blocks, w.rev,
+                                     w.row);
     R = w.rev.reverse();
 }
 // The symmetric case P = Q (R symmetric).
-void block_lyapunov(const SchurFactor& p, Mat& R, bool transposed, BlockWork& w) {
+void block_lyapunov(const SchurFactor& p, Mat& R, bool transposed, Work& w) {
     if (!transposed) {
-        detail::solve_quasi_triangular_lyapunov(p.schur, p.blocks, R, w.row);
+        solve_quasi_triangular_lyapunov(p.schur, p.blocks, R, w.row);
         return;
     }
     w.rev = R.reverse();
-    detail::solve_quasi_triangular_lyapunov(p.reversed_schur, p.reversed_blocks, w.rev, w.row);
+    solve_quasi_triangular_lyapunov(p.reversed_schur, p.reversed_blocks, w.rev, w.row);
     R = w.rev.reverse();
-}
-
-// Fills w.X, w.Y (the Gramians in Schur coordinates), w.Bs, w.Cs; returns J; sets the abscissa.
-double solve_block_gramians(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B, const Mat& C, BlockWork& w,
-                            double& abscissa) {
-    const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2, m = B.cols(), p = C.rows();
-    if (A11.cols() != n1 || A22.cols() != n2 || A12.rows() != n1 || A12.cols() != n2 || B.rows() != n || C.cols() != n)
-        throw Error("h2_squared_block_triangular: inconsistent block sizes");
-    if (!A11.allFinite() || !A12.allFinite() || !A22.allFinite() || !B.allFinite() || !C.allFinite())
-        throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
-    w.a11 = A11;
-    w.a22 = A22;
-    w.balance.resize(n);
-    w.balance.head(n1) = detail::balance_diagonally(w.a11);
-    w.balance.tail(n2) = detail::balance_diagonally(w.a22);
-    w.balanced.resize(n1, n2);
-    w.balanced = w.balance.head(n1).cwiseInverse().asDiagonal() * A12 * w.balance.tail(n2).asDiagonal();
-    w.f1.factor(w.a11, "h2_squared_block_triangular");
-    w.f2.factor(w.a22, "h2_squared_block_triangular");
-    abscissa = std::max(w.f1.spectral_abscissa(), w.f2.spectral_abscissa());
-    const double size = std::max({1.0, w.a11.norm(), w.a22.norm()});
-    if (!(abscissa < -100.0 * std::numeric_limits<double>::epsilon() * size))
-        throw NumericalError("closed_loop_unstable",
-                             fmt::format("h2_squared_block_triangular: A is not stable, max Re(lambda) = {:.6g}", abscissa));
-    const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
-    const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);
-    w.product.resize(n1, n2);
-    w.product.noalias() = w.balanced * U2;
-    w.A12s.resize(n1, n2);
-    w.A12s.noalias() = U1.transpose() * w.product;
-    // B~ = U' D^-1 B, C~ = C D U.
-    w.Bs.resize(n, m);
-    w.Bs.topRows(n1).noalias() = U1.transpose() * (d1.cwiseInverse().asDiagonal() * B.topRows(n1));
-    w.Bs.bottomRows(n2).noalias() = U2.transpose() * (d2.cwiseInverse().asDiagonal() * B.bottomRows(n2));
-    w.Cs.resize(p, n);
-    w.Cs.leftCols(n1).noalias() = (C.leftCols(n1) * d1.asDiagonal()) * U1;
-    w.Cs.rightCols(n2).noalias() = (C.rightCols(n2) * d2.asDiagonal()) * U2;
-    const auto B1 = w.Bs.topRows(n1), B2 = w.Bs.bottomRows(n2);
-    const auto C1 = w.Cs.leftCols(n1), C2 = w.Cs.rightCols(n2);
-    w.X.resize(n, n);
-    w.Y.resize(n, n);
-    // Controllability Gramian, block by block from the bottom right.
-    w.rhs.resize(n2, n2);
-    w.rhs.noalias() = -B2 * B2.transpose();
-    block_lyapunov(w.f2, w.rhs, false, w);
-    w.X.bottomRightCorner(n2, n2) = w.rhs;
-    w.rhs.resize(n1, n2);
-    w.rhs.noalias() = -B1 * B2.transpose();
-    w.rhs.noalias() -= w.A12s * w.X.bottomRightCorner(n2, n2);
-    block_sylvester(w.f1, w.f2, w.rhs, false, w);
-    w.X.topRightCorner(n1, n2) = w.rhs;
-    w.X.bottomLeftCorner(n2, n1) = w.rhs.transpose();
-    w.product.resize(n1, n1);
-    w.product.noalias() = w.A12s * w.X.topRightCorner(n1, n2).transpose();
-    w.rhs.resize(n1, n1);
-    w.rhs = -(w.product + w.product.transpose());
-    w.rhs.noalias() -= B1 * B1.transpose();
-    block_lyapunov(w.f1, w.rhs, false, w);
-    w.X.topLeftCorner(n1, n1) = w.rhs;
-    // Observability Gramian, block by block from the top left.
-    w.rhs.resize(n1, n1);
-    w.rhs.noalias() = -C1.transpose() * C1;
-    block_lyapunov(w.f1, w.rhs, true, w);
-    w.Y.topLeftCorner(n1, n1) = w.rhs;
-    w.rhs.resize(n1, n2);
-    w.rhs.noalias() = -C1.transpose() * C2;
-    w.rhs.noalias() -= w.Y.topLeftCorner(n1, n1) * w.A12s;
-    block_sylvester(w.f1, w.f2, w.rhs, true, w);
-    w.Y.topRightCorner(n1, n2) = w.rhs;
-    w.Y.bottomLeftCorner(n2, n1) = w.rhs.transpose();
-    w.product.resize(n2, n2);
-    w.product.noalias() = w.A12s.transpose() * w.Y.topRightCorner(n1, n2);
-    w.rhs.resize(n2, n2);
-    w.rhs = -(w.product + w.product.transpose());
-    w.rhs.noalias() -= C2.transpose() * C2;
-    block_lyapunov(w.f2, w.rhs, true, w);
-    w.Y.bottomRightCorner(n2, n2) = w.rhs;
-    if (!w.X.allFinite() || !w.Y.allFinite())
-        throw NumericalError("lyapunov_singular", "h2_squared_block_triangular: a Gramian is not finite");
-    w.product.resize(p, n);
-    w.product.noalias() = w.Cs * w.X;
-    return w.product.cwiseProduct(w.Cs).sum();
 }
 
 // M -> U M U' for U = blkdiag(U1, U2), block by block; `tmp` is scratch.
@@ -162,20 +82,268 @@ void to_original_basis(const Mat& U1, const Mat& U2, const Mat& M, Mat& out, Mat
         }
 }
 
+// Z = U' D^e M (e = 1, or -1 with `inverse`) for thin M, block by block.
+void thin_to_schur(const Work& w, const Mat& M, bool inverse, Mat& Z) {
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows();
+    const Vec scale = inverse ? Vec(w.balance.cwiseInverse()) : w.balance;
+    Z.resize(n1 + n2, M.cols());
+    Z.topRows(n1).noalias() = w.f1.vectors.transpose() * (scale.head(n1).asDiagonal() * M.topRows(n1));
+    Z.bottomRows(n2).noalias() = w.f2.vectors.transpose() * (scale.tail(n2).asDiagonal() * M.bottomRows(n2));
+}
+// out = 2 D^e U Z (e = 1, or -1 with `inverse`), block by block.
+void thin_from_schur(const Work& w, const Mat& Z, bool inverse, Mat& out) {
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows();
+    out.resize(n1 + n2, Z.cols());
+    out.topRows(n1).noalias() = w.f1.vectors * Z.topRows(n1);
+    out.bottomRows(n2).noalias() = w.f2.vectors * Z.bottomRows(n2);
+    const Vec scale = inverse ? Vec(2.0 * w.balance.cwiseInverse()) : Vec(2.0 * w.balance);
+    out = scale.asDiagonal() * out;
+}
+
 }  // namespace
+
+void BlockTriangularH2::factor_blocks(const Mat& A11, const Mat& A22, const Mat& B, const Mat& C, long coupling_rows,
+                                      long coupling_cols) {
+    Work& w = w_;
+    have_YX_ = false;
+    const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2, m = B.cols(), p = C.rows();
+    if (A11.cols() != n1 || A22.cols() != n2 || coupling_rows != n1 || coupling_cols != n2 || B.rows() != n ||
+        C.cols() != n)
+        throw Error("h2_squared_block_triangular: inconsistent block sizes");
+    if (!A11.allFinite() || !A22.allFinite() || !B.allFinite() || !C.allFinite())
+        throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
+    w.a11 = A11;
+    w.a22 = A22;
+    w.balance.resize(n);
+    w.balance.head(n1) = balance_diagonally(w.a11);
+    w.balance.tail(n2) = balance_diagonally(w.a22);
+    w.f1.factor(w.a11, "h2_squared_block_triangular");
+    w.f2.factor(w.a22, "h2_squared_block_triangular");
+    abscissa_ = std::max(w.f1.spectral_abscissa(), w.f2.spectral_abscissa());
+    const double size = std::max({1.0, w.a11.norm(), w.a22.norm()});
+    if (!(abscissa_ < -100.0 * std::numeric_limits<double>::epsilon() * size))
+        throw NumericalError("closed_loop_unstable",
+                             fmt::format("h2_squared_block_triangular: A is not stable, max Re(lambda) = {:.6g}", abscissa_));
+    const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
+    const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);
+    // B~ = U' D^-1 B, C~ = C D U.
+    w.Bs.resize(n, m);
+    w.Bs.topRows(n1).noalias() = U1.transpose() * (d1.cwiseInverse().asDiagonal() * B.topRows(n1));
+    w.Bs.bottomRows(n2).noalias() = U2.transpose() * (d2.cwiseInverse().asDiagonal() * B.bottomRows(n2));
+    w.Cs.resize(p, n);
+    w.Cs.leftCols(n1).noalias() = (C.leftCols(n1) * d1.asDiagonal()) * U1;
+    w.Cs.rightCols(n2).noalias() = (C.rightCols(n2) * d2.asDiagonal()) * U2;
+}
+
+double BlockTriangularH2::solve(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B, const Mat& C) {
+    if (!A12.allFinite()) throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
+    factor_blocks(A11, A22, B, C, A12.rows(), A12.cols());
+    Work& w = w_;
+    const long n1 = A11.rows(), n2 = A22.rows();
+    const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);
+    w.balanced.resize(n1, n2);
+    w.balanced = d1.cwiseInverse().asDiagonal() * A12 * d2.asDiagonal();
+    w.product.resize(n1, n2);
+    w.product.noalias() = w.balanced * w.f2.vectors;
+    w.A12s.resize(n1, n2);
+    w.A12s.noalias() = w.f1.vectors.transpose() * w.product;
+    return solve_gramians(false);
+}
+
+double BlockTriangularH2::solve_low_rank(const Mat& A11, const Mat& F, const Mat& G, const Mat& A22, const Mat& B,
+                                         const Mat& C) {
+    if (F.cols() != G.rows()) throw Error("h2_squared_block_triangular: inconsistent coupling factors");
+    if (!F.allFinite() || !G.allFinite())
+        throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
+    factor_blocks(A11, A22, B, C, F.rows(), G.cols());
+    Work& w = w_;
+    const long n1 = A11.rows(), n2 = A22.rows();
+    const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);
+    // D1^-1 F G D2 = (D1^-1 F)(G D2): F~ = U1' D1^-1 F, G~ = G D2 U2.
+    w.Fs.resize(n1, F.cols());
+    w.Fs.noalias() = w.f1.vectors.transpose() * (d1.cwiseInverse().asDiagonal() * F);
+    w.Gs.resize(G.rows(), n2);
+    w.Gs.noalias() = (G * d2.asDiagonal()) * w.f2.vectors;
+    const bool low_rank = 2 * F.cols() < std::min(n1, n2);
+    if (!low_rank) {
+        w.A12s.resize(n1, n2);
+        w.A12s.noalias() = w.Fs * w.Gs;
+    }
+    return solve_gramians(low_rank);
+}
+
+// Fills w.X, w.Y (the Gramians in Schur coordinates); returns J. A~12 = w.A12s, or w.Fs w.Gs
+// with `low_rank` (each product with it then through the r columns of w.Fs).
+double BlockTriangularH2::solve_gramians(bool low_rank) {
+    Work& w = w_;
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows(), n = n1 + n2, p = w.Cs.rows();
+    const auto B1 = w.Bs.topRows(n1), B2 = w.Bs.bottomRows(n2);
+    const auto C1 = w.Cs.leftCols(n1), C2 = w.Cs.rightCols(n2);
+    w.X.resize(n, n);
+    w.Y.resize(n, n);
+    // Controllability Gramian, block by block from the bottom right.
+    w.rhs.resize(n2, n2);
+    w.rhs.noalias() = -B2 * B2.transpose();
+    block_lyapunov(w.f2, w.rhs, false, w);
+    w.X.bottomRightCorner(n2, n2) = w.rhs;
+    w.rhs.resize(n1, n2);
+    w.rhs.noalias() = -B1 * B2.transpose();
+    if (low_rank) {
+        w.thin.noalias() = w.Gs * w.X.bottomRightCorner(n2, n2);
+        w.rhs.noalias() -= w.Fs * w.thin;
+    } else {
+        w.rhs.noalias() -= w.A12s * w.X.bottomRightCorner(n2, n2);
+    }
+    block_sylvester(w.f1, w.f2, w.rhs, false, w);
+    w.X.topRightCorner(n1, n2) = w.rhs;
+    w.X.bottomLeftCorner(n2, n1) = w.rhs.transpose();
+    w.product.resize(n1, n1);
+    if (low_rank) {
+        w.thin.noalias() = w.Gs * w.X.topRightCorner(n1, n2).transpose();
+        w.product.noalias() = w.Fs * w.thin;
+    } else {
+        w.product.noalias() = w.A12s * w.X.topRightCorner(n1, n2).transpose();
+    }
+    w.rhs.resize(n1, n1);
+    w.rhs = -(w.product + w.product.transpose());
+    w.rhs.noalias() -= B1 * B1.transpose();
+    block_lyapunov(w.f1, w.rhs, false, w);
+    w.X.topLeftCorner(n1, n1) = w.rhs;
+    // Observability Gramian, block by block from the top left.
+    w.rhs.resize(n1, n1);
+    w.rhs.noalias() = -C1.transpose() * C1;
+    block_lyapunov(w.f1, w.rhs, true, w);
+    w.Y.topLeftCorner(n1, n1) = w.rhs;
+    w.rhs.resize(n1, n2);
+    w.rhs.noalias() = -C1.transpose() * C2;
+    if (low_rank) {
+        w.thin.noalias() = w.Y.topLeftCorner(n1, n1) * w.Fs;
+        w.rhs.noalias() -= w.thin * w.Gs;
+    } else {
+        w.rhs.noalias() -= w.Y.topLeftCorner(n1, n1) * w.A12s;
+    }
+    block_sylvester(w.f1, w.f2, w.rhs, true, w);
+    w.Y.topRightCorner(n1, n2) = w.rhs;
+    w.Y.bottomLeftCorner(n2, n1) = w.rhs.transpose();
+    w.product.resize(n2, n2);
+    if (low_rank) {
+        w.thin.noalias() = w.Fs.transpose() * w.Y.topRightCorner(n1, n2);
+        w.product.noalias() = w.Gs.transpose() * w.thin;
+    } else {
+        w.product.noalias() = w.A12s.transpose() * w.Y.topRightCorner(n1, n2);
+    }
+    w.rhs.resize(n2, n2);
+    w.rhs = -(w.product + w.product.transpose());
+    w.rhs.noalias() -= C2.transpose() * C2;
+    block_lyapunov(w.f2, w.rhs, true, w);
+    w.Y.bottomRightCorner(n2, n2) = w.rhs;
+    if (!w.X.allFinite() || !w.Y.allFinite())
+        throw NumericalError("lyapunov_singular", "h2_squared_block_triangular: a Gramian is not finite");
+    w.product.resize(p, n);
+    w.product.noalias() = w.Cs * w.X;
+    return w.product.cwiseProduct(w.Cs).sum();
+}
+
+void BlockTriangularH2::form_YX() {
+    if (have_YX_) return;
+    w_.YX.resize(w_.X.rows(), w_.X.cols());
+    w_.YX.noalias() = w_.Y * w_.X;
+    have_YX_ = true;
+}
+
+void BlockTriangularH2::sensitivity_products(const Mat& W, const Mat& V, Mat& JA_W, Mat& JAt_V) {
+    Work& w = w_;
+    const long n = w.X.rows();
+    // J_A W = 2 D^-1 U Y X U' D W, J_A' V = 2 D U X Y U' D^-1 V: per column 3 n^2 through X and Y
+    // (n1 = n2), 2 n^2 through Y X, which costs n^3 to form.
+    if (W.cols() + V.cols() > n) form_YX();
+    thin_to_schur(w, W, false, w.thin);
+    if (have_YX_) {
+        w.thin2.noalias() = w.YX * w.thin;
+    } else {
+        w.thin2.noalias() = w.X * w.thin;
+        w.thin.noalias() = w.Y * w.thin2;
+        w.thin2.swap(w.thin);
+    }
+    thin_from_schur(w, w.thin2, true, JA_W);
+    thin_to_schur(w, V, true, w.thin);
+    if (have_YX_) {
+        w.thin2.noalias() = w.YX.transpose() * w.thin;
+    } else {
+        w.thin2.noalias() = w.Y * w.thin;
+        w.thin.noalias() = w.X * w.thin2;
+        w.thin2.swap(w.thin);
+    }
+    thin_from_schur(w, w.thin2, false, JAt_V);
+}
+
+void BlockTriangularH2::sensitivity_block(int i, int j, Mat& block) {
+    Work& w = w_;
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows();
+    const long offset[2] = {0, n1}, size[2] = {n1, n2};
+    const Mat* U[2] = {&w.f1.vectors, &w.f2.vectors};
+    // J_A,ij = 2 Di^-1 Ui (Y X)_ij Uj' Dj with (Y X)_ij = Y_i1 X_1j + Y_i2 X_2j.
+    w.product.resize(size[i], size[j]);
+    if (have_YX_) {
+        w.product = w.YX.block(offset[i], offset[j], size[i], size[j]);
+    } else {
+        w.product.noalias() = w.Y.block(offset[i], 0, size[i], n1) * w.X.block(0, offset[j], n1, size[j]);
+        w.product.noalias() += w.Y.block(offset[i], n1, size[i], n2) * w.X.block(n1, offset[j], n2, size[j]);
+    }
+    w.rhs.resize(size[i], size[j]);
+    w.rhs.noalias() = *U[i] * w.product;
+    block.resize(size[i], size[j]);
+    block.noalias() = w.rhs * U[j]->transpose();
+    block = (2.0 * w.balance.segment(offset[i], size[i]).cwiseInverse()).asDiagonal() * block *
+            w.balance.segment(offset[j], size[j]).asDiagonal();
+}
+
+void BlockTriangularH2::sensitivity(Mat& J_A) {
+    Work& w = w_;
+    form_YX();
+    // J_A = 2 L_o L_c = 2 D^-1 U (Y X) U' D.
+    to_original_basis(w.f1.vectors, w.f2.vectors, w.YX, J_A, w.product);
+    J_A = (2.0 * w.balance.cwiseInverse()).asDiagonal() * J_A * w.balance.asDiagonal();
+}
+
+void BlockTriangularH2::input_output_sensitivities(Mat& J_B, Mat& J_C) {
+    Work& w = w_;
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows(), n = n1 + n2;
+    const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
+    // J_B = 2 L_o B = 2 D^-1 U (Y B~), J_C = 2 C L_c = 2 (C~ X) U' D.
+    w.rhs.resize(n, w.Bs.cols());
+    w.rhs.noalias() = 2.0 * w.Y * w.Bs;
+    J_B.resize(n, w.Bs.cols());
+    J_B.topRows(n1).noalias() = U1 * w.rhs.topRows(n1);
+    J_B.bottomRows(n2).noalias() = U2 * w.rhs.bottomRows(n2);
+    J_B = w.balance.cwiseInverse().asDiagonal() * J_B;
+    w.rhs.resize(w.Cs.rows(), n);
+    w.rhs.noalias() = 2.0 * w.Cs * w.X;
+    J_C.resize(w.Cs.rows(), n);
+    J_C.leftCols(n1).noalias() = w.rhs.leftCols(n1) * U1.transpose();
+    J_C.rightCols(n2).noalias() = w.rhs.rightCols(n2) * U2.transpose();
+    J_C = J_C * w.balance.asDiagonal();
+}
+
+void BlockTriangularH2::gramians(Mat& Lc, Mat& Lo) {
+    Work& w = w_;
+    // L_c = D U X U' D, L_o = D^-1 U Y U' D^-1.
+    to_original_basis(w.f1.vectors, w.f2.vectors, w.X, Lc, w.product);
+    to_original_basis(w.f1.vectors, w.f2.vectors, w.Y, Lo, w.product);
+    Lc = (w.balance.asDiagonal() * (0.5 * (Lc + Lc.transpose())) * w.balance.asDiagonal()).eval();
+    Lo = (w.balance.cwiseInverse().asDiagonal() * (0.5 * (Lo + Lo.transpose())) * w.balance.cwiseInverse().asDiagonal())
+             .eval();
+}
+
+}  // namespace detail
 
 H2Result h2_squared_block_triangular(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B, const Mat& C,
                                      const std::vector<Mat>& dA, const std::vector<Mat>& dB, const std::vector<Mat>& dC) {
-    thread_local BlockWork w;
+    thread_local detail::BlockTriangularH2 solver;
     H2Result r;
-    r.J = solve_block_gramians(A11, A12, A22, B, C, w, r.spectral_abscissa);
-    // L_c = D U X U' D, L_o = D^-1 U Y U' D^-1.
-    to_original_basis(w.f1.vectors, w.f2.vectors, w.X, r.Lc, w.product);
-    to_original_basis(w.f1.vectors, w.f2.vectors, w.Y, r.Lo, w.product);
-    r.Lc = (w.balance.asDiagonal() * (0.5 * (r.Lc + r.Lc.transpose())) * w.balance.asDiagonal()).eval();
-    r.Lo = (w.balance.cwiseInverse().asDiagonal() * (0.5 * (r.Lo + r.Lo.transpose())) *
-            w.balance.cwiseInverse().asDiagonal())
-               .eval();
+    r.J = solver.solve(A11, A12, A22, B, C);
+    r.spectral_abscissa = solver.spectral_abscissa();
+    solver.gramians(r.Lc, r.Lo);
     // dJ = 2 <dA, L_o L_c> + 2 <dB, L_o B> + 2 <dC, C L_c> (the adjoint formula of h2_squared).
     const std::size_t nd = std::max({dA.size(), dB.size(), dC.size()});
     r.gradient = Vec::Zero(static_cast<Eigen::Index>(nd));
@@ -193,32 +361,13 @@ H2Result h2_squared_block_triangular(const Mat& A11, const Mat& A12, const Mat& 
 
 H2Sensitivities h2_sensitivities_block_triangular(const Mat& A11, const Mat& A12, const Mat& A22, const Mat& B,
                                                   const Mat& C, bool sensitivities) {
-    thread_local BlockWork w;
+    thread_local detail::BlockTriangularH2 solver;
     H2Sensitivities s;
-    s.J = solve_block_gramians(A11, A12, A22, B, C, w, s.spectral_abscissa);
+    s.J = solver.solve(A11, A12, A22, B, C);
+    s.spectral_abscissa = solver.spectral_abscissa();
     if (!sensitivities) return s;
-    const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2;
-    const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
-    // With the balancing D: J_A = 2 L_o L_c = 2 D^-1 U (Y X) U' D, J_B = 2 L_o B = 2 D^-1 U (Y B~),
-    // J_C = 2 C L_c = 2 (C~ X) U' D.
-    const Vec& d = w.balance;
-    const Vec d_inv = d.cwiseInverse();
-    Mat YX(n, n);
-    YX.noalias() = 2.0 * w.Y * w.X;
-    to_original_basis(U1, U2, YX, s.J_A, w.product);
-    s.J_A = d_inv.asDiagonal() * s.J_A * d.asDiagonal();
-    w.rhs.resize(n, B.cols());
-    w.rhs.noalias() = 2.0 * w.Y * w.Bs;
-    s.J_B.resize(n, B.cols());
-    s.J_B.topRows(n1).noalias() = U1 * w.rhs.topRows(n1);
-    s.J_B.bottomRows(n2).noalias() = U2 * w.rhs.bottomRows(n2);
-    s.J_B = d_inv.asDiagonal() * s.J_B;
-    w.rhs.resize(C.rows(), n);
-    w.rhs.noalias() = 2.0 * w.Cs * w.X;
-    s.J_C.resize(C.rows(), n);
-    s.J_C.leftCols(n1).noalias() = w.rhs.leftCols(n1) * U1.transpose();
-    s.J_C.rightCols(n2).noalias() = w.rhs.rightCols(n2) * U2.transpose();
-    s.J_C = s.J_C * d.asDiagonal();
+    solver.sensitivity(s.J_A);
+    solver.input_output_sensitivities(s.J_B, s.J_C);
     return s;
 }
 

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <complex>
+#include <utility>
 
 namespace flexloc {
 
@@ -249,11 +250,9 @@ GeneralizedPlant TransferFunctionWeighting::generalized_plant(const ModalPlant& 
             C1.block(nu, oz, ne, nz) = Wz.ss.C;
             C2.block(0, os, ny, ns) = -Ws.ss.C;
         }
-        if (k < 0) {
-            g.A.value = A; g.B1.value = B1; g.B2.value = B2; g.C1.value = C1; g.C2.value = C2;
-        } else {
-            g.A.d[k] = A; g.B1.d[k] = B1; g.B2.d[k] = B2; g.C1.d[k] = C1; g.C2.d[k] = C2;
-        }
+        DMat* const targets[] = {&g.A, &g.B1, &g.B2, &g.C1, &g.C2};
+        Mat* const parts[] = {&A, &B1, &B2, &C1, &C2};
+        for (int i = 0; i < 5; ++i) (k < 0 ? targets[i]->value : targets[i]->d[k]) = std::move(*parts[i]);
     };
 
     GeneralizedPlant g;

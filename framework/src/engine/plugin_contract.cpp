@@ -38,14 +38,17 @@ struct ContractChecker {
         broken(kind, plugin, fmt::format("{}.{}", prefix, rule), what);
     }
 
-    template <class T>
-    void finite(const T& value, const std::string& name) const {
+    // `name` is a callable giving the name, formatted only for the message (the check runs on
+    // every derivative matrix of every evaluation).
+    template <class T, class Name>
+    void finite(const T& value, const Name& name) const {
+        if (std::isfinite(value.sum())) return;  // a NaN or Inf entry makes the sum NaN or Inf
         for (Eigen::Index j = 0; j < value.cols(); ++j)
             for (Eigen::Index i = 0; i < value.rows(); ++i)
                 if (!std::isfinite(value(i, j)))
                     not_finite(kind, plugin,
-                               value.cols() == 1 ? fmt::format("{}[{}] = {}", name, i, value(i, j))
-                                                 : fmt::format("{}({}, {}) = {}", name, i, j, value(i, j)));
+                               value.cols() == 1 ? fmt::format("{}[{}] = {}", name(), i, value(i, j))
+                                                 : fmt::format("{}({}, {}) = {}", name(), i, j, value(i, j)));
     }
 
     template <class T>
@@ -53,7 +56,7 @@ struct ContractChecker {
         if (v.value.rows() != rows || v.value.cols() != cols)
             fail("shape", fmt::format("{} is {}, expected {}", name, shape(v.value.rows(), v.value.cols()),
                                                   shape(rows, cols)));
-        finite(v.value, name);
+        finite(v.value, [&] { return name; });
         const auto count = static_cast<int>(v.d.size());
         if (derivatives && count != design_size)
             fail("derivatives",
@@ -64,10 +67,10 @@ struct ContractChecker {
             fail("derivatives",
                  fmt::format("{} carries {} derivatives, expected none (not requested) or {}", name, count, design_size));
         for (int k = 0; k < count; ++k) {
-            const std::string dname = fmt::format("d{}/dx{}", name, k);
+            auto dname = [&] { return fmt::format("d{}/dx{}", name, k); };
             if (v.d[k].rows() != rows || v.d[k].cols() != cols)
                 fail("derivative_shape",
-                     fmt::format("{} is {}, expected {} like {}", dname, shape(v.d[k].rows(), v.d[k].cols()),
+                     fmt::format("{} is {}, expected {} like {}", dname(), shape(v.d[k].rows(), v.d[k].cols()),
                                  shape(rows, cols), name));
             finite(v.d[k], dname);
         }
@@ -111,7 +114,7 @@ void check_modal_plant(const std::string& plugin, const ModalPlant& plant, int d
                                    i, plant.omega.value[i]));
     if (plant.zeta.size() != N)
         check.fail("shape", fmt::format("zeta has {} entries for {} modes", plant.zeta.size(), N));
-    check.finite(plant.zeta, "zeta");
+    check.finite(plant.zeta, [] { return std::string("zeta"); });
     for (Eigen::Index i = 0; i < N; ++i)
         if (plant.zeta[i] < 0.0) check.fail("zeta_nonnegative", fmt::format("zeta[{}] = {}", i, plant.zeta[i]));
 

@@ -1,0 +1,166 @@
+// evaluate_observer_closed_loop's gradient (dA_K contracted through its pieces, J_A only in thin
+// products, closed_loop.cpp) against the dense contraction it replaced (the 2n x 2n J_A of
+// h2_sensitivities_block_triangular with the controller's own dA_K) and the general closed loop.
+#include "flexloc/closed_loop.hpp"
+#include "flexloc/control.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <tuple>
+
+using namespace flexloc;
+
+namespace {
+
+Mat random_matrix(long rows, long cols, std::mt19937& rng, double scale = 1.0) {
+    std::normal_distribution<double> g(0.0, scale);
+    Mat M(rows, cols);
+    for (long i = 0; i < rows; ++i)
+        for (long j = 0; j < cols; ++j) M(i, j) = g(rng);
+    return M;
+}
+
+struct ObserverCase {
+    GeneralizedPlant plant;
+    ControllerMatrices K;
+};
+
+// A random plant (n states, nu controls, ny measurements, nd design variables) around a stable
+// A = -2 I + 0.3 random with a small observer controller A_K = A - B2 C_K + B_K C2 and consistent
+// derivatives; `plant_A_depends_on_x` false makes every dA zero (point pairs on a modal beam).
+ObserverCase observer_case(long n, long nu, long ny, int nd, bool plant_A_depends_on_x, unsigned seed) {
+    std::mt19937 rng(seed);
+    const long nw = 2, nz = 3;
+    ObserverCase c;
+    GeneralizedPlant& p = c.plant;
+    p.A.value = -2.0 * Mat::Identity(n, n) + random_matrix(n, n, rng, 0.3);
+    p.B1.value = random_matrix(n, nw, rng);
+    p.B2.value = random_matrix(n, nu, rng);
+    p.C1.value = random_matrix(nz, n, rng);
+    p.C2.value = random_matrix(ny, n, rng);
+    p.D11.value = Mat::Zero(nz, nw);
+    p.D12.value = random_matrix(nz, nu, rng);
+    p.D21.value = random_matrix(ny, nw, rng);
+    p.D22.value = Mat::Zero(ny, nu);
+    const double gain = 0.2 / std::sqrt(static_cast<double>(n));
+    c.K.CK.value = random_matrix(nu, n, rng, gain);
+    c.K.BK.value = random_matrix(n, ny, rng, gain);
+    c.K.AK.value = p.A.value - p.B2.value * c.K.CK.value + c.K.BK.value * p.C2.value;
+    for (int k = 0; k < nd; ++k) {
+        p.A.d.push_back(plant_A_depends_on_x ? random_matrix(n, n, rng, 0.1) : Mat::Zero(n, n));
+        p.B1.d.push_back(random_matrix(n, nw, rng));
+        p.B2.d.push_back(random_matrix(n, nu, rng));
+        p.C1.d.push_back(random_matrix(nz, n, rng));
+        p.C2.d.push_back(random_matrix(ny, n, rng));
+        p.D11.d.push_back(Mat::Zero(nz, nw));
+        p.D12.d.push_back(random_matrix(nz, nu, rng));
+        p.D21.d.push_back(random_matrix(ny, nw, rng));
+        p.D22.d.push_back(Mat::Zero(ny, nu));
+        c.K.CK.d.push_back(random_matrix(nu, n, rng, gain));
+        c.K.BK.d.push_back(random_matrix(n, ny, rng, gain));
+        c.K.AK.d.push_back(p.A.d[k] - p.B2.d[k] * c.K.CK.value - p.B2.value * c.K.CK.d[k] + c.K.BK.d[k] * p.C2.value +
+                           c.K.BK.value * p.C2.d[k]);
+    }
+    return c;
+}
+
+// The contraction evaluate_observer_closed_loop used before (main 1fa5a81): the dense J_A~ of the
+// block-triangular loop mapped to (x, x_K) blockwise and contracted with the controller's dA_K.
+Vec dense_contraction(const GeneralizedPlant& plant, const ControllerMatrices& K, double& J) {
+    const long n = plant.states();
+    const Mat &A = plant.A.value, &B1 = plant.B1.value, &B2 = plant.B2.value, &C1 = plant.C1.value,
+              &C2 = plant.C2.value, &D12 = plant.D12.value, &D21 = plant.D21.value;
+    const Mat &BK = K.BK.value, &CK = K.CK.value;
+    const Mat B2_CK = B2 * CK, BK_C2 = BK * C2;
+    Mat Bt(2 * n, B1.cols()), Ct(C1.rows(), 2 * n);
+    Bt << B1, BK * D21;
+    Ct << C1, D12 * CK;
+    Bt.bottomRows(n) += B1;
+    Ct.leftCols(n) -= D12 * CK;
+    const control::H2Sensitivities h2 = control::h2_sensitivities_block_triangular(A - B2_CK, B2_CK, A + BK_C2, Bt, Ct);
+    J = h2.J;
+    const Mat& P = h2.J_A;
+    const Mat G11 = P.topLeftCorner(n, n) + P.bottomLeftCorner(n, n);
+    const Mat G12 = P.topRightCorner(n, n) + P.bottomRightCorner(n, n) - G11;
+    const Mat G21 = P.bottomLeftCorner(n, n);
+    const Mat G22 = P.bottomRightCorner(n, n) - G21;
+    const Mat E1 = h2.J_B.topRows(n) + h2.J_B.bottomRows(n);
+    const Mat E2 = h2.J_B.bottomRows(n);
+    const Mat K1 = h2.J_C.leftCols(n);
+    const Mat K2 = h2.J_C.rightCols(n) - K1;
+    auto inner = [](const Mat& X, const Mat& dX) { return X.cwiseProduct(dX).sum(); };
+    Vec g(plant.design_size());
+    for (int k = 0; k < plant.design_size(); ++k)
+        g[k] = inner(G11, plant.A.d[k]) + inner(G12 * CK.transpose(), plant.B2.d[k]) +
+               inner(B2.transpose() * G12 + D12.transpose() * K2, K.CK.d[k]) +
+               inner(G21 * C2.transpose() + E2 * D21.transpose(), K.BK.d[k]) + inner(BK.transpose() * G21, plant.C2.d[k]) +
+               inner(G22, K.AK.d[k]) + inner(E1, plant.B1.d[k]) + inner(BK.transpose() * E2, plant.D21.d[k]) +
+               inner(K1, plant.C1.d[k]) + inner(K2 * CK.transpose(), plant.D12.d[k]);
+    return g;
+}
+
+}  // namespace
+
+TEST(ObserverClosedLoop, GradientEqualsTheDenseContraction) {
+    // (n, nu, ny): m << n takes the low-rank coupling and thin products through X and Y; m > n/2
+    // the dense coupling, the product Y X and (4 n < (nu + ny) nd) the dense G22 with the
+    // controller's dA_K; plant dA zero (modal beam with point pairs) and not.
+    struct Shape {
+        long n, nu, ny;
+    };
+    for (const Shape s : {Shape{12, 2, 2}, Shape{5, 4, 3}, Shape{9, 1, 3}})
+        for (const bool dA_nonzero : {false, true})
+            for (const unsigned seed : {1u, 2u}) {
+                const ObserverCase c = observer_case(s.n, s.nu, s.ny, 3, dA_nonzero, seed);
+                double J_dense = 0.0;
+                const Vec dense = dense_contraction(c.plant, c.K, J_dense);
+                EvaluationRequest request;
+                const Evaluation ev = evaluate_observer_closed_loop(c.plant, c.K, request);
+                const Evaluation general = evaluate_closed_loop(close_loop(c.plant, c.K), request);
+                SCOPED_TRACE(::testing::Message() << "n " << s.n << " nu " << s.nu << " ny " << s.ny << " dA "
+                                                  << dA_nonzero << " seed " << seed);
+                EXPECT_NEAR(ev.J, J_dense, 1e-13 * J_dense);
+                ASSERT_EQ(ev.gradient.size(), dense.size());
+                EXPECT_LT((ev.gradient - dense).norm(), 1e-12 * dense.norm());
+                EXPECT_LT((ev.gradient - general.gradient).norm(), 1e-10 * general.gradient.norm());
+            }
+}
+
+TEST(ObserverClosedLoop, ControllerHeldFixedKeepsItsZeroDerivatives) {
+    // A controller held fixed while the plant moves (h2_optimal's envelope gradient): dA_K, dB_K,
+    // dC_K = 0, so dA_K is not the derivative of A - B2 C_K + B_K C2; the gradient must still be
+    // the dense contraction with the controller's own dA_K.
+    // (10 states, 2 + 2 pairs, 2 variables): G22 only for the rest; (4, 3 + 3, 3): G22 throughout.
+    for (const auto& [n, m, nd] : {std::tuple{10, 2, 2}, std::tuple{4, 3, 3}})
+        for (const bool dA_nonzero : {false, true}) {
+            ObserverCase c = observer_case(n, m, m, nd, dA_nonzero, 4);
+            for (DMat* M : {&c.K.AK, &c.K.BK, &c.K.CK})
+                for (Mat& d : M->d) d.setZero();
+            double J_dense = 0.0;
+            const Vec dense = dense_contraction(c.plant, c.K, J_dense);
+            EvaluationRequest request;
+            const Evaluation ev = evaluate_observer_closed_loop(c.plant, c.K, request);
+            EXPECT_LT((ev.gradient - dense).norm(), 1e-12 * dense.norm()) << "n " << n << " dA " << dA_nonzero;
+        }
+}
+
+TEST(ObserverClosedLoop, IgnoresNoPlantDerivative) {
+    // Each piece alone (all other derivatives zero) must reach the gradient: a term dropped from
+    // the thin contraction would show as a zero here where the general closed loop has none.
+    const ObserverCase base = observer_case(8, 2, 2, 1, true, 3);
+    EvaluationRequest request;
+    for (int piece = 0; piece < 9; ++piece) {
+        ObserverCase c = base;
+        DMat* all[] = {&c.plant.A, &c.plant.B1, &c.plant.B2, &c.plant.C1, &c.plant.C2,
+                       &c.plant.D12, &c.plant.D21, &c.K.BK, &c.K.CK};
+        for (int i = 0; i < 9; ++i)
+            if (i != piece) all[i]->d[0].setZero();
+        c.K.AK.d[0] = c.plant.A.d[0] - c.plant.B2.d[0] * c.K.CK.value - c.plant.B2.value * c.K.CK.d[0] +
+                      c.K.BK.d[0] * c.plant.C2.value + c.K.BK.value * c.plant.C2.d[0];
+        const Evaluation ev = evaluate_observer_closed_loop(c.plant, c.K, request);
+        const Evaluation general = evaluate_closed_loop(close_loop(c.plant, c.K), request);
+        EXPECT_NEAR(ev.gradient[0], general.gradient[0], 1e-10 * std::abs(general.gradient[0])) << "piece " << piece;
+        EXPECT_NE(general.gradient[0], 0.0) << "piece " << piece;
+    }
+}
