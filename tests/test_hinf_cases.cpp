@@ -215,8 +215,8 @@ TEST(HinfCases, GammaMinOnTheThesisCasesTakesTwoRiccatiVerdicts) {
     for (const auto& [config, x] : {std::pair{"configs/thesis/beam_6_1_hinf.toml", "0.25,0.65"}, {"configs/thesis/beam_6_1_hinf.toml", "0.15,0.8"},
                                     {"configs/thesis/plate_pzt_6_4_hinf.toml", "0.6,0.6"}}) {
         const auto h = eval(config, x);
-        ASSERT_TRUE(h.contains("gamma_min_riccati_solves")) << config << " " << x;
-        EXPECT_EQ(h["gamma_min_riccati_solves"].get<double>(), 2.0) << config << " " << x;
+        ASSERT_TRUE(h.contains("gamma_min_verdicts")) << config << " " << x;
+        EXPECT_EQ(h["gamma_min_verdicts"].get<double>(), 2.0) << config << " " << x;
         EXPECT_TRUE(h.contains("gamma_min_frequency")) << "the X-ARE bound is gamma_min at " << x;
     }
 }
@@ -242,7 +242,7 @@ TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {
                              "(closed-loop H-infinity norm of w -> z)"})
         EXPECT_NE(r.out.find(part), std::string::npos) << part << " missing in:\n" << r.out;
     // The scalars share one column: each value starts where the longest key's value does.
-    const std::size_t solves = r.out.find("\ngamma_min_riccati_solves "), gamma = r.out.find("\ngamma ");
+    const std::size_t solves = r.out.find("\ngamma_min_verdicts "), gamma = r.out.find("\ngamma ");
     ASSERT_NE(solves, std::string::npos) << r.out;
     ASSERT_NE(gamma, std::string::npos) << r.out;
     const auto value_column = [&](std::size_t line) { return r.out.find_first_not_of(' ', r.out.find(' ', line + 1)) - line; };

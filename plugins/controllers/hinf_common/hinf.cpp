@@ -146,7 +146,7 @@ Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Paramete
     ev.scalars["gamma"] = gamma;
     ev.scalars["rho_xy"] = r.rho;
     if (gm.frequency > 0.0) ev.scalars["gamma_min_frequency"] = gm.frequency;
-    ev.scalars["gamma_min_riccati_solves"] = gm.bisection_steps;  // the work gamma_min took (issue 14 item 6)
+    ev.scalars["gamma_min_verdicts"] = gm.bisection_steps;  // the work gamma_min took (issue 14 item 6), as counted against gamma_verdicts
     for (int k = 0; k < gm.d.size(); ++k) ev.scalars[fmt::format("d_gamma_min_dx{}", k + 1)] = gm.d[k];
     for (const std::string& w : gm.warnings) ev.warnings.push_back(w);
     if (ev.scalars.count("closed_loop_hinf") && !(ev.scalars.at("closed_loop_hinf") < gamma))
