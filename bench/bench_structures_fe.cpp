@@ -7,6 +7,7 @@
 #include "engine/process.hpp"
 
 #include <benchmark/benchmark.h>
+#include <fmt/format.h>
 
 #include <string>
 #include <vector>
@@ -63,6 +64,22 @@ BENCHMARK_CAPTURE(evaluation, plate_6_2_sparse, std::vector<std::string>{"struct
 BENCHMARK_CAPTURE(evaluation, plate_6_2_dense, std::vector<std::string>{"structure.eigen_solver=\"dense\""})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(modal_plant, plate_40x40_sparse, with(kFine, "structure.eigen_solver=\"sparse\""))->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_CAPTURE(evaluation, plate_40x40_sparse, with(kFine, "structure.eigen_solver=\"sparse\""))->Unit(benchmark::kMillisecond)->Iterations(2);
+// Where the automatic choice switches (dense_limit): both paths on the k x k meshes of BM_PlateFe
+// (free DOFs: 8: 250, 10: 340, 12: 480, 14: 688, 16: 882).
+static std::vector<std::string> mesh(int k, const char* path) {
+    return {fmt::format("structure.elements_x={}", k), fmt::format("structure.elements_y={}", k), "actuator[1].x=0.613",
+            "actuator[1].y=1.571", fmt::format("structure.eigen_solver=\"{}\"", path)};
+}
+BENCHMARK_CAPTURE(modal_plant, plate_8x8_dense, mesh(8, "dense"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_8x8_sparse, mesh(8, "sparse"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_10x10_dense, mesh(10, "dense"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_10x10_sparse, mesh(10, "sparse"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_12x12_dense, mesh(12, "dense"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_12x12_sparse, mesh(12, "sparse"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_14x14_dense, mesh(14, "dense"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_14x14_sparse, mesh(14, "sparse"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_16x16_dense, mesh(16, "dense"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modal_plant, plate_16x16_sparse, mesh(16, "sparse"))->Unit(benchmark::kMillisecond);
 // The dense path on ~5000 DOFs (a full 5000 x 5000 generalized eigenproblem) takes minutes: run
 // it with --benchmark_filter=dense_40 when wanted.
 BENCHMARK_CAPTURE(modal_plant, plate_40x40_dense_40, with(kFine, "structure.eigen_solver=\"dense\""))->Unit(benchmark::kMillisecond)->Iterations(1);

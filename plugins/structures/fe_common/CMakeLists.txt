@@ -3,7 +3,7 @@
 add_library(fe_common STATIC src/modal_analysis.cpp src/mesh1d.cpp src/model_size.cpp src/support.cpp)
 target_include_directories(fe_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(fe_common SYSTEM PUBLIC /usr/include/Spectra/..)
-target_link_libraries(fe_common PUBLIC flexloc_core)
+target_link_libraries(fe_common PUBLIC flexloc_core PRIVATE flexloc_slicot)
 set_target_properties(fe_common PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 flexloc_warnings(fe_common)
 

@@ -77,7 +77,7 @@ enum class RepeatedModes {
 
 struct ModalOptions {
     EigenPath path = EigenPath::automatic;
-    int dense_limit = 100;               ///< automatic: dense solver up to this many DOFs (the shift-invert path is more accurate for the low modes of larger models, see README)
+    int dense_limit = 400;               ///< automatic: dense solver up to this many DOFs (faster there; measured, see README)
     double repeated_tolerance = 1e-7;    ///< relative gap |w_i^2 - w_j^2| / w_j^2 below which modes count as repeated
     RepeatedModes repeated = RepeatedModes::refuse;
 };

@@ -6,17 +6,87 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 #include <Spectra/MatOp/SparseSymMatProd.h>
-#include <Spectra/MatOp/SymShiftInvert.h>
 #include <Spectra/SymGEigsShiftSolver.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <vector>
+
+// LAPACK (lower triangles): Cholesky factor, reduction of a symmetric-definite pencil to standard
+// form, eigenpairs of a symmetric matrix by MRRR (a subset by index), triangular solves (BLAS).
+extern "C" {
+void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info, std::size_t uplo_len);
+void dsygst_(const int* itype, const char* uplo, const int* n, double* a, const int* lda, const double* b,
+             const int* ldb, int* info, std::size_t uplo_len);
+void dsyevr_(const char* jobz, const char* range, const char* uplo, const int* n, double* a, const int* lda,
+             const double* vl, const double* vu, const int* il, const int* iu, const double* abstol, int* m, double* w,
+             double* z, const int* ldz, int* isuppz, double* work, const int* lwork, int* iwork, const int* liwork,
+             int* info, std::size_t jobz_len, std::size_t range_len, std::size_t uplo_len);
+void dtrsm_(const char* side, const char* uplo, const char* transa, const char* diag, const int* m, const int* n,
+            const double* alpha, const double* a, const int* lda, double* b, const int* ldb, std::size_t side_len,
+            std::size_t uplo_len, std::size_t transa_len, std::size_t diag_len);
+}
 
 namespace flexloc::fe {
 
 namespace {
+
+// Below this ratio of the smallest to the largest pivot of K - sigma M, K counts as singular (rigid-body
+// modes) and the eigensolvers shift to sigma < 0.
+constexpr double kSmallestPivot = 1e-13;
+
+// A := its lower Cholesky factor L (A = L L'); false when A is not numerically positive definite.
+bool lapack_cholesky(Mat& A) {
+    const int n = static_cast<int>(A.rows());
+    int info = 0;
+    dpotrf_("L", &n, A.data(), &n, &info, 1);
+    if (info != 0) return false;
+    const Vec pivots = A.diagonal().cwiseAbs2();
+    return pivots.minCoeff() > kSmallestPivot * pivots.maxCoeff();
+}
+
+// A := L^-1 A L^-T (lower triangle) for the Cholesky factor L of lapack_cholesky.
+void lapack_reduce_to_standard(Mat& A, const Mat& L) {
+    const int n = static_cast<int>(A.rows()), itype = 1;
+    int info = 0;
+    dsygst_(&itype, "L", &n, A.data(), &n, L.data(), &n, &info, 1);
+    if (info != 0) throw NumericalError("eigen_solver_failed", fmt::format("LAPACK DSYGST failed (info {})", info));
+}
+
+// The `count` largest eigenvalues of the symmetric A (lower triangle; A is destroyed), ascending,
+// and their orthonormal eigenvectors.
+void lapack_top_eigenpairs(Mat& A, int count, Vec& values, Mat& vectors) {
+    const int n = static_cast<int>(A.rows()), il = n - count + 1, iu = n;
+    const double vl = 0.0, vu = 0.0, abstol = 0.0;
+    const char* range = count == n ? "A" : "I";
+    int found = 0, info = 0, lwork = -1, liwork = -1, iwork_size = 0;
+    double work_size = 0.0;
+    Vec w(n);
+    vectors.resize(n, count);
+    std::vector<int> isuppz(2 * static_cast<std::size_t>(n));
+    dsyevr_("V", range, "L", &n, A.data(), &n, &vl, &vu, &il, &iu, &abstol, &found, w.data(), vectors.data(), &n,
+            isuppz.data(), &work_size, &lwork, &iwork_size, &liwork, &info, 1, 1, 1);
+    lwork = static_cast<int>(work_size);
+    liwork = iwork_size;
+    std::vector<double> work(static_cast<std::size_t>(std::max(lwork, 1)));
+    std::vector<int> iwork(static_cast<std::size_t>(std::max(liwork, 1)));
+    dsyevr_("V", range, "L", &n, A.data(), &n, &vl, &vu, &il, &iu, &abstol, &found, w.data(), vectors.data(), &n,
+            isuppz.data(), work.data(), &lwork, iwork.data(), &liwork, &info, 1, 1, 1);
+    if (info != 0 || found != count)
+        throw NumericalError("eigen_solver_failed",
+                             fmt::format("LAPACK DSYEVR failed (info {}, {} of {} eigenpairs)", info, found, count));
+    values = w.head(count);
+}
+
+// X := L^-1 X, or L^-T X when `transposed`, for the lower triangular L.
+void lapack_triangular_solve(const Mat& L, bool transposed, Mat& X) {
+    const int n = static_cast<int>(L.rows()), columns = static_cast<int>(X.cols());
+    const double one = 1.0;
+    if (columns == 0) return;
+    dtrsm_("L", "L", transposed ? "T" : "N", "N", &n, &columns, &one, L.data(), &n, X.data(), &n, 1, 1, 1, 1);
+}
 
 // Fixes the arbitrary sign of each mode: reference' phi > 0 (see FeSystem::sign_reference).
 void fix_signs(Mat& phi, const Vec& reference) {
@@ -130,43 +200,93 @@ std::vector<int> prepare_clusters(Mat& phi, const Vec& lambda, int count, const 
     return cluster_of;
 }
 
+// A shift sigma <= 0 that makes K - sigma M positive definite: 0, or for a structure with
+// rigid-body modes (singular K) a small negative value.
+double negative_shift(const FeSystem& sys) {
+    const double ratio = sys.stiffness.diagonal().cwiseAbs().maxCoeff() / sys.mass.diagonal().cwiseAbs().maxCoeff();
+    return -1e-8 * ratio;
+}
+
+// Dense path through LAPACK on the inverted pencil M psi = mu (K - sigma M) psi, mu = 1 / (lambda - sigma):
+// DPOTRF (K - sigma M = L L'), DSYGST (A = L^-1 M L^-T), DSYEVR (A = U diag(mu) U', mu ascending),
+// psi = L^-T u. A dense symmetric eigensolver is accurate to eps * mu_max absolutely, which is
+// relative accuracy for the low modes (largest mu), as with shift-invert Lanczos; on (K, M) itself
+// it would be eps * lambda_max, i.e. eps * lambda_max / lambda_1 relative on the first mode.
+// Mass-normalized modes phi_j = psi_j / sqrt(mu_j) (psi' M psi = diag(mu)).
+// Derivatives by the full modal expansion (5.4) with the corrected (5.5) over all n modes (exact):
+//   d phi_r = sum_{j not in r's cluster} phi_j phi_j' g_r / (lambda_r - lambda_j) - sum_{j in it} phi_j' dM phi_r / 2 phi_j,
+//   g_r = (dK - lambda_r dM) phi_r. For the modes left out the terms are written with psi,
+//   phi_j phi_j' / (lambda_r - lambda_j) = mu_r psi_j psi_j' / (mu_j - mu_r), which stays accurate as mu_j -> 0
+//   (no 1 / sqrt(mu_j), and an error of eps * mu_1 in a small mu_j moves the term by eps mu_1 / mu_r relative).
 ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const ModalOptions& options) {
-    const Mat K = Mat(sys.stiffness), M = Mat(sys.mass);
-    Eigen::GeneralizedSelfAdjointEigenSolver<Mat> solver(K, M, Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
-    if (solver.info() != Eigen::Success)
-        throw NumericalError("eigen_solver_failed", "the dense generalized eigensolver failed (is M positive definite?)");
-    const Vec lambda = solver.eigenvalues();
-    Mat phi_all = solver.eigenvectors();  // M-orthonormal, all n modes
-    fix_signs(phi_all, sys.sign_reference);
+    const int n = static_cast<int>(sys.stiffness.rows());
+    Mat M = Mat(sys.mass);
+    double sigma = 0.0;
+    Mat L = Mat(sys.stiffness);
+    if (!lapack_cholesky(L)) {
+        sigma = negative_shift(sys);
+        L = Mat(sys.stiffness) - sigma * M;
+        if (!lapack_cholesky(L))
+            throw NumericalError("eigen_solver_failed",
+                                 "the dense eigensolver could not factorize K - sigma M (is M positive definite?)");
+    }
+    lapack_reduce_to_standard(M, L);  // M := L^-1 M L^-T
+    // All n pairs for the expansion; without derivatives the top N + 1 (one more tells whether mode N
+    // is separated from the modes left out).
+    const int wanted = derivatives ? n : std::min(N + 1, n);
+    Vec mu;
+    Mat U;
+    lapack_top_eigenpairs(M, wanted, mu, U);  // ascending mu: the highest mode first
+    if (!(mu.minCoeff() > 0.0) || !mu.allFinite())
+        throw NumericalError("eigen_solver_failed",
+                             "the dense eigensolver returned a non-positive eigenvalue of the inverted pencil "
+                             "(K - sigma M or M is numerically singular)");
+    // lambda ascending (mu descending) and the retained modes psi = L^-T u, phi = psi / sqrt(mu).
+    Vec lambda(wanted);
+    for (int j = 0; j < wanted; ++j) lambda(j) = sigma + 1.0 / mu(wanted - 1 - j);
+    Mat phi = U.rightCols(N).rowwise().reverse();
+    lapack_triangular_solve(L, true, phi);
+    // phi' M phi = 1 exactly up to rounding, not up to the eps * cond(L) of psi (K - sigma M with sigma < 0
+    // has a condition number near 1e8)
+    const Mat m_phi = sys.mass * phi;
+    for (int r = 0; r < N; ++r) phi.col(r) /= std::sqrt(phi.col(r).dot(m_phi.col(r)));
+    fix_signs(phi, sys.sign_reference);
 
     ModalResult out;
     const std::vector<int> cluster_of =
-        derivatives ? prepare_clusters(phi_all, lambda, N, sys, options, out) : std::vector<int>(lambda.size(), -1);
+        derivatives ? prepare_clusters(phi, lambda, N, sys, options, out) : std::vector<int>(N, -1);
     out.omega = lambda.head(N).cwiseMax(0.0).cwiseSqrt();
-    out.modes = phi_all.leftCols(N);
+    out.modes = phi;
     out.participation = out.modes.transpose() * sys.observation;
     if (!derivatives) return out;
 
-    // Full modal expansion (5.4) with the corrected (5.5): dphi_r = sum_j c_jr phi_j over all n modes.
-    // Within a degenerate cluster only the M-orthonormality part -phi_j' dM phi_r / 2 is kept.
-    const Mat Q = phi_all.transpose() * sys.observation;  // n x m
-    const Eigen::Index n = lambda.size();
-    for (std::size_t k = 0; k < sys.d_stiffness.size(); ++k) {
-        const Mat GK = phi_all.transpose() * (sys.d_stiffness[k] * out.modes);  // n x N
-        const Mat GM = phi_all.transpose() * (sys.d_mass[k] * out.modes);
+    // The n - N modes left out are the first columns of U (smallest mu); their psi' x = u' (L^-1 x).
+    const int rest = n - N;
+    const auto U_rest = U.leftCols(rest);
+    Mat W = sys.observation;
+    lapack_triangular_solve(L, false, W);
+    const Mat Q_rest = U_rest.transpose() * W;  // psi_j' C, j left out
+    const std::size_t design_size = sys.d_stiffness.size();
+    for (std::size_t k = 0; k < design_size; ++k) {
+        const Mat dM_phi = sys.d_mass[k] * out.modes;
+        Mat G = sys.d_stiffness[k] * out.modes - dM_phi * lambda.head(N).asDiagonal();  // g_r
+        const Mat G_low = out.modes.transpose() * G;                                   // phi_j' g_r, j retained
+        const Mat GM_low = out.modes.transpose() * dM_phi;                             // phi_j' dM phi_r
+        lapack_triangular_solve(L, false, G);
+        const Mat G_rest = U_rest.transpose() * G;  // psi_j' g_r, j left out
         Vec d_omega(N);
-        Mat coefficients(n, N);
+        Mat coefficients_low(N, N), coefficients_rest(rest, N);
         for (int r = 0; r < N; ++r) {
-            const double d_lambda = GK(r, r) - lambda(r) * GM(r, r);
-            d_omega(r) = d_lambda / (2.0 * out.omega(r));
-            for (Eigen::Index j = 0; j < n; ++j) {
+            d_omega(r) = G_low(r, r) / (2.0 * out.omega(r));
+            for (int j = 0; j < N; ++j) {
                 const bool same_cluster = j == r || (cluster_of[j] >= 0 && cluster_of[j] == cluster_of[r]);
-                coefficients(j, r) = same_cluster ? -0.5 * GM(j, r)
-                                                  : (GK(j, r) - lambda(r) * GM(j, r)) / (lambda(r) - lambda(j));
+                coefficients_low(j, r) = same_cluster ? -0.5 * GM_low(j, r) : G_low(j, r) / (lambda(r) - lambda(j));
             }
+            const double mu_r = mu(wanted - 1 - r);
+            for (int j = 0; j < rest; ++j) coefficients_rest(j, r) = mu_r * G_rest(j, r) / (mu(j) - mu_r);
         }
         out.d_omega.push_back(d_omega);
-        Mat dp = coefficients.transpose() * Q;
+        Mat dp = coefficients_low.transpose() * out.participation + coefficients_rest.transpose() * Q_rest;
         if (!sys.d_observation.empty()) dp += out.modes.transpose() * sys.d_observation[k];
         out.d_participation.push_back(dp);
     }
@@ -217,15 +337,45 @@ Mat degenerate_mode_derivative(const FeSystem& sys, double lambda_r, const Mat& 
     return d_phi;
 }
 
+// Shift-invert operator (K - sigma M)^-1 for Spectra through a sparse LDL' of the symmetric positive
+// definite K - sigma M (one AMD ordering, no pivoting), in place of Spectra's SymShiftInvert, which
+// factorizes with a general sparse LU. A factorization with a non-positive or relatively tiny pivot
+// (singular K: rigid-body modes) is refused like SymShiftInvert's failure, so the caller shifts.
+class CholeskyShiftInvert {
+public:
+    using Scalar = double;
+    CholeskyShiftInvert(const SparseMatrix& K, const SparseMatrix& M) : K_(K), M_(M) {}
+    Eigen::Index rows() const { return K_.rows(); }
+    Eigen::Index cols() const { return K_.cols(); }
+    void set_shift(double sigma) {
+        if (factorized_ && sigma == shift_) return;  // the solver sets the shift the caller tried already
+        factorized_ = false;
+        ldlt_.compute(SparseMatrix(K_ - sigma * M_));
+        if (ldlt_.info() != Eigen::Success || !(ldlt_.vectorD().minCoeff() > kSmallestPivot * ldlt_.vectorD().maxCoeff()))
+            throw std::invalid_argument("K - sigma M is not numerically positive definite");
+        factorized_ = true;
+        shift_ = sigma;
+    }
+    void perform_op(const double* x_in, double* y_out) const {
+        Eigen::Map<Vec>(y_out, rows()) = ldlt_.solve(Eigen::Map<const Vec>(x_in, rows()));
+    }
+
+private:
+    const SparseMatrix& K_;
+    const SparseMatrix& M_;
+    Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
+    bool factorized_ = false;
+    double shift_ = 0.0;
+};
+
 ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const ModalOptions& options) {
     const Eigen::Index n = sys.stiffness.rows();
     // One extra mode tells whether mode N is separated from the modes left out.
     const int wanted = static_cast<int>(std::min<Eigen::Index>(N + 1, n - 1));
     const int ncv = static_cast<int>(std::min<Eigen::Index>(n, std::max(2 * wanted + 1, wanted + 20)));
 
-    using Op = Spectra::SymShiftInvert<double, Eigen::Sparse, Eigen::Sparse>;
     using BOp = Spectra::SparseSymMatProd<double>;
-    Op op(sys.stiffness, sys.mass);
+    CholeskyShiftInvert op(sys.stiffness, sys.mass);
     BOp bop(sys.mass);
     // Shift 0 targets the lowest modes; a structure with rigid-body modes has a singular K, then
     // a small negative shift keeps K - sigma M factorizable.
@@ -233,10 +383,9 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
     try {
         op.set_shift(0.0);
     } catch (const std::invalid_argument&) {
-        const double ratio = sys.stiffness.diagonal().cwiseAbs().maxCoeff() / sys.mass.diagonal().cwiseAbs().maxCoeff();
-        sigma = -1e-8 * ratio;
+        sigma = negative_shift(sys);
     }
-    Spectra::SymGEigsShiftSolver<Op, BOp, Spectra::GEigsMode::ShiftInvert> solver(op, bop, wanted, ncv, sigma);
+    Spectra::SymGEigsShiftSolver<CholeskyShiftInvert, BOp, Spectra::GEigsMode::ShiftInvert> solver(op, bop, wanted, ncv, sigma);
     solver.init();
     solver.compute(Spectra::SortRule::LargestMagn, 1000, 1e-12);
     if (solver.info() != Spectra::CompInfo::Successful)
@@ -275,6 +424,16 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
     // the symbolic analysis of the sparse LU is done once.
     SparseMatrix pattern = sys.stiffness + sys.mass;
     pattern.makeCompressed();
+    // K and M on that pattern (explicit zeros kept), so K - l_r M is one vector operation on the values.
+    SparseMatrix k_on_pattern = sys.stiffness + 0.0 * sys.mass, m_on_pattern = 0.0 * sys.stiffness + sys.mass;
+    k_on_pattern.makeCompressed();
+    m_on_pattern.makeCompressed();
+    const Eigen::Index pattern_size = k_on_pattern.nonZeros();
+    const Eigen::Map<const Vec> k_values(k_on_pattern.valuePtr(), pattern_size), m_values(m_on_pattern.valuePtr(), pattern_size);
+    if (m_on_pattern.nonZeros() != pattern_size ||
+        !std::equal(k_on_pattern.innerIndexPtr(), k_on_pattern.innerIndexPtr() + pattern_size, m_on_pattern.innerIndexPtr()))
+        throw std::logic_error("sparse_path: K and M on the pattern of K + M differ in structure");
+    SparseMatrix A = k_on_pattern;
     // Symmetric indefinite LDL' (no pivoting) with one AMD ordering: with the largest entry of
     // phi_r pinned the matrix is nonsingular; a failed or inaccurate factorization is caught by
     // the residual check below and retried with a pivoting sparse LU.
@@ -299,8 +458,7 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
         } else {
             Eigen::Index pinned = 0;
             phi_r.cwiseAbs().maxCoeff(&pinned);
-            SparseMatrix A = sys.stiffness - lambda(r) * sys.mass;  // pattern of K + M
-            A.makeCompressed();
+            Eigen::Map<Vec>(A.valuePtr(), pattern_size) = k_values - lambda(r) * m_values;  // K - l_r M
             for (Eigen::Index j = 0; j < A.outerSize(); ++j)
                 for (SparseMatrix::InnerIterator it(A, j); it; ++it)
                     if (it.row() == pinned || it.col() == pinned) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;

@@ -128,6 +128,23 @@ TEST(ModalAnalysis, DenseAndSparsePathsAgree) {
     EXPECT_LT((a.d_participation[0] - b.d_participation[0]).norm(), 1e-7 * a.d_participation[0].norm());
 }
 
+TEST(ModalAnalysis, FreeStructureWithARigidBodyModeShiftsOnBothPaths) {
+    // Without its ground spring the chain is free: K is singular (w_1 = 0, a rigid translation), so
+    // both paths factorize K - sigma M with sigma < 0 instead of K.
+    FeSystem s = chain(0.2, 40, false);
+    s.stiffness.coeffRef(0, 0) -= 1.0;  // k_0 = 1 + 0.3 * 0 + 0.2 * 0 is the ground spring
+    ModalOptions dense, sparse;
+    dense.path = EigenPath::dense;
+    sparse.path = EigenPath::sparse;
+    const ModalResult a = modal_analysis(s, 6, false, dense), b = modal_analysis(s, 6, false, sparse);
+    EXPECT_LT(a.omega(0), 1e-6 * a.omega(1));
+    EXPECT_LT(b.omega(0), 1e-6 * b.omega(1));
+    EXPECT_LT((a.omega.tail(5) - b.omega.tail(5)).norm(), 1e-10 * a.omega.norm());
+    EXPECT_LT((a.participation - b.participation).norm(), 1e-8 * a.participation.norm());
+    const Mat mm = a.modes.transpose() * (s.mass * a.modes);
+    EXPECT_LT((mm - Mat::Identity(6, 6)).norm(), 1e-10);
+}
+
 namespace {
 // A pencil with a double eigenvalue at p = 0: K(p) = U diag(1, 2, 2, ...) U' + p K1, M(p) = I + p M1
 // (U, K1, M1 fixed, deterministic). With two design variables the second direction either is twice

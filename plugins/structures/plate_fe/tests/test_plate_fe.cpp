@@ -138,8 +138,8 @@ TEST(PlateFeDerivatives, SquareSimplySupportedPlateWithItsNearlyRepeatedPairs) {
     // only by the mesh asymmetry the pair and disturbance lines create (relative gap 2e-4), so
     // the mode-shape derivatives carry large 1/(w_r^2 - w_j^2) terms; they are exact all the same.
     // The modes of such a pair rotate within millimetres, so the differences need h = 2e-4 m
-    // (measured worst error 7e-8 on the default sparse path; the dense path's rounding of the
-    // eigenvectors, ~1e-10, limits it to ~2e-6 at the same step).
+    // (measured worst error 6e-8 on the default LAPACK dense path and on the sparse path; Eigen's
+    // former dense solver rounded the eigenvectors to ~1e-10, which limited it to ~2e-6 at this step).
     PlateConfig c = steel_plate(2.4, 2.4, 7, 7, 20);
     c.pairs = {{"pair1", 0.6, 1.56, false, {}}};
     c.disturbances = {{"d1", 1.2, 1.92}};
@@ -232,8 +232,72 @@ TEST(PlateFeEigenPaths, DenseAndSparseAgree) {
     }
 }
 
+// The LAPACK dense path (inverted pencil, full modal expansion) replaced Eigen's dense solver and
+// is the automatic choice up to dense_limit = 400 free DOFs, where the sparse path (shift-invert
+// Lanczos + Nelson's method) ran before (plate_6_2 has 198): both give the same omega, sign-fixed
+// modes and participations to 1e-10 relative, and their derivatives too where the modes are
+// separated. A pair of modes with relative gap delta (the square plate's w_mn / w_nm, split only by
+// the mesh lines) fixes its shapes to about eps / delta and their derivatives to eps / delta^2 on
+// either path (both paths' residuals Phi' K Phi were measured alike: 1e-11 at delta = 4e-4, 4e-10
+// at 4e-5), so the derivatives are compared to max(1e-10, 1e-16 / delta^2): measured 2.2e-10 on
+// plate_6_2 at its start (delta = 4.2e-4), 2.6e-9 on the 11 x 11 mesh (delta = 3.7e-5), 1e-12 elsewhere.
+TEST(PlateFeEigenPaths, LapackDensePathMatchesTheSparseNelsonPath) {
+    struct Case {
+        PlateConfig config;
+        Vec x;
+    };
+    std::vector<Case> cases;
+    PlateConfig thesis = steel_plate(2.4, 2.4, 7, 7, 50);  // plate_6_2 (198 free DOFs)
+    thesis.pairs = {{"pair1", 0.6, 1.56, false, {}}};
+    thesis.disturbances = {{"d1", 1.2, 1.92}};
+    cases.push_back({thesis, Vec(Eigen::Vector2d(0.6, 1.56))});
+    cases.push_back({thesis, Vec(Eigen::Vector2d(1.53, 0.77))});
+    PlateConfig fine = thesis;  // 8 x 8 and 11 x 11 base meshes of the bench's scaling table
+    fine.elements_x = fine.elements_y = 8;
+    cases.push_back({fine, Vec(Eigen::Vector2d(0.613, 1.571))});
+    fine.elements_x = fine.elements_y = 11;
+    cases.push_back({fine, Vec(Eigen::Vector2d(0.613, 1.571))});
+    PlateConfig two = steel_plate(2.4, 1.8, 7, 6, 20);
+    two.pairs = {{"pair1", 0.6, 1.17, false, {}}, {"pair2", 1.73, 0.43, false, {}}};
+    two.disturbances = {{"d1", 1.2, 1.44}};
+    cases.push_back({two, Vec(Eigen::Vector4d(0.93, 0.71, 2.07, 1.52))});
+    cases.push_back({pzt_plate(), Vec(Eigen::Vector2d(0.37, 1.51))});
+    for (const Case& c : cases) {
+        const FeSystem s = PlateModel(c.config).system(c.x, true);
+        SCOPED_TRACE(testing::Message() << s.stiffness.rows() << " DOFs, " << c.config.modes << " modes, x = "
+                                        << c.x.transpose());
+        ModalOptions dense, sparse;
+        dense.path = EigenPath::dense;
+        sparse.path = EigenPath::sparse;
+        const ModalResult a = modal_analysis(s, c.config.modes, true, dense);
+        const ModalResult b = modal_analysis(s, c.config.modes, true, sparse);
+        ASSERT_FALSE(a.used_sparse);
+        ASSERT_TRUE(b.used_sparse);
+        double gap = 1.0;  // smallest relative gap among the retained modes
+        for (int r = 0; r + 1 < c.config.modes; ++r)
+            gap = std::min(gap, (b.omega(r + 1) * b.omega(r + 1) - b.omega(r) * b.omega(r)) / (b.omega(r) * b.omega(r)));
+        const double derivative_tolerance = std::max(1e-10, 1e-16 / (gap * gap));
+        double worst = 0.0;
+        const auto expect_close = [&](const Mat& x, const Mat& y, double tolerance, const char* what) {
+            const double d = relative_difference(x, y);
+            worst = std::max(worst, d);
+            EXPECT_LT(d, tolerance) << what;
+        };
+        expect_close(a.omega, b.omega, 1e-10, "omega");
+        expect_close(a.modes, b.modes, 1e-10, "modes");
+        expect_close(a.participation, b.participation, 1e-10, "participation");
+        for (std::size_t k = 0; k < a.d_omega.size(); ++k) {
+            expect_close(a.d_omega[k], b.d_omega[k], 1e-10, "d omega");
+            expect_close(a.d_participation[k], b.d_participation[k], derivative_tolerance, "d participation");
+        }
+        std::printf("    %ld DOFs, smallest relative gap %.1e: largest relative difference dense vs sparse %.1e\n",
+                    static_cast<long>(s.stiffness.rows()), gap, worst);
+    }
+}
+
 TEST(PlateFeErrors, DesignOffThePlate) {
     const PlateModel model(pzt_plate());
     EXPECT_THROW(model.modal_plant(Vec(Eigen::Vector2d(2.3, 0.5)), false), NumericalError);  // patch past x = 2.4
     EXPECT_THROW(model.modal_plant(Vec(Eigen::Vector2d(0.5, -0.1)), false), NumericalError);
 }
+
