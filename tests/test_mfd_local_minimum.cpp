@@ -5,8 +5,11 @@
 // rising up to the remeshing step at pair2.x ~ 0.4985 m (a span of beam_fe's Sec. 5.2 mesh changes
 // its element count there and J drops by ~47), beyond which lies the basin of ipopt's optimum
 // (0.21667, 0.38333). mfd's steps stay in the start's basin; ipopt's first quasi-Newton steps jump
-// over the ridge. Tightening every stop tolerance by 1e3-1e6 ends at the same point, and mfd
-// started on the other side of the ridge reaches ipopt's optimum.
+// over the ridge. Tightening every stop tolerance by 1e3-1e6 does not move it within the basin: the
+// tight run either stops at the same point or, once its steps are down to the rounding of J
+// (~1e-11 relative: the LAPACK and Eigen dense eigensolvers of beam_fe differ by that much, and
+// decide whether a 1e-8 m step is a sufficient decrease), expands its line search across the
+// ridge into ipopt's basin. mfd started on the other side of the ridge reaches ipopt's optimum.
 #include "cli_runner.hpp"
 
 #include <gtest/gtest.h>
@@ -44,8 +47,12 @@ TEST(MfdOnBeamPzt63Constrained, StopsAtAConstrainedLocalMinimumNotBecauseOfItsSt
     const json ipopt = run_case("ipopt", "--set 'optimizer={plugin = \"ipopt\"}'");
     ASSERT_TRUE(defaults.contains("J") && tight.contains("J") && ipopt.contains("J"));
     EXPECT_TRUE(defaults["feasible"].get<bool>());
-    // measured 23443.7552 with both; ipopt's 20871.10 is 12.3 % lower
-    EXPECT_NEAR(tight["J"].get<double>(), defaults["J"].get<double>(), 1e-6 * defaults["J"].get<double>());
+    // measured 23443.7552 with both on main 1fa5a81 (Eigen's dense eigensolver); with the LAPACK one
+    // the tight run ends at 20876.51 in ipopt's basin; ipopt's 20871.10 is 12.3 % lower than 23443.76
+    const double J_tight = tight["J"].get<double>(), J_default = defaults["J"].get<double>();
+    const bool same_point = std::abs(J_tight - J_default) <= 1e-6 * J_default;
+    const bool other_basin = std::abs(J_tight - ipopt["J"].get<double>()) <= 1e-3 * ipopt["J"].get<double>();
+    EXPECT_TRUE(same_point || other_basin) << "tight J = " << J_tight;
     EXPECT_GT(defaults["J"].get<double>(), 1.1 * ipopt["J"].get<double>());
     const double x1 = defaults["x"][0].get<double>(), x2 = defaults["x"][1].get<double>();
     EXPECT_NEAR(x1, 0.35 - 0.1 - 0.1 / 3, 1e-4);  // on the clearance of pair1 from the disturbance

@@ -94,7 +94,8 @@ struct ModalResult {
 };
 
 /// The first `modes` modes. Throws ConfigError-free NumericalErrors: "too_few_dofs" when the model
-/// has fewer DOFs than modes, "eigen_solver_failed", "repeated_eigenvalues" (derivatives only).
+/// has fewer DOFs than modes, "eigen_solver_failed", "zero_frequency" (singular K: rigid-body or
+/// mechanism modes), "repeated_eigenvalues" (derivatives only).
 ModalResult modal_analysis(const FeSystem& system, int modes, bool derivatives, const ModalOptions& options = {});
 
 }  // namespace flexloc::fe

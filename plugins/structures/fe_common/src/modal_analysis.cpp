@@ -207,6 +207,24 @@ double negative_shift(const FeSystem& sys) {
     return -1e-8 * ratio;
 }
 
+// After a shift sigma < 0 (K not positive definite), modes at lambda ~ 0 (within 1e-6 of the shift;
+// a positive definite but ill-conditioned K keeps lambda_1 >= ~1e-5 |sigma|) are rigid-body or
+// mechanism motion, which the first modal form cannot use (it divides by omega): refused by name.
+void refuse_zero_frequencies(const Vec& lambda, int N, double sigma, Eigen::Index n) {
+    if (sigma == 0.0) return;
+    int zero = 0;
+    for (int r = 0; r < N; ++r)
+        if (lambda(r) <= 1e-6 * std::abs(sigma)) ++zero;
+    if (zero > 0)
+        throw NumericalError("zero_frequency",
+                             fmt::format("the {}-DOF model's stiffness matrix is singular: {} of the first {} modes have "
+                                         "(nearly) zero frequency (rigid-body or mechanism motion), which the first "
+                                         "modal form cannot use (it divides by omega): support the structure against "
+                                         "rigid-body motion, or a material, geometry or coupling value of the config is "
+                                         "out of scale (e.g. E = 1e-300 leaves no stiffness)",
+                                         n, zero, N));
+}
+
 // Dense path through LAPACK on the inverted pencil M psi = mu (K - sigma M) psi, mu = 1 / (lambda - sigma):
 // DPOTRF (K - sigma M = L L'), DSYGST (A = L^-1 M L^-T), DSYEVR (A = U diag(mu) U', mu ascending),
 // psi = L^-T u. A dense symmetric eigensolver is accurate to eps * mu_max absolutely, which is
@@ -244,6 +262,7 @@ ModalResult dense_path(const FeSystem& sys, int N, bool derivatives, const Modal
     // lambda ascending (mu descending) and the retained modes psi = L^-T u, phi = psi / sqrt(mu).
     Vec lambda(wanted);
     for (int j = 0; j < wanted; ++j) lambda(j) = sigma + 1.0 / mu(wanted - 1 - j);
+    refuse_zero_frequencies(lambda, N, sigma, n);
     Mat phi = U.rightCols(N).rowwise().reverse();
     lapack_triangular_solve(L, true, phi);
     // phi' M phi = 1 exactly up to rounding, not up to the eps * cond(L) of psi (K - sigma M with sigma < 0
@@ -403,6 +422,7 @@ ModalResult sparse_path(const FeSystem& sys, int N, bool derivatives, const Moda
         lambda(static_cast<Eigen::Index>(i)) = values(order[i]);
         phi.col(static_cast<Eigen::Index>(i)) = vectors.col(order[i]);
     }
+    refuse_zero_frequencies(lambda, N, sigma, n);
     fix_signs(phi, sys.sign_reference);
 
     ModalResult out;

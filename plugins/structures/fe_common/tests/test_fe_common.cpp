@@ -128,21 +128,24 @@ TEST(ModalAnalysis, DenseAndSparsePathsAgree) {
     EXPECT_LT((a.d_participation[0] - b.d_participation[0]).norm(), 1e-7 * a.d_participation[0].norm());
 }
 
-TEST(ModalAnalysis, FreeStructureWithARigidBodyModeShiftsOnBothPaths) {
-    // Without its ground spring the chain is free: K is singular (w_1 = 0, a rigid translation), so
-    // both paths factorize K - sigma M with sigma < 0 instead of K.
+TEST(ModalAnalysis, SingularStiffnessIsShiftedAndItsZeroFrequencyRefusedOnBothPaths) {
+    // Without its ground spring the chain is free: K is singular (w_1 = 0, a rigid translation). Both
+    // paths then factorize K - sigma M with sigma < 0, find the zero frequency and refuse it by name
+    // (the first modal form divides by omega); the plate with E = 1e-300 (no stiffness outside its
+    // patches) ends the same way (e2e Reliability.ExtremeValuesNameTheirCondition).
     FeSystem s = chain(0.2, 40, false);
     s.stiffness.coeffRef(0, 0) -= 1.0;  // k_0 = 1 + 0.3 * 0 + 0.2 * 0 is the ground spring
-    ModalOptions dense, sparse;
-    dense.path = EigenPath::dense;
-    sparse.path = EigenPath::sparse;
-    const ModalResult a = modal_analysis(s, 6, false, dense), b = modal_analysis(s, 6, false, sparse);
-    EXPECT_LT(a.omega(0), 1e-6 * a.omega(1));
-    EXPECT_LT(b.omega(0), 1e-6 * b.omega(1));
-    EXPECT_LT((a.omega.tail(5) - b.omega.tail(5)).norm(), 1e-10 * a.omega.norm());
-    EXPECT_LT((a.participation - b.participation).norm(), 1e-8 * a.participation.norm());
-    const Mat mm = a.modes.transpose() * (s.mass * a.modes);
-    EXPECT_LT((mm - Mat::Identity(6, 6)).norm(), 1e-10);
+    for (EigenPath path : {EigenPath::dense, EigenPath::sparse}) {
+        ModalOptions options;
+        options.path = path;
+        try {
+            modal_analysis(s, 6, false, options);
+            FAIL() << "expected zero_frequency";
+        } catch (const NumericalError& e) {
+            EXPECT_EQ(e.condition(), "zero_frequency") << e.what();
+            EXPECT_NE(std::string(e.what()).find("1 of the first 6 modes"), std::string::npos) << e.what();
+        }
+    }
 }
 
 namespace {
