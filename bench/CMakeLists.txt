@@ -9,3 +9,5 @@ foreach(src ${bench_sources})
   add_dependencies(${name} flexloc_plugins)
   flexloc_warnings(${name})
 endforeach()
+# bench_control times LAPACK's own DTRSYL against the quasi-triangular solvers.
+target_link_libraries(bench_control PRIVATE flexloc_slicot)

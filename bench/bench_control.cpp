@@ -1,6 +1,7 @@
 // Timings of the control numerics on the size of one optimizer evaluation: a 42-state closed
 // loop (10 lightly damped beam modes + 1 disturbance-weight state, and an observer-based
 // controller of the same order), as in the thesis' Sec. 6.1 runs.
+#include "core/schur_solvers.hpp"
 #include "engine/process.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/double_double.hpp"
@@ -11,6 +12,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -133,6 +136,136 @@ void BM_LyapunovSolverSolve42(benchmark::State& state) {
     for (auto _ : state) benchmark::DoNotOptimize(solver.solve(Q));
 }
 BENCHMARK(BM_LyapunovSolverSolve42)->Unit(benchmark::kMicrosecond);
+
+// ---- The Gramian solves on a Schur form, hand-written against LAPACK (branch trsyl3) ----------
+// The Schur form of n lightly damped modes (zeta = 0.005, w_i = (i pi)^2, one real state when n is
+// odd) minus a rank-2 collocated feedback 5 G G', G Gaussian: the structure of the closed loops.
+// Equations S X + X S' = C (Lyapunov, C = R R') and P X + X Q' = C (Sylvester, two such forms,
+// C = R), as h2_squared and BlockTriangularH2 solve them.
+struct ModalSchurProblem {
+    control::detail::SchurFactor p, q;
+    Mat lyapunov_rhs, sylvester_rhs;
+};
+
+const ModalSchurProblem& modal_schur_problem(Eigen::Index n) {
+    thread_local std::map<Eigen::Index, ModalSchurProblem> problems;
+    auto [it, inserted] = problems.try_emplace(n);
+    if (!inserted) return it->second;
+    engine::tune_process();
+    std::mt19937 rng(static_cast<unsigned>(n));
+    std::normal_distribution<double> normal;
+    const auto random = [&](Eigen::Index r, Eigen::Index c) {
+        Mat M(r, c);
+        for (Eigen::Index k = 0; k < M.size(); ++k) M.data()[k] = normal(rng);
+        return M;
+    };
+    const auto modal_closed_loop = [&] {
+        constexpr double zeta = 0.005, pi = 3.14159265358979323846;
+        Mat A = Mat::Zero(n, n);
+        for (Eigen::Index i = 0; 2 * i + 1 < n; ++i) {
+            const double w = std::pow(static_cast<double>(i + 1) * pi, 2.0);
+            A.block(2 * i, 2 * i, 2, 2) << 0.0, w, -w, -2.0 * zeta * w;
+        }
+        if (n % 2 == 1) A(n - 1, n - 1) = -1.0 / 0.03;
+        const Mat G = random(n, 2);
+        return Mat(A - 5.0 * G * G.transpose());
+    };
+    ModalSchurProblem& s = it->second;
+    s.p.factor(modal_closed_loop(), "bench");
+    s.q.factor(modal_closed_loop(), "bench");
+    const Mat R = random(n, n);
+    s.lyapunov_rhs = R * R.transpose();
+    s.sylvester_rhs = R;
+    return s;
+}
+
+// LAPACK's unblocked Bartels-Stewart (per-element DLASY2/DLALN2), for comparison.
+extern "C" void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
+                        const double* a, const int* lda, const double* b, const int* ldb, double* c, const int* ldc,
+                        double* scale, int* info, std::size_t trana_len, std::size_t tranb_len);
+void dtrsyl(const Mat& P, const Mat& Q, Mat& X) {
+    const int m = static_cast<int>(P.rows()), n = static_cast<int>(Q.rows()), isgn = 1;
+    int info = 0;
+    double scale = 1.0;
+    dtrsyl_("N", "T", &isgn, &m, &n, P.data(), &m, Q.data(), &n, X.data(), &m, &scale, &info, 1, 1);
+}
+
+void BM_QuasiTriangularLyapunov(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat X, row;
+    for (auto _ : state) {
+        X = s.lyapunov_rhs;
+        control::detail::solve_quasi_triangular_lyapunov(s.p.schur, s.p.blocks, X, row);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+void BM_QuasiTriangularLyapunovDtrsyl3(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat X, backup;
+    for (auto _ : state) {
+        X = s.lyapunov_rhs;
+        control::detail::lapack_quasi_triangular_sylvester(s.p.schur, s.p.schur, false, X, backup);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+void BM_QuasiTriangularLyapunovDtrsyl(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat X;
+    for (auto _ : state) {
+        X = s.lyapunov_rhs;
+        dtrsyl(s.p.schur, s.p.schur, X);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+void BM_QuasiTriangularSylvester(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat X, row;
+    for (auto _ : state) {
+        X = s.sylvester_rhs;
+        control::detail::solve_quasi_triangular_sylvester(s.p.schur, s.p.blocks, s.q.schur, s.q.blocks, X, row);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+void BM_QuasiTriangularSylvesterDtrsyl3(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat X, backup;
+    for (auto _ : state) {
+        X = s.sylvester_rhs;
+        control::detail::lapack_quasi_triangular_sylvester(s.p.schur, s.q.schur, false, X, backup);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+void BM_QuasiTriangularSylvesterDtrsyl(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat X;
+    for (auto _ : state) {
+        X = s.sylvester_rhs;
+        dtrsyl(s.p.schur, s.q.schur, X);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+// What BlockTriangularH2 runs (SchurFactor::lapack_sylvester_from decides), transposed as well.
+void BM_SolveSylvester(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    const bool transposed = state.range(1) != 0;
+    Mat X, row, scratch;
+    for (auto _ : state) {
+        X = s.sylvester_rhs;
+        control::detail::solve_sylvester(s.p, s.q, X, transposed, row, scratch);
+        benchmark::DoNotOptimize(X.data());
+    }
+}
+void schur_sizes(benchmark::internal::Benchmark* b) {
+    for (const int n : {21, 42, 75, 101, 126, 150, 201, 402}) b->Arg(n);
+    b->Unit(benchmark::kMicrosecond);
+}
+BENCHMARK(BM_QuasiTriangularLyapunov)->Apply(schur_sizes);
+BENCHMARK(BM_QuasiTriangularLyapunovDtrsyl3)->Apply(schur_sizes);
+BENCHMARK(BM_QuasiTriangularLyapunovDtrsyl)->Apply(schur_sizes);
+BENCHMARK(BM_QuasiTriangularSylvester)->Apply(schur_sizes);
+BENCHMARK(BM_QuasiTriangularSylvesterDtrsyl3)->Apply(schur_sizes);
+BENCHMARK(BM_QuasiTriangularSylvesterDtrsyl)->Apply(schur_sizes);
+BENCHMARK(BM_SolveSylvester)->ArgsProduct({{42, 149, 150, 201}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 // Reference point for the Schur step: Eigen's real Schur form with vectors (not used by flexloc).
 void BM_EigenRealSchurReference42(benchmark::State& state) {

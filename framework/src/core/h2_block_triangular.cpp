@@ -10,7 +10,8 @@
 //   S1' Y12 + Y12 S2 = -(Y11 A~12 + C~1' C~2)
 //   S2' Y22 + Y22 S2 = -(A~12' Y12 + Y12' A~12 + C~2' C~2)
 // by the quasi-triangular Bartels-Stewart solvers of schur_solvers.hpp (the transposed equations
-// on the reversed Schur forms), and J = trace(C~ X C~'). No basis change per equation.
+// on the reversed Schur forms; the Sylvester equations by LAPACK DTRSYL3 from 150 states, see
+// SchurFactor::lapack_sylvester_from), and J = trace(C~ X C~'). No basis change per equation.
 //
 // Before that each diagonal block is balanced, A11 -> D1^-1 A11 D1, A22 -> D2^-1 A22 D2 (LAPACK
 // DGEBAL, JOB = 'S': power-of-two diagonals, exact), as h2_squared balances its A; with
@@ -45,19 +46,7 @@ namespace {
 
 using Work = BlockTriangularH2::Work;
 
-// P X + X Q' = R on the Schur forms (transposed = false), or P' X + X Q = R (transposed = true,
-// solved on the reversed forms). R in, X out.
-void block_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& R, bool transposed, Work& w) {
-    if (!transposed) {
-        solve_quasi_triangular_sylvester(p.schur, p.blocks, q.schur, q.blocks, R, w.row);
-        return;
-    }
-    w.rev = R.reverse();
-    solve_quasi_triangular_sylvester(p.reversed_schur, p.reversed_blocks, q.reversed_schur, q.reversed_blocks, w.rev,
-                                     w.row);
-    R = w.rev.reverse();
-}
-// The symmetric case P = Q (R symmetric).
+// S X + X S' = R on a Schur form, or S' X + X S = R (transposed, on the reversed form). R in, X out.
 void block_lyapunov(const SchurFactor& p, Mat& R, bool transposed, Work& w) {
     if (!transposed) {
         solve_quasi_triangular_lyapunov(p.schur, p.blocks, R, w.row);
@@ -194,7 +183,7 @@ double BlockTriangularH2::solve_gramians(bool low_rank) {
     } else {
         w.rhs.noalias() -= w.A12s * w.X.bottomRightCorner(n2, n2);
     }
-    block_sylvester(w.f1, w.f2, w.rhs, false, w);
+    solve_sylvester(w.f1, w.f2, w.rhs, false, w.row, w.rev);
     w.X.topRightCorner(n1, n2) = w.rhs;
     w.X.bottomLeftCorner(n2, n1) = w.rhs.transpose();
     w.product.resize(n1, n1);
@@ -222,7 +211,7 @@ double BlockTriangularH2::solve_gramians(bool low_rank) {
     } else {
         w.rhs.noalias() -= w.Y.topLeftCorner(n1, n1) * w.A12s;
     }
-    block_sylvester(w.f1, w.f2, w.rhs, true, w);
+    solve_sylvester(w.f1, w.f2, w.rhs, true, w.row, w.rev);
     w.Y.topRightCorner(n1, n2) = w.rhs;
     w.Y.bottomLeftCorner(n2, n1) = w.rhs.transpose();
     w.product.resize(n2, n2);

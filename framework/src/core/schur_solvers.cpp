@@ -20,6 +20,13 @@ extern "C" void dgees_(const char* jobvs, const char* sort, int (*select)(const 
                        double* work, const int* lwork, int* bwork, int* info, std::size_t jobvs_len,
                        std::size_t sort_len);
 
+// LAPACK 3.11: op(A) X + ISGN X op(B) = SCALE C, A and B upper quasi-triangular, level-3 blocked
+// (workspace query with LIWORK = LDSWORK = -1: IWORK(1), SWORK(1) x SWORK(2)).
+extern "C" void dtrsyl3_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
+                         const double* a, const int* lda, const double* b, const int* ldb, double* c, const int* ldc,
+                         double* scale, int* iwork, const int* liwork, double* swork, const int* ldswork, int* info,
+                         std::size_t trana_len, std::size_t tranb_len);
+
 namespace flexloc::control::detail {
 
 Vec balance_diagonally(Mat& A) {
@@ -165,6 +172,48 @@ void solve_quasi_triangular_sylvester(const Mat& P, const std::vector<Eigen::Ind
         }
         X.middleRows(k0, s) = R;
     }
+}
+
+bool lapack_quasi_triangular_sylvester(const Mat& P, const Mat& Q, bool transposed, Mat& X, Mat& backup) {
+    const int m = static_cast<int>(P.rows()), n = static_cast<int>(Q.rows()), isgn = 1;
+    if (m == 0 || n == 0) return true;
+    const char op_p = transposed ? 'T' : 'N', op_q = transposed ? 'N' : 'T';
+    thread_local std::vector<int> iwork;
+    thread_local std::vector<double> swork;
+    int info = 0, liwork = -1, ldswork = -1, iwork_query = 0;
+    double scale = 1.0, swork_query[2] = {0.0, 0.0};
+    dtrsyl3_(&op_p, &op_q, &isgn, &m, &n, P.data(), &m, Q.data(), &n, X.data(), &m, &scale, &iwork_query, &liwork,
+             swork_query, &ldswork, &info, 1, 1);
+    liwork = std::max(1, iwork_query);
+    ldswork = std::max(2, static_cast<int>(swork_query[0]));
+    const std::size_t swork_size = static_cast<std::size_t>(ldswork) * std::max<std::size_t>(2, swork_query[1]);
+    if (iwork.size() < static_cast<std::size_t>(liwork)) iwork.resize(static_cast<std::size_t>(liwork));
+    if (swork.size() < swork_size) swork.resize(swork_size);
+    backup = X;
+    dtrsyl3_(&op_p, &op_q, &isgn, &m, &n, P.data(), &m, Q.data(), &n, X.data(), &m, &scale, iwork.data(), &liwork,
+             swork.data(), &ldswork, &info, 1, 1);
+    if (info < 0) throw Error(fmt::format("flexloc::control: DTRSYL3 rejected argument {}", -info));
+    if (info > 0) {
+        X = backup;
+        return false;
+    }
+    if (scale != 1.0) X /= scale;
+    return true;
+}
+
+void solve_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& X, bool transposed, Mat& row, Mat& scratch) {
+    if (std::min(p.schur.rows(), q.schur.rows()) >= SchurFactor::lapack_sylvester_from &&
+        lapack_quasi_triangular_sylvester(p.schur, q.schur, transposed, X, scratch))
+        return;
+    if (!transposed) {
+        solve_quasi_triangular_sylvester(p.schur, p.blocks, q.schur, q.blocks, X, row);
+        return;
+    }
+    // P' X + X Q = C is P~ Z + Z Q~' = rev(C), X = rev(Z), on the reversed forms (see factor()).
+    scratch = X.reverse();
+    solve_quasi_triangular_sylvester(p.reversed_schur, p.reversed_blocks, q.reversed_schur, q.reversed_blocks, scratch,
+                                     row);
+    X = scratch.reverse();
 }
 
 void SchurFactor::factor(const Mat& A, const char* function) {

@@ -41,12 +41,30 @@ void quasi_triangular_eigenvalues(const Matrix& S, const std::vector<Eigen::Inde
 void solve_quasi_triangular_sylvester(const Mat& P, const std::vector<Eigen::Index>& p_starts, const Mat& Q,
                                       const std::vector<Eigen::Index>& q_starts, Mat& X, Mat& row);
 
+/// LAPACK DTRSYL3 (level-3 blocked Bartels-Stewart) on upper quasi-triangular P (m x m), Q (n x n):
+/// P X + X Q' = C, or with `transposed` P' X + X Q = C, in place (C on entry, X on exit). DTRSYL3's
+/// overflow guard SCALE < 1 is divided out (a non-finite X is left for the callers' finiteness
+/// checks, as with the hand-written solvers). Returns false, X = C restored from `backup`, when
+/// DTRSYL3 had to perturb near-singular diagonal blocks (INFO = 1): the caller then solves by hand.
+bool lapack_quasi_triangular_sylvester(const Mat& P, const Mat& Q, bool transposed, Mat& X, Mat& backup);
+
+struct SchurFactor;
+/// P X + X Q' = C (`transposed`: P' X + X Q = C) on the Schur forms of two factorizations, in place.
+/// LAPACK DTRSYL3 when both have at least `SchurFactor::lapack_sylvester_from` states, else
+/// solve_quasi_triangular_sylvester (transposed: on the reversed forms). `row`, `scratch`: work.
+void solve_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& X, bool transposed, Mat& row, Mat& scratch);
+
 /// A = U S U' with what the quasi-triangular solvers need: Eigen's real Schur form below
 /// `lapack_schur_from` states (in bench_control at n = 42 it took about 0.8x the CPU time of
 /// LAPACK DGEES with Schur vectors), LAPACK DGEES from there (about half of Eigen's time at
 /// n = 200, a third at n = 400; docs/performance.md).
 struct SchurFactor {
     static constexpr Eigen::Index lapack_schur_from = 75;
+    /// DTRSYL3 instead of solve_quasi_triangular_sylvester for m, n >= this (bench_control
+    /// BM_QuasiTriangularSylvester: equal at 126 and 150 states, 0.8x the time at 201, 0.6x at 402;
+    /// docs/performance.md, branch `trsyl3`). Lyapunov equations stay hand-written: DTRSYL3 does not
+    /// use their symmetry and took 1.6x the time at 201 states, about 1.1x at 402.
+    static constexpr Eigen::Index lapack_sylvester_from = 150;
     Eigen::RealSchur<Mat> real_schur;  // reused: keeps its storage between factorizations
     std::vector<double> lapack_work;
     Mat schur, vectors, reversed_schur;

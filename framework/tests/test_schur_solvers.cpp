@@ -1,0 +1,103 @@
+// The LAPACK DTRSYL3 path of the quasi-triangular solvers (core/schur_solvers.hpp) against the
+// hand-written Bartels-Stewart solvers, around SchurFactor::lapack_sylvester_from.
+#include "core/schur_solvers.hpp"
+
+#include "control_reference.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace {
+
+using namespace flexloc::test_support;  // Mat, Vec
+using flexloc::control::detail::lapack_quasi_triangular_sylvester;
+using flexloc::control::detail::SchurFactor;
+using flexloc::control::detail::solve_quasi_triangular_lyapunov;
+using flexloc::control::detail::solve_quasi_triangular_sylvester;
+using flexloc::control::detail::solve_sylvester;
+
+// The structure of the closed loops: lightly damped modes (zeta = 0.01, w_i = i^2) and, for odd
+// n, one real pole, minus a rank-2 collocated feedback G G'.
+SchurFactor modal_schur(std::mt19937& rng, Eigen::Index n) {
+    Mat A = Mat::Zero(n, n);
+    for (Eigen::Index i = 0; 2 * i + 1 < n; ++i) {
+        const double w = static_cast<double>((i + 1) * (i + 1));
+        A.block(2 * i, 2 * i, 2, 2) << 0.0, w, -w, -0.02 * w;
+    }
+    if (n % 2 == 1) A(n - 1, n - 1) = -3.0;
+    const Mat G = random_matrix(rng, n, 2);
+    SchurFactor f;
+    f.factor(A - G * G.transpose(), "test");
+    return f;
+}
+
+double relative_difference(const Mat& X, const Mat& reference) { return (X - reference).norm() / reference.norm(); }
+
+// The hand-written solvers in the orientation of the LAPACK call: P X + X Q' = C, or with
+// `transposed` P' X + X Q = C on the reversed forms.
+Mat hand_written_sylvester(const SchurFactor& p, const SchurFactor& q, const Mat& C, bool transposed) {
+    Mat X = transposed ? Mat(C.reverse()) : C, row;
+    if (transposed)
+        solve_quasi_triangular_sylvester(p.reversed_schur, p.reversed_blocks, q.reversed_schur, q.reversed_blocks, X,
+                                         row);
+    else
+        solve_quasi_triangular_sylvester(p.schur, p.blocks, q.schur, q.blocks, X, row);
+    return transposed ? Mat(X.reverse()) : X;
+}
+
+TEST(SchurSolvers, Dtrsyl3MatchesTheHandWrittenSylvesterSolver) {
+    std::mt19937 rng(1503);
+    constexpr Eigen::Index from = SchurFactor::lapack_sylvester_from;
+    const std::vector<std::pair<Eigen::Index, Eigen::Index>> sizes = {
+        {from - 1, from - 1}, {from, from}, {from + 1, from}, {from, 2 * from + 1}, {201, 201}};
+    for (const auto& [m, n] : sizes) {
+        const SchurFactor p = modal_schur(rng, m), q = modal_schur(rng, n);
+        const Mat C = random_matrix(rng, m, n);
+        for (const bool transposed : {false, true}) {
+            const Mat reference = hand_written_sylvester(p, q, C, transposed);
+            Mat X = C, backup;
+            ASSERT_TRUE(lapack_quasi_triangular_sylvester(p.schur, q.schur, transposed, X, backup));
+            EXPECT_LT(relative_difference(X, reference), 1e-12) << m << " x " << n << " transposed " << transposed;
+            // What BlockTriangularH2 calls: DTRSYL3 from the threshold on, the hand-written solver below.
+            Mat Y = C, row, scratch;
+            solve_sylvester(p, q, Y, transposed, row, scratch);
+            EXPECT_LT(relative_difference(Y, reference), 1e-12) << m << " x " << n << " transposed " << transposed;
+            const Mat residual = transposed ? Mat(p.schur.transpose() * Y + Y * q.schur - C)
+                                            : Mat(p.schur * Y + Y * q.schur.transpose() - C);
+            EXPECT_LT(residual.norm() / ((p.schur.norm() + q.schur.norm()) * Y.norm()), 1e-15) << m << " x " << n;
+        }
+    }
+}
+
+TEST(SchurSolvers, Dtrsyl3MatchesTheHandWrittenLyapunovSolver) {
+    // Lyapunov equations stay hand-written (they use the symmetry, DTRSYL3 does not); DTRSYL3 on
+    // S X + X S' = C and S' X + X S = C solves the same equations.
+    std::mt19937 rng(1504);
+    for (const Eigen::Index n : {SchurFactor::lapack_sylvester_from, Eigen::Index{201}}) {
+        const SchurFactor f = modal_schur(rng, n);
+        const Mat R = random_matrix(rng, n, n), C = R * R.transpose();
+        for (const bool transposed : {false, true}) {
+            Mat reference = C, row;
+            f.solve_lyapunov(reference, transposed, row);
+            Mat X = C, backup;
+            ASSERT_TRUE(lapack_quasi_triangular_sylvester(f.schur, f.schur, transposed, X, backup));
+            EXPECT_LT(relative_difference(X, reference), 1e-12) << "n = " << n << " transposed " << transposed;
+        }
+    }
+}
+
+TEST(SchurSolvers, Dtrsyl3OnASingularEquationLeavesItToTheHandWrittenSolver) {
+    // S X - X S' = C is singular (lambda_i - lambda_i = 0): DTRSYL3 perturbs (INFO = 1), which is
+    // reported, with the right-hand side restored.
+    std::mt19937 rng(1505);
+    const SchurFactor f = modal_schur(rng, SchurFactor::lapack_sylvester_from);
+    const Mat minus_schur = -f.schur, C = random_matrix(rng, f.schur.rows(), f.schur.rows());
+    Mat X = C, backup;
+    EXPECT_FALSE(lapack_quasi_triangular_sylvester(f.schur, minus_schur, false, X, backup));
+    EXPECT_EQ(X, C);
+}
+
+}  // namespace
