@@ -190,70 +190,57 @@ void dtrsyl(const Mat& P, const Mat& Q, Mat& X) {
     dtrsyl_("N", "T", &isgn, &m, &n, P.data(), &m, Q.data(), &n, X.data(), &m, &scale, &info, 1, 1);
 }
 
-void BM_QuasiTriangularLyapunov(benchmark::State& state) {
-    const auto& s = modal_schur_problem(state.range(0));
-    Mat X, row;
+// Times solve(X) on a fresh copy of the right-hand side per iteration.
+template <class Solve>
+void time_solve(benchmark::State& state, const Mat& rhs, Solve&& solve) {
+    Mat X;
     for (auto _ : state) {
-        X = s.lyapunov_rhs;
-        control::detail::solve_quasi_triangular_lyapunov(s.p.schur, s.p.blocks, X, row);
+        X = rhs;
+        solve(X);
         benchmark::DoNotOptimize(X.data());
     }
+}
+namespace detail = control::detail;
+void BM_QuasiTriangularLyapunov(benchmark::State& state) {
+    const auto& s = modal_schur_problem(state.range(0));
+    Mat row;
+    time_solve(state, s.lyapunov_rhs,
+               [&](Mat& X) { detail::solve_quasi_triangular_lyapunov(s.p.schur, s.p.blocks, X, row); });
 }
 void BM_QuasiTriangularLyapunovDtrsyl3(benchmark::State& state) {
     const auto& s = modal_schur_problem(state.range(0));
-    Mat X, backup;
-    for (auto _ : state) {
-        X = s.lyapunov_rhs;
-        control::detail::lapack_quasi_triangular_sylvester(s.p.schur, s.p.schur, false, X, backup);
-        benchmark::DoNotOptimize(X.data());
-    }
+    Mat backup;
+    time_solve(state, s.lyapunov_rhs,
+               [&](Mat& X) { detail::lapack_quasi_triangular_sylvester(s.p.schur, s.p.schur, false, X, backup); });
 }
 void BM_QuasiTriangularLyapunovDtrsyl(benchmark::State& state) {
     const auto& s = modal_schur_problem(state.range(0));
-    Mat X;
-    for (auto _ : state) {
-        X = s.lyapunov_rhs;
-        dtrsyl(s.p.schur, s.p.schur, X);
-        benchmark::DoNotOptimize(X.data());
-    }
+    time_solve(state, s.lyapunov_rhs, [&](Mat& X) { dtrsyl(s.p.schur, s.p.schur, X); });
 }
 void BM_QuasiTriangularSylvester(benchmark::State& state) {
     const auto& s = modal_schur_problem(state.range(0));
-    Mat X, row;
-    for (auto _ : state) {
-        X = s.sylvester_rhs;
-        control::detail::solve_quasi_triangular_sylvester(s.p.schur, s.p.blocks, s.q.schur, s.q.blocks, X, row);
-        benchmark::DoNotOptimize(X.data());
-    }
+    Mat row;
+    time_solve(state, s.sylvester_rhs, [&](Mat& X) {
+        detail::solve_quasi_triangular_sylvester(s.p.schur, s.p.blocks, s.q.schur, s.q.blocks, X, row);
+    });
 }
 void BM_QuasiTriangularSylvesterDtrsyl3(benchmark::State& state) {
     const auto& s = modal_schur_problem(state.range(0));
-    Mat X, backup;
-    for (auto _ : state) {
-        X = s.sylvester_rhs;
-        control::detail::lapack_quasi_triangular_sylvester(s.p.schur, s.q.schur, false, X, backup);
-        benchmark::DoNotOptimize(X.data());
-    }
+    Mat backup;
+    time_solve(state, s.sylvester_rhs,
+               [&](Mat& X) { detail::lapack_quasi_triangular_sylvester(s.p.schur, s.q.schur, false, X, backup); });
 }
 void BM_QuasiTriangularSylvesterDtrsyl(benchmark::State& state) {
     const auto& s = modal_schur_problem(state.range(0));
-    Mat X;
-    for (auto _ : state) {
-        X = s.sylvester_rhs;
-        dtrsyl(s.p.schur, s.q.schur, X);
-        benchmark::DoNotOptimize(X.data());
-    }
+    time_solve(state, s.sylvester_rhs, [&](Mat& X) { dtrsyl(s.p.schur, s.q.schur, X); });
 }
 // What BlockTriangularH2 runs (SchurFactor::lapack_sylvester_from decides), transposed as well.
 void BM_SolveSylvester(benchmark::State& state) {
     const auto& s = modal_schur_problem(state.range(0));
     const bool transposed = state.range(1) != 0;
-    Mat X, row, scratch;
-    for (auto _ : state) {
-        X = s.sylvester_rhs;
-        control::detail::solve_sylvester(s.p, s.q, X, transposed, row, scratch);
-        benchmark::DoNotOptimize(X.data());
-    }
+    Mat row, scratch;
+    time_solve(state, s.sylvester_rhs,
+               [&](Mat& X) { detail::solve_sylvester(s.p, s.q, X, transposed, row, scratch); });
 }
 void schur_sizes(benchmark::internal::Benchmark* b) {
     for (const int n : {21, 42, 75, 101, 126, 150, 201, 402}) b->Arg(n);
