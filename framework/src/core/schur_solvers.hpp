@@ -61,9 +61,9 @@ void solve_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& X, bool tr
 struct SchurFactor {
     static constexpr Eigen::Index lapack_schur_from = 75;
     /// DTRSYL3 instead of solve_quasi_triangular_sylvester for m, n >= this (bench_control
-    /// BM_QuasiTriangularSylvester: equal at 126 and 150 states, 0.8x the time at 201, 0.6x at 402;
+    /// BM_QuasiTriangularSylvester: equal at 126 and 150 states, 0.85x the time at 201, 0.6x at 402;
     /// docs/performance.md, branch `trsyl3`). Lyapunov equations stay hand-written: DTRSYL3 does not
-    /// use their symmetry and took 1.6x the time at 201 states, about 1.1x at 402.
+    /// use their symmetry and took 1.7x the time at 201 states, 1.2x at 402.
     static constexpr Eigen::Index lapack_sylvester_from = 150;
     Eigen::RealSchur<Mat> real_schur;  // reused: keeps its storage between factorizations
     std::vector<double> lapack_work;
