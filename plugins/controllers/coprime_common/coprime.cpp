@@ -207,14 +207,6 @@ bool is_diagonal(const AreSolutions& are) {
     return true;
 }
 
-// R = X Y' summed over the columns j where X has a nonzero entry (X, Y with as many columns): a
-// derivative of B2 or C2' along one pair's coordinate has one such column, so R costs O(n^2).
-void outer_of_nonzero_columns(const Mat& X, const Mat& Y, Mat& R) {
-    R.setZero(X.rows(), Y.rows());
-    for (Eigen::Index j = 0; j < X.cols(); ++j)
-        if ((X.col(j).array() != 0.0).any()) R.noalias() += X.col(j) * Y.col(j).transpose();
-}
-
 // design_controller for diagonal S, T and tangents (the diagonal AREs (4.71)-(4.72)): the same
 // formulas on the diagonals, W = (1 - gamma^2) I + S T and M = W^-T T diagonal, so no n x n
 // product or solve; only A_K and its tangents are n x n (rank-m updates of A).
@@ -249,11 +241,6 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
     d.K.AK.value.noalias() += d.K.BK.value * C2;
     d.d_gamma_min.resize(nd);
     Vec dgap(nd);
-    Mat G, H, P, Q;
-    if (nd > 0) {
-        G.noalias() = B2 * B2.transpose();
-        H.noalias() = C2.transpose() * C2;
-    }
     for (int k = 0; k < nd; ++k) {
         const Vec ds = are.S.d[k].diagonal(), dt = are.T.d[k].diagonal();
         // d lambda = v'T (dS T + S dT) v / (v'T v) with v = e_top.
@@ -270,18 +257,11 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
         dCK.noalias() += a2 * (B2.transpose() * ds.asDiagonal());
         Mat dBK = (dg2 * m + g2 * dm).asDiagonal() * C2.transpose();
         dBK.noalias() += g2 * (m.asDiagonal() * dC2.transpose());
-        // dA_K = dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2 as n x n updates instead of four
-        // n x m x n products: with G = B2 B2', H = C2'C2 (formed once), P = dB2 B2', Q = C2' dC2,
-        //   dA_K = dA - a2 (P + P') S - a2 G dS + diag(dg2 m + g2 dm) H + g2 M (Q + Q'),
-        // and P, Q from the nonzero columns of dB2 and rows of dC2 only (one each for a pair's
-        // coordinate).
-        outer_of_nonzero_columns(dB2, B2, P);
-        outer_of_nonzero_columns(dC2.transpose(), C2.transpose(), Q);
         Mat dAK = plant.A.d[k];
-        dAK -= a2 * ((P + P.transpose()) * s.asDiagonal());
-        dAK -= a2 * (G * ds.asDiagonal());
-        dAK += (dg2 * m + g2 * dm).asDiagonal() * H;
-        dAK += g2 * (m.asDiagonal() * (Q + Q.transpose()));
+        dAK.noalias() -= dB2 * d.K.CK.value;
+        dAK.noalias() -= B2 * dCK;
+        dAK.noalias() += dBK * C2;
+        dAK.noalias() += d.K.BK.value * dC2;
         d.K.CK.d.push_back(std::move(dCK));
         d.K.BK.d.push_back(std::move(dBK));
         d.K.AK.d.push_back(std::move(dAK));
