@@ -46,17 +46,6 @@ namespace {
 
 using Work = BlockTriangularH2::Work;
 
-// S X + X S' = R on a Schur form, or S' X + X S = R (transposed, on the reversed form). R in, X out.
-void block_lyapunov(const SchurFactor& p, Mat& R, bool transposed, Work& w) {
-    if (!transposed) {
-        solve_quasi_triangular_lyapunov(p.schur, p.blocks, R, w.row);
-        return;
-    }
-    w.rev = R.reverse();
-    solve_quasi_triangular_lyapunov(p.reversed_schur, p.reversed_blocks, w.rev, w.row);
-    R = w.rev.reverse();
-}
-
 // M -> U M U' for U = blkdiag(U1, U2), block by block; `tmp` is scratch.
 void to_original_basis(const Mat& U1, const Mat& U2, const Mat& M, Mat& out, Mat& tmp) {
     const long n1 = U1.rows(), n2 = U2.rows();
@@ -173,7 +162,7 @@ double BlockTriangularH2::solve_gramians(bool low_rank) {
     // Controllability Gramian, block by block from the bottom right.
     w.rhs.resize(n2, n2);
     w.rhs.noalias() = -B2 * B2.transpose();
-    block_lyapunov(w.f2, w.rhs, false, w);
+    w.f2.solve_lyapunov(w.rhs, false, w.row);
     w.X.bottomRightCorner(n2, n2) = w.rhs;
     w.rhs.resize(n1, n2);
     w.rhs.noalias() = -B1 * B2.transpose();
@@ -196,12 +185,12 @@ double BlockTriangularH2::solve_gramians(bool low_rank) {
     w.rhs.resize(n1, n1);
     w.rhs = -(w.product + w.product.transpose());
     w.rhs.noalias() -= B1 * B1.transpose();
-    block_lyapunov(w.f1, w.rhs, false, w);
+    w.f1.solve_lyapunov(w.rhs, false, w.row);
     w.X.topLeftCorner(n1, n1) = w.rhs;
     // Observability Gramian, block by block from the top left.
     w.rhs.resize(n1, n1);
     w.rhs.noalias() = -C1.transpose() * C1;
-    block_lyapunov(w.f1, w.rhs, true, w);
+    w.f1.solve_lyapunov(w.rhs, true, w.row);
     w.Y.topLeftCorner(n1, n1) = w.rhs;
     w.rhs.resize(n1, n2);
     w.rhs.noalias() = -C1.transpose() * C2;
@@ -224,7 +213,7 @@ double BlockTriangularH2::solve_gramians(bool low_rank) {
     w.rhs.resize(n2, n2);
     w.rhs = -(w.product + w.product.transpose());
     w.rhs.noalias() -= C2.transpose() * C2;
-    block_lyapunov(w.f2, w.rhs, true, w);
+    w.f2.solve_lyapunov(w.rhs, true, w.row);
     w.Y.bottomRightCorner(n2, n2) = w.rhs;
     if (!w.X.allFinite() || !w.Y.allFinite())
         throw NumericalError("lyapunov_singular", "h2_squared_block_triangular: a Gramian is not finite");

@@ -296,9 +296,9 @@ template void quasi_triangular_eigenvalues<LongMat, Eigen::Matrix<long double, E
 
 void SchurFactor::solve_lyapunov(Mat& Y, bool transposed, Mat& row) const {
     if (transposed) {
-        Y = Y.reverse().eval();
+        Y.reverseInPlace();  // no temporary: this runs on every Gramian solve
         solve_quasi_triangular_lyapunov(reversed_schur, reversed_blocks, Y, row);
-        Y = Y.reverse().eval();
+        Y.reverseInPlace();
     } else {
         solve_quasi_triangular_lyapunov(schur, blocks, Y, row);
     }
