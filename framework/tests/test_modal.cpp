@@ -175,6 +175,106 @@ TEST(BlockDiagonalization, PlantRowsOfB1BecomeWeightedParticipation) {
     EXPECT_DOUBLE_EQ(b.B1.value(8, 0), realize_modal(lowpass).B(0, 0));
 }
 
+namespace {
+
+// The synthetic plant with its disturbance input moving along x_0 only and its error output fixed
+// (independent of x): derivative directions that leave B_m1 or C_m1 alone, and (x_1) one that
+// leaves the weighted A alone whenever the error weights are static.
+ModalPlant plant_with_fixed_errors(const Vec& x, bool derivatives) {
+    ModalPlant p = test_support::synthetic_modal_plant(x, derivatives);
+    const long N = p.modes();
+    Mat errors(p.error_output.value.rows(), N);
+    for (long i = 0; i < errors.rows(); ++i)
+        for (long j = 0; j < N; ++j) errors(i, j) = std::cos(0.3 * (i + 1) * (j + 1));
+    p.error_output.value = errors;
+    const Mat disturbance = p.disturbance_input.value;
+    p.disturbance_input.value *= 1.0 + 0.3 * x[0];
+    for (std::size_t k = 0; k < p.error_output.d.size(); ++k) {
+        p.error_output.d[k].setZero();
+        p.disturbance_input.d[k] = k == 0 ? Mat(0.3 * disturbance) : Mat(Mat::Zero(disturbance.rows(), disturbance.cols()));
+    }
+    return p;
+}
+
+// Distinct static error weights next to a dynamic one: D_er = diag(2, 0.5, 0) (the dynamic
+// weight is strictly proper), so a transposed or dense use of the weights' D would show; a
+// disturbance weight (s + 10) / (0.03 s + 1) with both a state and a feedthrough D_dist.
+SignalWeights mixed_error_weights() {
+    SignalWeights w = thesis_weights(1, 2, 3, TransferFunction{{1.0, 10.0}, {0.03, 1.0}});
+    w.error = {TransferFunction{{2.0}, {1.0}}, TransferFunction{{0.5}, {1.0}}, TransferFunction{{2.0}, {0.5, 1.0}}};
+    return w;
+}
+
+// Every derivative of `plant` (at x) against central differences of at(y).
+template <class At>
+void expect_derivatives_match_finite_differences(const At& at, const Vec& x, const GeneralizedPlant& plant) {
+    for (int k = 0; k < plant.design_size(); ++k) {
+        SCOPED_TRACE(::testing::Message() << "k " << k);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, plant.A.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, plant.B1.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, plant.B2.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, plant.C1.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, plant.C2.d[k]), 1e-8);
+    }
+}
+
+}  // namespace
+
+TEST(GeneralizedPlant, DerivativesMatchFiniteDifferencesWhereInputsOrOutputsStayFixed) {
+    // (2.52)-(2.56) per derivative direction: the products with the disturbance and error weights
+    // are skipped where B_m1 or C_m1 does not move, and must still match central differences
+    // (the synthetic plant: errors move, the disturbance does not; plant_with_fixed_errors: the
+    // disturbance moves along x_0, the errors stay).
+    const Vec x = (Vec(2) << 0.25, 0.65).finished();
+    const TransferFunctionWeighting weighting(mixed_error_weights());
+    for (const bool fixed_errors : {false, true}) {
+        auto modal = [&](const Vec& y, bool derivatives) {
+            return fixed_errors ? plant_with_fixed_errors(y, derivatives) : test_support::synthetic_modal_plant(y, derivatives);
+        };
+        SCOPED_TRACE(::testing::Message() << "fixed errors " << fixed_errors);
+        const GeneralizedPlant g = weighting.generalized_plant(modal(x, true));
+        expect_derivatives_match_finite_differences([&](const Vec& y) { return weighting.generalized_plant(modal(y, false)); },
+                                                    x, g);
+        // The disturbance enters A through B_m1 C_dist (rows of the 8 modal states, column of
+        // the weight state 8) and B1 through B_m1 D_dist; the errors C1 through D_er C_m1.
+        if (fixed_errors) {
+            // Nothing but the pairs' columns of B2 and rows of C2 moves along x_1.
+            EXPECT_EQ(g.A.d[1].norm(), 0.0);
+            EXPECT_EQ(g.B1.d[1].norm(), 0.0);
+            EXPECT_EQ(g.C1.d[1].norm(), 0.0);
+            EXPECT_GT(g.A.d[0].block(0, 8, 8, 1).norm(), 0.0);
+            EXPECT_GT(g.B1.d[0].norm(), 0.0);
+        } else {
+            // B_m1 = L_w / omega moves along x_0 with omega only; the errors move along both.
+            EXPECT_EQ(g.A.d[1].block(0, 8, 8, 1).norm(), 0.0);
+            EXPECT_EQ(g.B1.d[1].norm(), 0.0);
+            EXPECT_GT(g.C1.d[1].norm(), 0.0);
+        }
+    }
+}
+
+TEST(BlockDiagonalization, DirectionsThatLeaveAAloneKeepTheirDerivatives) {
+    // Along x_1 the weighted A of plant_with_fixed_errors does not move (omega depends on x_0 only,
+    // the disturbance moves along x_0 only, the errors not at all), so block_diagonalize forms no
+    // dT there: d(T B) = T dB and d(C T^-1) = dC T^-1. Along x_0 it does move. Both against central
+    // differences, with a dynamic error weight (so T couples the error weight to the modes) and
+    // with static ones.
+    const Vec x = (Vec(2) << 0.25, 0.65).finished();
+    for (const bool dynamic_error_weight : {true, false}) {
+        SCOPED_TRACE(::testing::Message() << "dynamic error weight " << dynamic_error_weight);
+        SignalWeights w = mixed_error_weights();
+        if (!dynamic_error_weight) w.error[2] = TransferFunction{{3.0}, {1.0}};
+        const TransferFunctionWeighting weighting(w);
+        const GeneralizedPlant g = weighting.generalized_plant(plant_with_fixed_errors(x, true));
+        ASSERT_EQ(g.A.d[1].norm(), 0.0);
+        ASSERT_GT(g.A.d[0].norm(), 0.0);
+        const GeneralizedPlant b = block_diagonalize(g);
+        EXPECT_EQ(b.A.d[1].norm(), 0.0);
+        expect_derivatives_match_finite_differences(
+            [&](const Vec& y) { return block_diagonalize(weighting.generalized_plant(plant_with_fixed_errors(y, false))); }, x, b);
+    }
+}
+
 TEST(BlockDiagonalization, RefusesWeightPoleOnStructuralMode) {
     // A weight whose complex poles coincide with mode 2 (omega = 4, zeta = 0.01) cannot be separated.
     const double w0 = 4.0, z = 0.01;

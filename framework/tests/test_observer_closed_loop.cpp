@@ -1,12 +1,15 @@
 // evaluate_observer_closed_loop's gradient (dA_K contracted through its pieces, J_A only in thin
 // products, closed_loop.cpp) against the dense contraction it replaced (the 2n x 2n J_A of
-// h2_sensitivities_block_triangular with the controller's own dA_K) and the general closed loop.
+// h2_sensitivities_block_triangular with the controller's own dA_K) and the general closed loop;
+// the ObserverGains overload (A_K implied) against the ControllerMatrices one.
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/control.hpp"
+#include "flexloc/errors.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 #include <tuple>
 
 using namespace flexloc;
@@ -162,5 +165,101 @@ TEST(ObserverClosedLoop, IgnoresNoPlantDerivative) {
         const Evaluation general = evaluate_closed_loop(close_loop(c.plant, c.K), request);
         EXPECT_NEAR(ev.gradient[0], general.gradient[0], 1e-10 * std::abs(general.gradient[0])) << "piece " << piece;
         EXPECT_NE(general.gradient[0], 0.0) << "piece " << piece;
+        // The same piece reaches the gradient of the gains (ObserverGains, dA_K implied).
+        const Evaluation gains = evaluate_observer_closed_loop(c.plant, ObserverGains{c.K.BK, c.K.CK}, request);
+        EXPECT_NEAR(gains.gradient[0], general.gradient[0], 1e-10 * std::abs(general.gradient[0])) << "piece " << piece;
     }
+}
+
+namespace {
+ObserverGains gains_of(const ControllerMatrices& K) { return {K.BK, K.CK}; }
+}  // namespace
+
+TEST(ObserverClosedLoop, GainsGiveTheControllerMatricesResult) {
+    // ObserverGains (A_K and dA_K implied, never formed) against ControllerMatrices holding them,
+    // on the shapes of GradientEqualsTheDenseContraction: with thin products through X and Y, the
+    // dense coupling, and (5, 4 + 3, 3) where the ControllerMatrices path contracts the dense G22
+    // with the controller's dA_K while the gains take the pieces; and many variables and pairs on
+    // a small plant as beam_modal 10 modes, 16 pairs (4 n < (nu + ny) nd).
+    struct Shape {
+        long n, nu, ny;
+        int nd;
+    };
+    for (const Shape s : {Shape{12, 2, 2, 3}, Shape{5, 4, 3, 3}, Shape{9, 1, 3, 3}, Shape{10, 6, 6, 6}})
+        for (const bool dA_nonzero : {false, true})
+            for (const unsigned seed : {1u, 2u}) {
+                const ObserverCase c = observer_case(s.n, s.nu, s.ny, s.nd, dA_nonzero, seed);
+                SCOPED_TRACE(::testing::Message() << "n " << s.n << " nu " << s.nu << " ny " << s.ny << " nd " << s.nd
+                                                  << " dA " << dA_nonzero << " seed " << seed);
+                EvaluationRequest request;
+                const Evaluation matrices = evaluate_observer_closed_loop(c.plant, c.K, request);
+                const Evaluation gains = evaluate_observer_closed_loop(c.plant, gains_of(c.K), request);
+                EXPECT_NEAR(gains.J, matrices.J, 1e-12 * matrices.J);
+                ASSERT_EQ(gains.gradient.size(), matrices.gradient.size());
+                EXPECT_LT((gains.gradient - matrices.gradient).norm(), 1e-12 * matrices.gradient.norm());
+                EXPECT_EQ(gains.stability_margin, matrices.stability_margin);
+                ASSERT_TRUE(gains.controller && gains.closed_loop);
+                EXPECT_LT((gains.controller->A - c.K.AK.value).norm(), 1e-14 * c.K.AK.value.norm());
+                EXPECT_EQ(gains.controller->B, c.K.BK.value);
+                EXPECT_EQ(gains.controller->C, c.K.CK.value);
+                EXPECT_LT((gains.closed_loop->A - matrices.closed_loop->A).norm(), 1e-14 * matrices.closed_loop->A.norm());
+                request.gradient = false;
+                const Evaluation J_only = evaluate_observer_closed_loop(c.plant, gains_of(c.K), request);
+                EXPECT_EQ(J_only.J, gains.J);
+                EXPECT_EQ(J_only.gradient.size(), 0);
+            }
+}
+
+TEST(ObserverClosedLoop, GainsKeepTheContract) {
+    // The rules of ControllerMatrices, named the same way, for gains that break them.
+    const ObserverCase c = observer_case(6, 2, 2, 2, false, 5);
+    EvaluationRequest request;
+    auto message = [&](const ObserverGains& gains) {
+        try {
+            evaluate_observer_closed_loop(c.plant, gains, request);
+        } catch (const Error& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    ObserverGains short_list = gains_of(c.K);
+    short_list.CK.d.pop_back();
+    EXPECT_NE(message(short_list).find("rule controller_matrices.derivatives"), std::string::npos) << message(short_list);
+    EXPECT_NE(message(short_list).find("carry 2/1 derivatives (B_K/C_K)"), std::string::npos) << message(short_list);
+    ObserverGains wrong_shape = gains_of(c.K);
+    wrong_shape.BK.value = Mat::Zero(6, 3);
+    EXPECT_NE(message(wrong_shape).find("rule controller_matrices.shape"), std::string::npos) << message(wrong_shape);
+    ObserverGains wrong_derivative = gains_of(c.K);
+    wrong_derivative.BK.d[1] = Mat::Zero(2, 2);
+    EXPECT_NE(message(wrong_derivative).find("rule controller_matrices.derivative_shape"), std::string::npos)
+        << message(wrong_derivative);
+    ObserverGains other_size = gains_of(c.K);
+    other_size.BK.value = Mat::Zero(5, 2);
+    other_size.CK.value = Mat::Zero(2, 5);
+    for (auto* d : {&other_size.BK.d, &other_size.CK.d}) d->clear();
+    other_size.BK.d.assign(2, Mat::Zero(5, 2));
+    other_size.CK.d.assign(2, Mat::Zero(2, 5));
+    EXPECT_NE(message(other_size).find("the plant's state dimension"), std::string::npos) << message(other_size);
+}
+
+TEST(ObserverClosedLoop, GainsOfAnUnstableLoopAreWordedByTheGeneralPath) {
+    // Gains that destabilize the loop: the same closed_loop_unstable as the ControllerMatrices
+    // they stand for (the general path words it). C_K = -100 B2' makes A - B2 C_K = A + 100 B2 B2'
+    // unstable.
+    ObserverCase c = observer_case(6, 2, 2, 2, false, 6);
+    c.K.CK.value = -100.0 * c.plant.B2.value.transpose();
+    c.K.AK.value = c.plant.A.value - c.plant.B2.value * c.K.CK.value + c.K.BK.value * c.plant.C2.value;
+    EvaluationRequest request;
+    auto failure = [&](auto&& evaluate) {
+        try {
+            evaluate();
+        } catch (const NumericalError& e) {
+            return e.condition() + ": " + e.what();
+        }
+        return std::string("no error");
+    };
+    const std::string gains = failure([&] { evaluate_observer_closed_loop(c.plant, gains_of(c.K), request); });
+    const std::string matrices = failure([&] { evaluate_observer_closed_loop(c.plant, c.K, request); });
+    EXPECT_EQ(gains.rfind("closed_loop_unstable: ", 0), 0u) << gains;
+    EXPECT_EQ(gains, matrices);
 }

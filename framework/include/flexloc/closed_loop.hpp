@@ -37,4 +37,22 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
 Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
                                          const EvaluationRequest& request);
 
+/// An observer-based controller given by its gains alone (SDK 3.1): A_K = A - B2 C_K + B_K C2 is
+/// implied, and so are its derivatives dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2 (product rule).
+/// B_K is n x n_y and C_K n_u x n for the plant's n states; each carries exactly
+/// plant.design_size() derivatives of its shape (zero matrices where it does not depend on x), as
+/// ControllerMatrices does.
+struct ObserverGains {
+    DMat BK, CK;
+};
+
+/// evaluate_observer_closed_loop for a controller whose A_K is the observer form of its gains
+/// (ObserverGains): the same J and gradient as with ControllerMatrices holding that A_K and its
+/// derivatives, but no n x n dA_K is formed or checked, by the controller or here (the gradient
+/// contracts dA_K through its pieces, closed_loop.cpp), which saves O(n^2 (n_u + n_y)) per design
+/// variable. Evaluation::controller holds the A_K formed here. A controller whose dA_K is not that
+/// derivative (one held fixed while the plant moves) passes ControllerMatrices instead.
+Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ObserverGains& K,
+                                         const EvaluationRequest& request);
+
 }  // namespace flexloc

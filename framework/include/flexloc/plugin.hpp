@@ -37,7 +37,8 @@
 //   values. Signs: the plant measures y = -(measured rate + noise)
 //   (eq. 2.56, docs/design.md "Conventions"), so u = k y with k > 0 is damping rate feedback.
 // - ControllerMatrices given to close_loop / evaluate_observer_closed_loop: A_K nk x nk, B_K
-//   nk x n_y, C_K n_u x nk, each with exactly plant.design_size() derivatives.
+//   nk x n_y, C_K n_u x nk, each with exactly plant.design_size() derivatives; ObserverGains
+//   (closed_loop.hpp, SDK 3.1) the same for B_K n x n_y and C_K n_u x n, A_K implied.
 // - Weighting::generalized_plant (weighting.hpp): A n x n, B1 n x (n_d + n_y), B2 n x n_u,
 //   C1 (n_u + n_e) x n, C2 n_y x n, D11/D12/D21/D22 to match; physical_states = 2 N <= n;
 //   `blocks` (sizes 1 or 2) cover the states 0..n-1 in order; labels empty or one per channel;

@@ -80,13 +80,18 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
     auto wblk = [&](Mat& M, int i, int j) {
         return M.block(g.blocks[i].offset, g.blocks[j].offset, g.blocks[i].size, g.blocks[j].size);
     };
+    // Which derivatives of A are nonzero: where dA_g = 0 (point pairs on a structure whose modes
+    // do not depend on x, e.g. beam_modal) every dT_ij below is exactly zero, so neither its
+    // Sylvester solves nor its products are formed, and d(T B) = T dB, d(C T^-1) = dC T^-1.
+    std::vector<char> A_moves(nd, 0);
+    for (int k = 0; k < nd; ++k) A_moves[k] = (g.A.d[k].array() != 0.0).any();
     // Coupling pattern, including couplings that vanish at this x but not their derivatives.
     std::vector<std::vector<char>> coupled(K, std::vector<char>(K, 0));
     for (int i = 0; i < K; ++i)
         for (int j = 0; j < K; ++j) {
             if (i == j) continue;
             bool nz = (blk(G, i, j).array() != 0.0).any();
-            for (int k = 0; k < nd && !nz; ++k) nz = (blk(g.A.d[k], i, j).array() != 0.0).any();
+            for (int k = 0; k < nd && !nz; ++k) nz = A_moves[k] && (blk(g.A.d[k], i, j).array() != 0.0).any();
             coupled[i][j] = nz;
         }
     // Topological order: block i after every block j it depends on (A_g(i, j) != 0).
@@ -111,7 +116,9 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
     for (int p = 0; p < K; ++p) position[order[p]] = p;
 
     Mat T = Mat::Identity(n, n);
-    std::vector<Mat> dT(nd, Mat::Zero(n, n));
+    std::vector<Mat> dT(nd);  // zero (and not stored) where A does not move
+    for (int d = 0; d < nd; ++d)
+        if (A_moves[d]) dT[d].setZero(n, n);
     std::vector<std::vector<char>> nonzero(K, std::vector<char>(K, 0));  // T_ij present
     for (int pi = 0; pi < K; ++pi) {
         const int i = order[pi];
@@ -138,6 +145,7 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
             wblk(T, i, j) = Tij;
             nonzero[i][j] = 1;
             for (int d = 0; d < nd; ++d) {
+                if (!A_moves[d]) continue;
                 const Mat& dG = g.A.d[d];
                 Mat dR = blk(dG, i, j) - blk(dG, i, i) * Tij + Tij * blk(dG, j, j);
                 for (int pk = pj + 1; pk < pi; ++pk) {
@@ -167,37 +175,39 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
     auto add_product = [&](const Mat& Nm, const Mat& M, Mat& out) {
         for (const int j : columns) out.noalias() += cols(Nm, j) * rows(M, j);
     };
-    Mat scratch, column;
-    auto times_T_inverse = [&](const Mat& M, Mat& out) {
-        out = M;
+    Mat column;
+    // M <- M T^-1 in place.
+    auto times_T_inverse = [&](Mat& M) {
         for (const int j : columns) {
-            column.noalias() = out * cols(N, j);
-            cols(out, j) -= column;
+            column.noalias() = M * cols(N, j);
+            cols(M, j) -= column;
         }
     };
+    // `out` starts as the copy of g: B, C and their derivatives are transformed in place from the
+    // copies (add_product reads g's, so nothing is read after it is overwritten).
     GeneralizedPlant out = g;
     out.A.value.setZero();
     for (int i = 0; i < K; ++i) wblk(out.A.value, i, i) = blk(G, i, i);
-    out.B1.value = g.B1.value;
     add_product(N, g.B1.value, out.B1.value);
-    out.B2.value = g.B2.value;
     add_product(N, g.B2.value, out.B2.value);
-    times_T_inverse(g.C1.value, out.C1.value);
-    times_T_inverse(g.C2.value, out.C2.value);
+    times_T_inverse(out.C1.value);
+    times_T_inverse(out.C2.value);
     for (int d = 0; d < nd; ++d) {
-        out.A.d[d].setZero();
-        for (int i = 0; i < K; ++i) wblk(out.A.d[d], i, i) = blk(g.A.d[d], i, i);
+        const bool moves = A_moves[d];
+        if (moves) {  // otherwise out.A.d[d] is the copy of the zero dA_g
+            out.A.d[d].setZero();
+            for (int i = 0; i < K; ++i) wblk(out.A.d[d], i, i) = blk(g.A.d[d], i, i);
+        }
         for (auto [B, dB, value] : {std::tuple{&out.B1.d[d], &g.B1.d[d], &g.B1.value},
                                     std::tuple{&out.B2.d[d], &g.B2.d[d], &g.B2.value}}) {
-            *B = *dB;  // d(T B) = T dB + dT B
-            add_product(N, *dB, *B);
-            add_product(dT[d], *value, *B);
+            add_product(N, *dB, *B);  // d(T B) = T dB + dT B, *B = dB to start with
+            if (moves) add_product(dT[d], *value, *B);
         }
-        for (auto [C, dC, transformed] : {std::tuple{&out.C1.d[d], &g.C1.d[d], &out.C1.value},
-                                          std::tuple{&out.C2.d[d], &g.C2.d[d], &out.C2.value}}) {
-            scratch = *dC;  // dC - (C T^-1) dT
-            for (const int j : columns) cols(scratch, j).noalias() -= *transformed * cols(dT[d], j);
-            times_T_inverse(scratch, *C);
+        for (auto [C, transformed] : {std::pair{&out.C1.d[d], &out.C1.value}, std::pair{&out.C2.d[d], &out.C2.value}}) {
+            // (dC - (C T^-1) dT) T^-1, *C = dC to start with
+            if (moves)
+                for (const int j : columns) cols(*C, j).noalias() -= *transformed * cols(dT[d], j);
+            times_T_inverse(*C);
         }
     }
     out.block_diagonal = true;

@@ -37,35 +37,38 @@ void assemble(const Pieces& v, const Pieces* t, Mat& Ac, Mat& Bc, Mat& Cc) {
     }
 }
 
-// The SDK contract of ControllerMatrices (closed_loop.hpp): shapes that fit the plant, and
-// derivative lists of exactly the plant's length (zero matrices where K does not depend on x).
-// A controller that breaks it gets an Error naming the rule, not out-of-range reads.
-void check_controller_matrices(const GeneralizedPlant& p, const ControllerMatrices& K, const char* function) {
-    const long nk = K.AK.value.rows(), ny = p.C2.value.rows(), nu = p.B2.value.cols();
+// The SDK contract of ControllerMatrices and ObserverGains (closed_loop.hpp): shapes that fit the
+// plant, and derivative lists of exactly the plant's length (zero matrices where K does not depend
+// on x). `AK` is null for ObserverGains, whose A_K is implied. A controller that breaks it gets an
+// Error naming the rule, not out-of-range reads.
+void check_controller_matrices(const GeneralizedPlant& p, const DMat* AK, const DMat& BK, const DMat& CK,
+                               const char* function) {
+    const long nk = AK ? AK->value.rows() : BK.value.rows(), ny = p.C2.value.rows(), nu = p.B2.value.cols();
     auto shape = [](const Mat& M) { return fmt::format("{} x {}", M.rows(), M.cols()); };
-    if (K.AK.value.cols() != nk || K.BK.value.rows() != nk || K.BK.value.cols() != ny || K.CK.value.rows() != nu ||
-        K.CK.value.cols() != nk)
-        throw Error(fmt::format("{}: controller matrices A_K {}, B_K {}, C_K {} do not fit a plant with {} "
-                                "measurements and {} controls (rule controller_matrices.shape: A_K nk x nk, B_K nk x "
-                                "{}, C_K {} x nk)",
-                                function, shape(K.AK.value), shape(K.BK.value), shape(K.CK.value), ny, nu, ny, nu));
+    if ((AK && AK->value.cols() != nk) || BK.value.rows() != nk || BK.value.cols() != ny || CK.value.rows() != nu ||
+        CK.value.cols() != nk)
+        throw Error(fmt::format("{}: controller matrices {}B_K {}, C_K {} do not fit a plant with {} measurements and "
+                                "{} controls (rule controller_matrices.shape: {}B_K nk x {}, C_K {} x nk)",
+                                function, AK ? "A_K " + shape(AK->value) + ", " : "", shape(BK.value),
+                                shape(CK.value), ny, nu, AK ? "A_K nk x nk, " : "", ny, nu));
     const auto n = static_cast<std::size_t>(p.design_size());
-    if (K.AK.d.size() != n || K.BK.d.size() != n || K.CK.d.size() != n)
-        throw Error(fmt::format("{}: the controller matrices carry {}/{}/{} derivatives (A_K/B_K/C_K), the generalized "
+    if ((AK && AK->d.size() != n) || BK.d.size() != n || CK.d.size() != n)
+        throw Error(fmt::format("{}: the controller matrices carry {}{}/{} derivatives ({}B_K/C_K), the generalized "
                                 "plant {} (rule controller_matrices.derivatives: one per design variable whenever the "
                                 "plant has them, zero matrices where K does not depend on x)",
-                                function, K.AK.d.size(), K.BK.d.size(), K.CK.d.size(), n));
+                                function, AK ? fmt::format("{}/", AK->d.size()) : "", BK.d.size(), CK.d.size(),
+                                AK ? "A_K/" : "", n));
     for (std::size_t k = 0; k < n; ++k)
-        if (K.AK.d[k].rows() != nk || K.AK.d[k].cols() != nk || K.BK.d[k].rows() != nk || K.BK.d[k].cols() != ny ||
-            K.CK.d[k].rows() != nu || K.CK.d[k].cols() != nk)
-            throw Error(fmt::format("{}: derivative {} of the controller matrices is {}/{}/{}, not the values' shapes "
+        if ((AK && (AK->d[k].rows() != nk || AK->d[k].cols() != nk)) || BK.d[k].rows() != nk ||
+            BK.d[k].cols() != ny || CK.d[k].rows() != nu || CK.d[k].cols() != nk)
+            throw Error(fmt::format("{}: derivative {} of the controller matrices is {}{}/{}, not the values' shapes "
                                     "(rule controller_matrices.derivative_shape)",
-                                    function, k, shape(K.AK.d[k]), shape(K.BK.d[k]), shape(K.CK.d[k])));
+                                    function, k, AK ? shape(AK->d[k]) + "/" : "", shape(BK.d[k]), shape(CK.d[k])));
 }
 
 // The value of K as a StateSpace (D_K = 0: y enters the controller through its states only).
-StateSpace controller_realization(const GeneralizedPlant& p, const ControllerMatrices& K) {
-    return {K.AK.value, K.BK.value, K.CK.value, Mat::Zero(p.B2.value.cols(), p.C2.value.rows())};
+StateSpace controller_realization(const GeneralizedPlant& p, const Mat& AK, const Mat& BK, const Mat& CK) {
+    return {AK, BK, CK, Mat::Zero(p.B2.value.cols(), p.C2.value.rows())};
 }
 
 }  // namespace
@@ -73,11 +76,11 @@ StateSpace controller_realization(const GeneralizedPlant& p, const ControllerMat
 DClosedLoop close_loop(const GeneralizedPlant& p, const ControllerMatrices& K) {
     const Pieces v{p.A.value, p.B1.value, p.B2.value, p.C1.value, p.C2.value, p.D11.value,
                    p.D12.value, p.D21.value, K.AK.value, K.BK.value, K.CK.value};
-    check_controller_matrices(p, K, "close_loop");
+    check_controller_matrices(p, &K.AK, K.BK, K.CK, "close_loop");
     DClosedLoop cl;
     assemble(v, nullptr, cl.A.value, cl.B.value, cl.C.value);
     cl.D.value = p.D11.value;
-    cl.controller = controller_realization(p, K);
+    cl.controller = controller_realization(p, K.AK.value, K.BK.value, K.CK.value);
     const int nd = static_cast<int>(K.AK.d.size());
     cl.A.d.resize(nd);
     cl.B.d.resize(nd);
@@ -175,19 +178,19 @@ bool all_zero(const std::vector<Mat>& derivatives) {
 // Whether the controller's dA_K[k] is dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2 to within the
 // rounding of forming that sum ((m + 5) eps times the Frobenius norms of its terms, which bound
 // the entrywise |products|); `residual` = dA_K - (that sum) either way.
-bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const ControllerMatrices& K, std::size_t k,
-                                        Mat& residual) {
+bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const DMat& AK, const DMat& BK, const DMat& CK,
+                                        std::size_t k, Mat& residual) {
     const Mat &dA = tangent(plant.A, k), &dB2 = tangent(plant.B2, k), &dC2 = tangent(plant.C2, k);
-    const Mat &dCK = tangent(K.CK, k), &dBK = tangent(K.BK, k);
-    residual = tangent(K.AK, k);
+    const Mat &dCK = tangent(CK, k), &dBK = tangent(BK, k);
+    residual = tangent(AK, k);
     double size = residual.norm();
     if (dA.size()) {
         residual -= dA;
         size += dA.norm();
     }
     if (dB2.size()) {
-        residual.noalias() += dB2 * K.CK.value;
-        size += dB2.norm() * K.CK.value.norm();
+        residual.noalias() += dB2 * CK.value;
+        size += dB2.norm() * CK.value.norm();
     }
     if (dCK.size()) {
         residual.noalias() += plant.B2.value * dCK;
@@ -198,8 +201,8 @@ bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const Con
         size += dBK.norm() * plant.C2.value.norm();
     }
     if (dC2.size()) {
-        residual.noalias() -= K.BK.value * dC2;
-        size += K.BK.value.norm() * dC2.norm();
+        residual.noalias() -= BK.value * dC2;
+        size += BK.value.norm() * dC2.norm();
     }
     const double m = static_cast<double>(std::max(plant.B2.value.cols(), plant.C2.value.rows()));
     return residual.norm() <= (m + 5.0) * std::numeric_limits<double>::epsilon() * size;
@@ -211,25 +214,28 @@ bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const Con
 //   J_Ac = [P11 + P21, P12 + P22 - P11 - P21; P21, P22 - P21], J_Bc = [H1 + H2; H2],
 //   J_Cc = [F1, F2 - F1],
 // contracted with dA_c = [dA, dB2 C_K + B2 dC_K; dB_K C2 + B_K dC2, dA_K], dB_c = [dB1; dB_K D21 +
-// B_K dD21], dC_c = [dC1, dD12 C_K + D12 dC_K]. A_K = A - B2 C_K + B_K C2 is checked by the caller,
-// so dA_K is contracted as dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2 through its pieces (plus
-// <G22, the rest> when the controller's dA_K differs from it beyond rounding), and the blocks of
-// J_Ac sum to
+// B_K dD21], dC_c = [dC1, dD12 C_K + D12 dC_K]. A_K = A - B2 C_K + B_K C2 is checked by the caller
+// (or implied, ObserverGains), so dA_K is contracted as dA - dB2 C_K - B2 dC_K + dB_K C2 + B_K dC2
+// through its pieces (plus <G22, the rest> when the controller's dA_K differs from it beyond
+// rounding), and the blocks of J_Ac sum to
 //   <P11 + P22, dA> + <(P12 - P11) C_K', dB2> + <B2' (P12 - P11), dC_K> + <P22 C2', dB_K> + <B_K' P22, dC2>:
 // thin products of P only (P [-C_K' 0; C_K' C2'] and P' [B2 0; 0 B_K]), O(n^2 m); the dense blocks
 // P11 + P22 only when some plant dA is nonzero (structures whose A depends on x), and P22 - P21
 // only for a controller whose dA_K is not that derivative (h2_optimal's envelope gradient).
-Vec observer_gradient(const GeneralizedPlant& plant, const ControllerMatrices& K, control::detail::BlockTriangularH2& h2) {
+// `K_AK` is the controller's A_K with its derivatives, or null for ObserverGains: then dA_K is that
+// derivative by definition, and neither checked nor formed.
+Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMat& K_BK, const DMat& K_CK,
+                      control::detail::BlockTriangularH2& h2) {
     const long n = plant.states(), nu = plant.B2.value.cols(), ny = plant.C2.value.rows();
     const Mat &B2 = plant.B2.value, &C2 = plant.C2.value, &D12 = plant.D12.value, &D21 = plant.D21.value;
-    const Mat &BK = K.BK.value, &CK = K.CK.value;
-    const std::size_t nd = K.AK.d.size();
+    const Mat &BK = K_BK.value, &CK = K_CK.value;
+    const std::size_t nd = K_BK.d.size();
     // Checking dA_K against its pieces costs 2 n^2 (nu + ny) per design variable, the dense blocks
     // P21 and P22 ~8 n^3 once: with many variables and pairs on a small plant (beam_modal 10 modes,
     // 16 pairs) G22 = P22 - P21 is contracted with the controller's own dA_K instead, and the
     // other blocks as before: G11 = P11 + P21 for dA, G12 = P12 + P22 - P11 - P21 and G21 = P21
-    // through thin products.
-    const bool dense_G22 = 4 * n < (nu + ny) * static_cast<long>(nd);
+    // through thin products. Gains alone need no check, so always the pieces.
+    const bool dense_G22 = K_AK && 4 * n < (nu + ny) * static_cast<long>(nd);
     Mat right = Mat::Zero(2 * n, nu + ny), left = Mat::Zero(2 * n, nu + ny);
     right.topLeftCorner(n, nu) = -CK.transpose();
     right.bottomLeftCorner(n, nu) = CK.transpose();
@@ -275,12 +281,12 @@ Vec observer_gradient(const GeneralizedPlant& plant, const ControllerMatrices& K
     Mat residual;
     for (std::size_t k = 0; k < nd; ++k) {
         double g = (S_A.size() ? inner(S_A, tangent(plant.A, k)) : 0.0) + inner(S_B2, tangent(plant.B2, k)) +
-                   inner(S_CK, tangent(K.CK, k)) + inner(S_BK, tangent(K.BK, k)) + inner(S_C2, tangent(plant.C2, k)) +
+                   inner(S_CK, tangent(K_CK, k)) + inner(S_BK, tangent(K_BK, k)) + inner(S_C2, tangent(plant.C2, k)) +
                    inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) +
                    inner(K1, tangent(plant.C1, k)) + inner(S_D12, tangent(plant.D12, k));
         if (dense_G22) {
-            g += inner(G22, tangent(K.AK, k));
-        } else if (!dAK_is_derivative_of_observer_form(plant, K, k, residual)) {
+            g += inner(G22, tangent(*K_AK, k));
+        } else if (K_AK && !dAK_is_derivative_of_observer_form(plant, *K_AK, K_BK, K_CK, k, residual)) {
             // A controller's dA_K need not be the derivative of A - B2 C_K + B_K C2 (one held
             // fixed while the plant moves has dA_K = 0): the rest goes through the dense G22.
             form_G22();
@@ -293,20 +299,44 @@ Vec observer_gradient(const GeneralizedPlant& plant, const ControllerMatrices& K
 
 }  // namespace
 
-Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
-                                         const EvaluationRequest& request) {
-    check_controller_matrices(plant, K, "evaluate_observer_closed_loop");
+namespace {
+
+// The controller whose A_K is the observer form of the gains B_K, C_K, with dA_K formed from its
+// pieces: what evaluate_observer_closed_loop(ObserverGains) stands for, for the general path when
+// the block-triangular solve finds the loop unstable.
+ControllerMatrices observer_controller(const GeneralizedPlant& plant, const DMat& BK, const DMat& CK, const Mat& AK) {
+    ControllerMatrices K{{AK, {}}, BK, CK};
+    for (std::size_t k = 0; k < BK.d.size(); ++k) {
+        Mat dAK = plant.A.d[k];
+        dAK.noalias() -= plant.B2.d[k] * CK.value;
+        dAK.noalias() -= plant.B2.value * CK.d[k];
+        dAK.noalias() += BK.d[k] * plant.C2.value;
+        dAK.noalias() += BK.value * plant.C2.d[k];
+        K.AK.d.push_back(std::move(dAK));
+    }
+    return K;
+}
+
+// Both evaluate_observer_closed_loop: `K_AK` is the controller's A_K (checked against the observer
+// form), or null for ObserverGains (A_K formed here).
+Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK, const DMat& K_BK, const DMat& K_CK,
+                                const EvaluationRequest& request) {
+    check_controller_matrices(plant, K_AK, K_BK, K_CK, "evaluate_observer_closed_loop");
     const long n = plant.states();
-    if (K.AK.value.rows() != n)
+    if (K_BK.value.rows() != n)
         throw Error("evaluate_observer_closed_loop: the controller must have the plant's state dimension");
     const Mat& A = plant.A.value;
     const Mat &B1 = plant.B1.value, &B2 = plant.B2.value, &C1 = plant.C1.value, &C2 = plant.C2.value;
     const Mat &D12 = plant.D12.value, &D21 = plant.D21.value;
-    const Mat &BK = K.BK.value, &CK = K.CK.value;
+    const Mat &BK = K_BK.value, &CK = K_CK.value;
     const Mat B2_CK = B2 * CK, BK_C2 = BK * C2;
     const Mat A11 = A - B2_CK, A22 = A + BK_C2;
-    if ((K.AK.value - (A11 + BK_C2)).norm() > 1e-10 * std::max(1.0, K.AK.value.norm()))
+    Mat formed_AK;
+    if (!K_AK)
+        formed_AK = A11 + BK_C2;
+    else if ((K_AK->value - (A11 + BK_C2)).norm() > 1e-10 * std::max(1.0, K_AK->value.norm()))
         throw Error("evaluate_observer_closed_loop: A_K is not A - B2 C_K + B_K C2");
+    const Mat& AK = K_AK ? K_AK->value : formed_AK;
     if (plant.D11.value.size() > 0 && plant.D11.value.cwiseAbs().maxCoeff() > 0.0)
         throw NumericalError("h2_feedthrough",
                              "closed loop has a direct feedthrough D_c = D11 != 0, so its H2 norm is infinite");
@@ -314,7 +344,7 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
     // triangular form A~ = T A_c T^-1 = [A11, B2 C_K; 0, A22], B~ = T B_c, C~ = C_c T^-1.
     ClosedLoop loop;
     loop.A.resize(2 * n, 2 * n);
-    loop.A << A, B2_CK, BK_C2, K.AK.value;
+    loop.A << A, B2_CK, BK_C2, AK;
     loop.B.resize(2 * n, B1.cols());
     loop.B << B1, BK * D21;
     loop.C.resize(C1.rows(), 2 * n);
@@ -330,12 +360,27 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
         J = h2.solve_low_rank(A11, B2, CK, A22, Bt, Ct);  // A~12 = B2 C_K, rank m
     } catch (const NumericalError& e) {
         if (e.condition() != "closed_loop_unstable") throw;
-        return evaluate_closed_loop(close_loop(plant, K), request);  // the general path words the instability
+        // The general path words the instability.
+        return evaluate_closed_loop(
+            close_loop(plant, K_AK ? ControllerMatrices{*K_AK, K_BK, K_CK} : observer_controller(plant, K_BK, K_CK, AK)),
+            request);
     }
     Vec gradient;
-    if (request.gradient) gradient = observer_gradient(plant, K, h2);
-    return finished_evaluation(std::move(loop), controller_realization(plant, K), J, std::move(gradient),
+    if (request.gradient) gradient = observer_gradient(plant, K_AK, K_BK, K_CK, h2);
+    return finished_evaluation(std::move(loop), controller_realization(plant, AK, BK, CK), J, std::move(gradient),
                                h2.spectral_abscissa(), request);
+}
+
+}  // namespace
+
+Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
+                                         const EvaluationRequest& request) {
+    return observer_closed_loop(plant, &K.AK, K.BK, K.CK, request);
+}
+
+Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ObserverGains& K,
+                                         const EvaluationRequest& request) {
+    return observer_closed_loop(plant, nullptr, K.BK, K.CK, request);
 }
 
 }  // namespace flexloc

@@ -226,16 +226,22 @@ GeneralizedPlant TransferFunctionWeighting::generalized_plant(const ModalPlant& 
                         bool with_constants, GeneralizedPlant& g, int k) {
         Mat A = Mat::Zero(n, n), B1 = Mat::Zero(n, nW), B2 = Mat::Zero(n, nu), C1 = Mat::Zero(nZ, n),
             C2 = Mat::Zero(ny, n);
+        // A derivative direction often leaves the disturbance input or the error output alone
+        // (pairs moving on a structure with fixed disturbance points): its products are then the
+        // zeros already there. The weights' D are diagonal (one SISO weight per channel,
+        // combine()), so those products scale rows or columns.
+        const bool Bm1_moves = with_constants || (Bm1.array() != 0.0).any();
+        const bool Cm1_moves = with_constants || (Cm1.array() != 0.0).any();
         // (2.52)
         A.block(0, 0, np, np) = Am;
-        A.block(0, ow, np, nw) = Bm1 * Ww.ss.C;
-        A.block(oz, 0, nz, np) = Wz.ss.B * Cm1;
+        if (Bm1_moves) A.block(0, ow, np, nw) = Bm1 * Ww.ss.C;
+        if (Cm1_moves) A.block(oz, 0, nz, np) = Wz.ss.B * Cm1;
         // (2.53) in the state order of (2.52)
-        B1.block(0, 0, np, nd) = Bm1 * Ww.ss.D;
+        if (Bm1_moves) B1.block(0, 0, np, nd) = Bm1 * Ww.ss.D.diagonal().asDiagonal();
         // (2.54)
         B2.block(0, 0, np, nu) = Bm2;
         // (2.55): z = [u_m; e_m]
-        C1.block(nu, 0, ne, np) = Wz.ss.D * Cm1;
+        if (Cm1_moves) C1.block(nu, 0, ne, np) = Wz.ss.D.diagonal().asDiagonal() * Cm1;
         // (2.56): y = -(C_m2 x_m + C_s x_s)
         C2.block(0, 0, ny, np) = -Cm2;
         if (with_constants) {

@@ -16,13 +16,28 @@
 
 namespace flexloc::coprime {
 
-AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha) {
+namespace {
+
+// The diagonals s, t of the diagonal solutions (4.71)-(4.72), with their derivatives: what
+// diagonal_ares stores as n x n matrices and the diagonal design reads back (coprime::evaluate
+// passes them on directly, without the 2 n_x dense diagonal matrices).
+struct DiagonalAreSolutions {
+    DVec s, t;
+};
+
+DiagonalAreSolutions diagonal_are_solutions(const GeneralizedPlant& plant, double alpha) {
     const DVec lc = diagonal_gramian(plant, plant.B2, true);
     const DVec lo = diagonal_gramian(plant, plant.C2, false);
     const int n = plant.states(), nd = plant.design_size();
     const double a2 = alpha * alpha;
-    Vec s(n), t(n);
-    std::vector<Vec> ds(nd, Vec(n)), dt(nd, Vec(n));
+    DiagonalAreSolutions are;
+    Vec &s = are.s.value, &t = are.t.value;
+    s.resize(n);
+    t.resize(n);
+    std::vector<Vec>& ds = are.s.d;
+    std::vector<Vec>& dt = are.t.d;
+    ds.assign(nd, Vec(n));
+    dt.assign(nd, Vec(n));
     for (int i = 0; i < n; ++i) {
         // (4.71)-(4.72) in the cancellation-free form s = 2 l_o / (1 + q), t = 2 alpha^2 l_c / (1 + q),
         // q = sqrt(1 + 4 alpha^2 l_c l_o): equal to the printed roots, finite at l_c = 0 or l_o = 0.
@@ -38,12 +53,19 @@ AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha) {
             dt[k][i] = 2.0 * a2 * dc / (1.0 + q) - 2.0 * a2 * c * dq / ((1.0 + q) * (1.0 + q));
         }
     }
+    return are;
+}
+
+}  // namespace
+
+AreSolutions diagonal_ares(const GeneralizedPlant& plant, double alpha) {
+    const DiagonalAreSolutions diagonals = diagonal_are_solutions(plant, alpha);
     AreSolutions are;
-    are.S.value = s.asDiagonal();
-    are.T.value = t.asDiagonal();
-    for (int k = 0; k < nd; ++k) {
-        are.S.d.push_back(ds[k].asDiagonal());
-        are.T.d.push_back(dt[k].asDiagonal());
+    are.S.value = diagonals.s.value.asDiagonal();
+    are.T.value = diagonals.t.value.asDiagonal();
+    for (std::size_t k = 0; k < diagonals.s.d.size(); ++k) {
+        are.S.d.push_back(diagonals.s.d[k].asDiagonal());
+        are.T.d.push_back(diagonals.t.d[k].asDiagonal());
     }
     return are;
 }
@@ -209,11 +231,13 @@ bool is_diagonal(const AreSolutions& are) {
 
 // design_controller for diagonal S, T and tangents (the diagonal AREs (4.71)-(4.72)): the same
 // formulas on the diagonals, W = (1 - gamma^2) I + S T and M = W^-T T diagonal, so no n x n
-// product or solve; only A_K and its tangents are n x n (rank-m updates of A).
-Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p) {
+// product or solve; only A_K and its tangents are n x n (rank-m updates of A), and only for the
+// `full` form.
+Design diagonal_design(const GeneralizedPlant& plant, const DiagonalAreSolutions& are, const Parameters& p,
+                       ControllerForm form) {
     const int n = plant.states(), nd = plant.design_size();
     const double a2 = p.alpha * p.alpha;
-    const Vec s = are.S.value.diagonal(), t = are.T.value.diagonal();
+    const Vec &s = are.s.value, &t = are.t.value;
     const Vec st = s.cwiseProduct(t);
     // lambda_max(S T): its eigenvector is a unit vector; both states of a 2x2 block share s_i t_i,
     // so the competitor is the best other block's value.
@@ -236,13 +260,16 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
     const Mat& C2 = plant.C2.value;
     d.K.CK.value = a2 * B2.transpose() * s.asDiagonal();
     d.K.BK.value = g2 * m.asDiagonal() * C2.transpose();
-    d.K.AK.value = A;
-    d.K.AK.value.noalias() -= B2 * d.K.CK.value;
-    d.K.AK.value.noalias() += d.K.BK.value * C2;
+    const bool full = form == ControllerForm::full;
+    if (full) {
+        d.K.AK.value = A;
+        d.K.AK.value.noalias() -= B2 * d.K.CK.value;
+        d.K.AK.value.noalias() += d.K.BK.value * C2;
+    }
     d.d_gamma_min.resize(nd);
     Vec dgap(nd);
     for (int k = 0; k < nd; ++k) {
-        const Vec ds = are.S.d[k].diagonal(), dt = are.T.d[k].diagonal();
+        const Vec &ds = are.s.d[k], &dt = are.t.d[k];
         // d lambda = v'T (dS T + S dT) v / (v'T v) with v = e_top.
         const double dlambda = n > 0 && t[top] != 0.0 ? ds[top] * t[top] + s[top] * dt[top] : 0.0;
         dgap[k] = next >= 0 ? dlambda - (ds[next] * t[next] + s[next] * dt[next]) : 0.0;
@@ -257,14 +284,16 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
         dCK.noalias() += a2 * (B2.transpose() * ds.asDiagonal());
         Mat dBK = (dg2 * m + g2 * dm).asDiagonal() * C2.transpose();
         dBK.noalias() += g2 * (m.asDiagonal() * dC2.transpose());
-        Mat dAK = plant.A.d[k];
-        dAK.noalias() -= dB2 * d.K.CK.value;
-        dAK.noalias() -= B2 * dCK;
-        dAK.noalias() += dBK * C2;
-        dAK.noalias() += d.K.BK.value * dC2;
+        if (full) {
+            Mat dAK = plant.A.d[k];
+            dAK.noalias() -= dB2 * d.K.CK.value;
+            dAK.noalias() -= B2 * dCK;
+            dAK.noalias() += dBK * C2;
+            dAK.noalias() += d.K.BK.value * dC2;
+            d.K.AK.d.push_back(std::move(dAK));
+        }
         d.K.CK.d.push_back(std::move(dCK));
         d.K.BK.d.push_back(std::move(dBK));
-        d.K.AK.d.push_back(std::move(dAK));
     }
     if (next >= 0) d.crossing_distance = crossing_distance(lambda - second, dgap);
     return d;
@@ -272,8 +301,17 @@ Design diagonal_design(const GeneralizedPlant& plant, const AreSolutions& are, c
 
 }  // namespace
 
-Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p, DesignPath path) {
-    if (path == DesignPath::automatic && is_diagonal(are)) return diagonal_design(plant, are, p);
+Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p, DesignPath path,
+                         ControllerForm form) {
+    if (path == DesignPath::automatic && is_diagonal(are)) {
+        DiagonalAreSolutions diagonals{{are.S.value.diagonal(), {}}, {are.T.value.diagonal(), {}}};
+        for (std::size_t k = 0; k < are.S.d.size(); ++k) {
+            diagonals.s.d.push_back(are.S.d[k].diagonal());
+            diagonals.t.d.push_back(are.T.d[k].diagonal());
+        }
+        return diagonal_design(plant, diagonals, p, form);
+    }
+    const bool full = form == ControllerForm::full;
     const Mat& S = are.S.value;
     const Mat& T = are.T.value;
     const int n = plant.states(), nd = plant.design_size();
@@ -333,7 +371,7 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
     const Mat& C2 = plant.C2.value;
     d.K.CK.value = a2 * B2.transpose() * S;
     d.K.BK.value = g2 * M * C2.transpose();
-    d.K.AK.value = A - B2 * d.K.CK.value + d.K.BK.value * C2;
+    if (full) d.K.AK.value = A - B2 * d.K.CK.value + d.K.BK.value * C2;
     d.d_gamma_min.resize(nd);
     for (int k = 0; k < nd; ++k) {
         const Mat& dS = are.S.d[k];
@@ -351,8 +389,9 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
         const Mat& dC2 = plant.C2.d[k];
         d.K.CK.d.push_back(a2 * (dB2.transpose() * S + B2.transpose() * dS));
         d.K.BK.d.push_back(dg2 * M * C2.transpose() + g2 * (dM * C2.transpose() + M * dC2.transpose()));
-        d.K.AK.d.push_back(plant.A.d[k] - dB2 * d.K.CK.value - B2 * d.K.CK.d[k] + d.K.BK.d[k] * C2 +
-                           d.K.BK.value * dC2);
+        if (full)
+            d.K.AK.d.push_back(plant.A.d[k] - dB2 * d.K.CK.value - B2 * d.K.CK.d[k] + d.K.BK.d[k] * C2 +
+                               d.K.BK.value * dC2);
     }
     if (v2Tv2 != 0.0) d.crossing_distance = crossing_distance(lambda - second, dgap);
     return d;
@@ -392,10 +431,16 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolut
                     const EvaluationRequest& request) {
     if (!plant.block_diagonal)
         throw Error("coprime controller: the generalized plant must be block-diagonalized (Thm 2.6.1) first");
-    const AreSolutions are = kind == AreSolution::diagonal ? diagonal_ares(plant, p.alpha) : exact_ares(plant, p.alpha);
-    const Design design = design_controller(plant, are, p);
-    // (4.77) is observer-based: the closed loop is block triangular in (x, x + x_K), half-size Schur forms.
-    Evaluation ev = evaluate_observer_closed_loop(plant, design.K, request);
+    // The diagonal AREs go to the diagonal design as vectors (what design_controller would find
+    // in their dense diagonal matrices).
+    Design design = kind == AreSolution::diagonal
+                        ? diagonal_design(plant, diagonal_are_solutions(plant, p.alpha), p, ControllerForm::gains)
+                        : design_controller(plant, exact_ares(plant, p.alpha), p, DesignPath::automatic,
+                                            ControllerForm::gains);
+    // (4.77) is observer-based: the closed loop is block triangular in (x, x + x_K), half-size Schur
+    // forms; A_K = A - B2 C_K + B_K C2 is implied by the gains, so its derivatives are never formed.
+    Evaluation ev =
+        evaluate_observer_closed_loop(plant, ObserverGains{std::move(design.K.BK), std::move(design.K.CK)}, request);
     ev.scalars["gamma_min"] = design.gamma_min;
     // Only a crossing within reach of a finite-difference step matters to the user (issue 16: a
     // warning on a mere small gap appeared on almost every evaluation).

@@ -67,10 +67,15 @@ inline constexpr double kCrossingWarningDistance = 2e-3;
 /// uses the general n x n formulas (tests compare the two).
 enum class DesignPath { automatic, dense };
 
+/// What design_controller forms: `full` ControllerMatrices (A_K and its derivatives too), or the
+/// `gains` B_K, C_K with derivatives alone (K.AK left empty) for evaluate_observer_closed_loop's
+/// ObserverGains, which implies A_K = A - B2 C_K + B_K C2: no n x n dA_K per design variable.
+enum class ControllerForm { full, gains };
+
 /// Controller (4.77): W = (1 - gamma^2) I + S T, A_K = A - alpha^2 B2 B2' S + gamma^2 W^-T T C2' C2,
 /// B_K = gamma^2 W^-T T C2', C_K = alpha^2 B2' S.
 Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are, const Parameters& p,
-                         DesignPath path = DesignPath::automatic);
+                         DesignPath path = DesignPath::automatic, ControllerForm form = ControllerForm::full);
 
 /// Tables 6.3-6.5 as Evaluation::tables "table_6_3" (controllability Gramians of (A, B1) and
 /// (A, B2)), "table_6_4" (observability Gramians of (C1, A) and (C2, A)) and "table_6_5" (CARE and

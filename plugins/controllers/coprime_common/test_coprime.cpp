@@ -237,6 +237,52 @@ TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoop) {
             }
 }
 
+TEST(CoprimeFastPaths, GainsFormGivesTheFullControllersObjective) {
+    // coprime::evaluate designs the gains alone (ControllerForm::gains, A_K implied): the same
+    // B_K, C_K and gamma as the full design, no A_K, and J and gradient equal to those of the
+    // full ControllerMatrices, for both design paths (diagonal and dense S, T) and the exact AREs.
+    for (const coprime::AreSolution kind : {coprime::AreSolution::diagonal, coprime::AreSolution::exact})
+        for (const coprime::DesignPath path : {coprime::DesignPath::automatic, coprime::DesignPath::dense})
+            for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
+                const GeneralizedPlant g = plant_at(x, true);
+                const coprime::AreSolutions are =
+                    kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, params.alpha) : coprime::exact_ares(g, params.alpha);
+                const coprime::Design full = coprime::design_controller(g, are, params, path);
+                const coprime::Design gains = coprime::design_controller(g, are, params, path, coprime::ControllerForm::gains);
+                SCOPED_TRACE(::testing::Message() << "kind " << static_cast<int>(kind) << " path " << static_cast<int>(path)
+                                                  << " x " << x.transpose());
+                EXPECT_EQ(gains.K.AK.value.size(), 0);
+                EXPECT_TRUE(gains.K.AK.d.empty());
+                EXPECT_EQ(gains.K.BK.value, full.K.BK.value);
+                EXPECT_EQ(gains.K.CK.value, full.K.CK.value);
+                ASSERT_EQ(gains.K.BK.d.size(), full.K.BK.d.size());
+                for (std::size_t k = 0; k < full.K.BK.d.size(); ++k) {
+                    EXPECT_EQ(gains.K.BK.d[k], full.K.BK.d[k]);
+                    EXPECT_EQ(gains.K.CK.d[k], full.K.CK.d[k]);
+                }
+                EXPECT_EQ(gains.gamma, full.gamma);
+                EXPECT_EQ(gains.d_gamma_min, full.d_gamma_min);
+                EvaluationRequest req;
+                const Evaluation with_AK = evaluate_observer_closed_loop(g, full.K, req);
+                const Evaluation implied = evaluate_observer_closed_loop(g, ObserverGains{gains.K.BK, gains.K.CK}, req);
+                EXPECT_NEAR(implied.J, with_AK.J, 1e-12 * with_AK.J);
+                EXPECT_LT((implied.gradient - with_AK.gradient).norm(), 1e-12 * with_AK.gradient.norm());
+            }
+    // The objective itself (automatic path) is that of the gains.
+    for (const coprime::AreSolution kind : {coprime::AreSolution::diagonal, coprime::AreSolution::exact}) {
+        const GeneralizedPlant g = plant_at(x0, true);
+        const coprime::AreSolutions are =
+            kind == coprime::AreSolution::diagonal ? coprime::diagonal_ares(g, params.alpha) : coprime::exact_ares(g, params.alpha);
+        EvaluationRequest req;
+        const Evaluation full = evaluate_observer_closed_loop(g, coprime::design_controller(g, are, params).K, req);
+        const Evaluation ev = coprime::evaluate(g, params, kind, req);
+        EXPECT_NEAR(ev.J, full.J, 1e-12 * full.J);
+        EXPECT_LT((ev.gradient - full.gradient).norm(), 1e-12 * full.gradient.norm());
+        ASSERT_TRUE(ev.controller && full.controller);
+        EXPECT_LT((ev.controller->A - full.controller->A).norm(), 1e-14 * full.controller->A.norm());
+    }
+}
+
 TEST(CoprimeFastPaths, ObserverClosedLoopEqualsTheGeneralClosedLoopOnTheThesisBeam) {
     // The Sec. 6.1 beam (10 modes, zeta = 0.001, 21 plant states) at the points of
     // tests/test_gradients.cpp: the fast path must agree with the general one far below the
