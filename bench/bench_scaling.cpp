@@ -8,10 +8,14 @@
 #include "flexloc/engine/pipeline.hpp"
 #include "flexloc/engine/plugin_host.hpp"
 #include "engine/process.hpp"
+#include "core/h2_eigen.hpp"
+#include "core/rank_update_eigen.hpp"
+#include "core/schur_solvers.hpp"
 
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
 
+#include <limits>
 #include <string>
 
 namespace {
@@ -89,8 +93,54 @@ void BM_PlateFe(benchmark::State& state) {
     run(state, config, true);
 }
 
+// The observer loop's block F = A - B2 C_K of beam_modal (`modes`, 2 pairs) at x0, and A's block
+// starts: the eigen-decomposition alone (RankUpdateEigen) against the Schur form it replaces.
+struct ObserverBlock {
+    Mat A, U, Vt, F;
+    std::vector<Eigen::Index> starts;
+};
+ObserverBlock observer_block(int modes) {
+    const engine::Case c = engine::load_case(beam_config(modes, 2), host());
+    const long eigen_from = control::detail::observer_eigen_path_from();
+    control::detail::set_observer_eigen_path_from(std::numeric_limits<long>::max());  // only the decompositions timed below
+    const engine::PipelineResult r = engine::evaluate(c, c.x0, EvaluationRequest{});
+    control::detail::set_observer_eigen_path_from(eigen_from);
+    ObserverBlock b;
+    b.A = r.plant.A.value;
+    b.U = -r.plant.B2.value;
+    b.Vt = r.evaluation.controller->C;
+    b.F = b.A + b.U * b.Vt;
+    for (const ModalBlock& block : r.plant.blocks) b.starts.push_back(block.offset);
+    b.starts.push_back(b.A.rows());
+    return b;
+}
+void BM_ObserverBlockEigen(benchmark::State& state) {
+    engine::tune_process();
+    const ObserverBlock b = observer_block(static_cast<int>(state.range(0)));
+    control::detail::RankUpdateEigen eig;
+    for (auto _ : state) {
+        const bool ok = eig.decompose(b.A, b.starts, b.U, b.Vt);
+        if (!ok) state.SkipWithError(eig.failure());
+        benchmark::DoNotOptimize(eig.values().data());
+    }
+    state.counters["sweeps"] = eig.sweeps();
+    state.counters["condition"] = eig.condition();
+    state.counters["residual"] = eig.residual();
+}
+void BM_ObserverBlockSchur(benchmark::State& state) {
+    engine::tune_process();
+    const ObserverBlock b = observer_block(static_cast<int>(state.range(0)));
+    control::detail::SchurFactor schur;
+    for (auto _ : state) {
+        schur.factor(b.F, "bench");
+        benchmark::DoNotOptimize(schur.schur.data());
+    }
+}
+
 }  // namespace
 
+BENCHMARK(BM_ObserverBlockEigen)->Arg(10)->Arg(20)->Arg(50)->Arg(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ObserverBlockSchur)->Arg(10)->Arg(20)->Arg(50)->Arg(100)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BeamModal)->ArgsProduct({{10, 20, 50, 100, 200}, {2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BeamModal)->ArgsProduct({{10}, {4, 8, 16, 32}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BeamModal_JOnly)->ArgsProduct({{10, 100}, {2}})->Unit(benchmark::kMillisecond);

@@ -1,4 +1,5 @@
 #include "core/h2_block_triangular.hpp"
+#include "core/h2_eigen.hpp"
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <utility>
+#include <vector>
 
 namespace flexloc {
 
@@ -223,9 +225,10 @@ bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const DMa
 // P11 + P22 only when some plant dA is nonzero (structures whose A depends on x), and P22 - P21
 // only for a controller whose dA_K is not that derivative (h2_optimal's envelope gradient).
 // `K_AK` is the controller's A_K with its derivatives, or null for ObserverGains: then dA_K is that
-// derivative by definition, and neither checked nor formed.
-Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMat& K_BK, const DMat& K_CK,
-                      control::detail::BlockTriangularH2& h2) {
+// derivative by definition, and neither checked nor formed. `H2Solver`: BlockTriangularH2 or
+// EigenObserverH2 (the same sensitivity products).
+template <class H2Solver>
+Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMat& K_BK, const DMat& K_CK, H2Solver& h2) {
     const long n = plant.states(), nu = plant.B2.value.cols(), ny = plant.C2.value.rows();
     const Mat &B2 = plant.B2.value, &C2 = plant.C2.value, &D12 = plant.D12.value, &D21 = plant.D21.value;
     const Mat &BK = K_BK.value, &CK = K_CK.value;
@@ -297,6 +300,32 @@ Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMa
     return gradient;
 }
 
+// The block starts of a block-diagonalized plant's A (plus a final n), or false when A is not
+// exactly blockdiag(plant.blocks): the eigen path needs A's modal blocks.
+bool modal_block_starts(const GeneralizedPlant& plant, std::vector<Eigen::Index>& starts) {
+    const Mat& A = plant.A.value;
+    const Eigen::Index n = A.rows();
+    starts.clear();
+    if (!plant.block_diagonal) return false;
+    Eigen::Index next = 0;
+    for (const ModalBlock& block : plant.blocks) {
+        if (block.offset != next || (block.size != 1 && block.size != 2)) return false;
+        starts.push_back(next);
+        next += block.size;
+    }
+    if (next != n) return false;
+    starts.push_back(n);
+    // Zero outside the blocks, column by column (O(n^2), beside the O(n^2 m^2) it enables).
+    for (std::size_t b = 0; b + 1 < starts.size(); ++b) {
+        const Eigen::Index s = starts[b], size = starts[b + 1] - s;
+        for (Eigen::Index j = s; j < s + size; ++j)
+            if ((s > 0 && (A.col(j).head(s).array() != 0.0).any()) ||
+                (A.col(j).tail(n - s - size).array() != 0.0).any())
+                return false;
+    }
+    return true;
+}
+
 }  // namespace
 
 namespace {
@@ -353,6 +382,18 @@ Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK,
     Mat Bt = loop.B, Ct = loop.C;
     Bt.bottomRows(n) += loop.B.topRows(n);
     Ct.leftCols(n) -= loop.C.rightCols(n);
+    // Block-diagonal plant of at least observer_eigen_path_from() states: the eigen coordinates of
+    // A - B2 C_K and A + B_K C2 (rank-m updates of A), verified on every call; otherwise, or when
+    // that verification fails, the Schur coordinates.
+    thread_local control::detail::EigenObserverH2 eigen_h2;
+    thread_local std::vector<Eigen::Index> starts;
+    if (n >= control::detail::observer_eigen_path_from() && modal_block_starts(plant, starts) && B2.cols() <= 8 && C2.rows() <= 8 &&
+        eigen_h2.solve(A, starts, B2, CK, BK, C2, Bt, Ct)) {
+        Vec gradient;
+        if (request.gradient) gradient = observer_gradient(plant, K_AK, K_BK, K_CK, eigen_h2);
+        return finished_evaluation(std::move(loop), controller_realization(plant, AK, BK, CK), eigen_h2.J(), std::move(gradient),
+                                   eigen_h2.spectral_abscissa(), request);
+    }
     // One solver per thread: its work arrays are kept between evaluations.
     thread_local control::detail::BlockTriangularH2 h2;
     double J = 0.0;
