@@ -6,6 +6,7 @@
 #include "flexloc/engine/config.hpp"
 #include "flexloc/engine/pipeline.hpp"
 #include "flexloc/engine/plugin_host.hpp"
+#include "flexloc/control.hpp"
 
 #include <gtest/gtest.h>
 
@@ -95,4 +96,29 @@ TEST(ObserverEigenPath, FallsBackToTheSchurPath) {
     EXPECT_EQ(r.eigen_solves, 0);
     EXPECT_EQ(r.eigen.evaluation.J, r.schur.evaluation.J);
     EXPECT_EQ(r.eigen.evaluation.gradient, r.schur.evaluation.gradient);
+}
+
+// Which path is nearer the exact J: both against h2_squared of the assembled 2n-state closed loop,
+// whose Gramians are refined in double-double (a reference independent of either block solver).
+// Measured: plate_6_2 eigen 5.3e-15 / Schur 4.7e-13, beam 50 modes 5.3e-14 / 1.4e-13, 100 modes
+// 5.3e-13 / 3.2e-13, beam_pzt_6_3 2.8e-15 / 1.7e-12; only beam_6_1_3_bandpass (21 states, below
+// the default threshold) has the eigen path worse, 3.5e-11 / 6.4e-14. The bound 1e-11 is for the
+// cases the default threshold sends to the eigen path; it is 20x the worst measured.
+TEST(ObserverEigenPath, IsNearTheRefinedDenseReferenceWhereItIsTheDefault) {
+    auto check = [](const engine::Case& c, const std::string& what) {
+        SCOPED_TRACE(what);
+        const BothPaths r = evaluate_both(c, c.x0);
+        ASSERT_GE(r.schur.plant.states(), control::detail::observer_eigen_path_from());
+        ASSERT_GT(r.eigen_solves, 0);
+        const ClosedLoop& loop = *r.eigen.evaluation.closed_loop;
+        const double reference = control::h2_squared(loop.A, loop.B, loop.C, {}, {}, {}).J;
+        EXPECT_LT(std::abs(r.eigen.evaluation.J - reference), 1e-11 * reference);
+    };
+    check(engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/plate_6_2.toml"), host()),
+          "plate_6_2");
+    for (const int modes : {50, 100}) {
+        engine::Config config = engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1.toml");
+        config.apply_override("structure.modes=" + std::to_string(modes));
+        check(engine::load_case(config, host()), std::to_string(modes) + " modes");
+    }
 }
