@@ -1,6 +1,8 @@
 // Riccati refinement in long double (control::refine_care, control::care_derivatives;
-// core/care_refinement.cpp): accurate solutions kept, perturbations removed, derivatives against
-// central differences of refined solutions.
+// core/care_refinement.cpp): accurate solutions kept, perturbations removed, the steps on double
+// Schur forms against the long-double reference, derivatives against central differences of
+// refined solutions and the same with the refinement's Schur form reused.
+#include "core/care_refinement.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 
@@ -64,9 +66,15 @@ TEST(RefineCare, NonStabilizingStartIsReportedAndReturnedUnchanged) {
     // 2 a x - g x^2 + q = 0 with a = 1, g = 1, q = 3: x = 3 is stabilizing (a - g x = -2), x = -1
     // is not (a - g x = 2). Newton from -1 stays there; from 3.5 it finds 3.
     const Mat A = Mat::Constant(1, 1, 1.0), P = Mat::Constant(1, 1, 1.0), M = Mat::Constant(1, 1, std::sqrt(3.0));
-    const control::CareRefinement wrong = control::refine_care(A, P, Mat(), M, Mat::Constant(1, 1, -1.0));
+    control::detail::CareRefinementWork work;
+    const control::CareRefinement wrong =
+        control::detail::refine_care(A, P, Mat(), M, Mat::Constant(1, 1, -1.0), 16, {}, &work);
     EXPECT_FALSE(wrong.start_stabilizing);
     EXPECT_EQ(wrong.X(0, 0), -1.0);
+    // The double-precision start already fails; the verdict is the long-double Schur form's.
+    EXPECT_TRUE(work.repeated_in_long_double);
+    EXPECT_EQ(work.double_factorizations, 1);
+    EXPECT_EQ(work.long_double_factorizations, 1);
     const control::CareRefinement right = control::refine_care(A, P, Mat(), M, Mat::Constant(1, 1, 3.5));
     EXPECT_TRUE(right.start_stabilizing);
     EXPECT_NEAR(right.X(0, 0), 3.0, 1e-15);
@@ -90,4 +98,82 @@ TEST(CareDerivatives, MatchCentralDifferencesOfRefinedSolutions) {
     const Mat fd = (at(h) - at(-h)) / (2 * h);
     // Central differences: truncation O(h^2 X''') ~ 1e-10 relative here.
     EXPECT_LT((fd - d[0]).norm(), 1e-8 * d[0].norm());
+}
+
+TEST(RefineCare, DoubleStepsReachTheLongDoubleReference) {
+    // From SB02OD's solution and from a start 1e-6 away: steps on double Schur forms (residuals
+    // in long double) against every step on a long-double Schur form.
+    std::mt19937 rng(47);
+    control::detail::CareNewtonOptions reference_options;
+    reference_options.double_steps = false;
+    for (int trial = 0; trial < 5; ++trial) {
+        const FactoredCare e = random_factored_care(rng, 6);
+        const Mat X = e.solve();
+        for (const Mat& start : {X, Mat(X + 1e-6 * X.norm() * random_symmetric(rng, 6))}) {
+            control::detail::CareRefinementWork fast_work, reference_work;
+            const control::CareRefinement fast = control::detail::refine_care(e.A, e.P, e.N, e.M, start, 16, {}, &fast_work);
+            const control::CareRefinement reference =
+                control::detail::refine_care(e.A, e.P, e.N, e.M, start, 16, reference_options, &reference_work);
+            EXPECT_TRUE(fast.start_stabilizing);
+            EXPECT_FALSE(fast_work.repeated_in_long_double);
+            EXPECT_EQ(fast_work.long_double_factorizations, 1);  // the final judgment only
+            EXPECT_GT(reference_work.long_double_factorizations, 1);
+            EXPECT_EQ(reference_work.double_factorizations, 0);
+            EXPECT_LT(fast.residual, 1e-17) << "trial " << trial;
+            EXPECT_LT((fast.X - reference.X).norm(), 1e-14 * reference.X.norm()) << "trial " << trial;
+        }
+    }
+}
+
+TEST(RefineCare, SimplifiedStepsAreKeptOnlyWhileTheyContract) {
+    // From a start 1e-6 away: after the first full step (residual cut by ~1e-6) the following
+    // steps solve on its Schur form. With a contraction no step can meet, every simplified step
+    // is taken again as a full one; both give the full steps' solution.
+    std::mt19937 rng(53);
+    const FactoredCare e = random_factored_care(rng, 6);
+    const Mat X = e.solve();
+    const Mat start = X + 1e-6 * X.norm() * random_symmetric(rng, 6);
+    control::detail::CareNewtonOptions full, never;
+    full.simplified = false;
+    never.simplified_contraction = 0.0;
+    control::detail::CareRefinementWork simplified_work, full_work, never_work;
+    const control::CareRefinement simplified = control::detail::refine_care(e.A, e.P, e.N, e.M, start, 16, {}, &simplified_work);
+    const control::CareRefinement all_full = control::detail::refine_care(e.A, e.P, e.N, e.M, start, 16, full, &full_work);
+    const control::CareRefinement rejected = control::detail::refine_care(e.A, e.P, e.N, e.M, start, 16, never, &never_work);
+    EXPECT_LT(simplified_work.double_factorizations, simplified.steps);  // some steps reused a form
+    EXPECT_GE(full_work.double_factorizations, all_full.steps);          // one per step
+    EXPECT_GE(never_work.double_factorizations, rejected.steps);
+    for (const control::CareRefinement* r : {&simplified, &rejected}) {
+        EXPECT_LT(r->residual, 1e-17);
+        EXPECT_LT((r->X - all_full.X).norm(), 1e-14 * all_full.X.norm());
+    }
+}
+
+TEST(CareDerivatives, ReuseTheRefinementsSchurFormBitForBit) {
+    // care_derivatives right after refine_care solves on refine_care's final Schur form of
+    // A - G X; with that form evicted (two other AREs refined since) it factors A - G X itself.
+    // The same matrix factored by the same code: identical derivatives.
+    std::mt19937 rng(59);
+    const int n = 5;
+    const FactoredCare e = random_factored_care(rng, n), other1 = random_factored_care(rng, n), other2 = random_factored_care(rng, n);
+    const control::CareDirection dir{random_matrix(rng, n, n), random_matrix(rng, n, 2), 0.2 * random_matrix(rng, n, 1),
+                                     random_matrix(rng, n, 3)};
+    const Mat X = control::refine_care(e.A, e.P, e.N, e.M, e.solve()).X;
+    ASSERT_TRUE(control::detail::has_refined_factorization(e.A, e.P, e.N, e.M, X));
+    const std::vector<Mat> reused = control::care_derivatives(e.A, e.P, e.N, e.M, X, {dir});
+    control::refine_care(other1.A, other1.P, other1.N, other1.M, other1.solve());
+    EXPECT_TRUE(control::detail::has_refined_factorization(e.A, e.P, e.N, e.M, X));  // the last two are kept
+    control::refine_care(other2.A, other2.P, other2.N, other2.M, other2.solve());
+    ASSERT_FALSE(control::detail::has_refined_factorization(e.A, e.P, e.N, e.M, X));
+    const std::vector<Mat> factored = control::care_derivatives(e.A, e.P, e.N, e.M, X, {dir});
+    ASSERT_EQ(reused.size(), 1u);
+    ASSERT_EQ(factored.size(), 1u);
+    EXPECT_GT(reused[0].norm(), 0.0);
+    EXPECT_TRUE((reused[0].array() == factored[0].array()).all());
+    // Another X (one ulp in one entry) or another equation is not taken for the refined one.
+    const Mat Y = control::refine_care(e.A, e.P, e.N, e.M, e.solve()).X;
+    Mat shifted = Y;
+    shifted(0, 0) = std::nextafter(Y(0, 0), 2.0 * Y(0, 0));
+    EXPECT_FALSE(control::detail::has_refined_factorization(e.A, e.P, e.N, e.M, shifted));
+    EXPECT_FALSE(control::detail::has_refined_factorization(e.A, e.P, e.N, 2.0 * e.M, Y));
 }

@@ -84,14 +84,17 @@ Mat care_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, con
 /// Newton refinement in extended precision of a stabilizing solution X0 of
 ///   A'X + XA - X (P P' - N N') X + M M' = 0
 /// (the H-infinity AREs (4.23)-(4.24) in factored form; N empty for an LQR/Kalman ARE). Every
-/// step forms the residual from the factors and solves the Newton step
-/// (A - G X)'E + E(A - G X) + R = 0 on a long-double real Schur form, so the result is limited by
-/// cond * 1e-19 instead of cond * 1e-16: for AREs with huge low-rank gains (sensor noise 1e-5,
+/// step forms the residual from the factors in long double and solves the Newton step
+/// (A - G X)'E + E(A - G X) + R = 0 on a balanced double-precision real Schur form (kept for the
+/// following steps while they contract), accumulating X in long double, so the result is limited
+/// by cond * 1e-19 instead of cond * 1e-16: for AREs with huge low-rank gains (sensor noise 1e-5,
 /// Table 6.2: G ~ 1e10 C2'C2) SB02OD's solution carries a residual of 1e-11..3e-6 relative to
-/// the ARE's terms that a double-precision Newton step cannot remove (and may sit on the wrong
-/// side of a slow closed-loop pole). Full Newton steps, the best iterate kept; stops two steps
-/// after the residual is below 1e-12 without improving, or after `max_steps`; X0 comes back
-/// unchanged if no step improves it.
+/// the ARE's terms that a double-precision residual cannot remove (and may sit on the wrong side
+/// of a slow closed-loop pole). The result is judged on one long-double real Schur form of
+/// A - G X (which care_derivatives reuses for the same equation and X); where it or a step's
+/// form is not stable, the steps are repeated each on its own long-double Schur form. The
+/// iterate whose own step is smallest is kept; stops two steps after it once its residual is
+/// below 1e-12, or after `max_steps`; X0 comes back unchanged if no step improves it.
 /// Residuals are ||R||_F / (||A'X||_F + ||X G X||_F + ||M M'||_F). Never throws on a bad step.
 struct CareRefinement {
     Mat X;
@@ -112,8 +115,10 @@ struct CareDirection {
 ///   dG = dP P' + P dP' - dN N' - N dN',  dQ = dM M' + M dM'
 /// ((5.28)-(5.29), (5.32)-(5.33)), right-hand sides formed from the factors and solved on one
 /// long-double Schur form of A - G X (same reason as refine_care: with huge low-rank gains a
-/// double solve loses the derivative along the slow closed-loop modes). Throws
-/// NumericalError("lyapunov_singular") when A - G X has lambda_i + lambda_j ~ 0.
+/// double solve loses the derivative along the slow closed-loop modes): refine_care's own when X
+/// is what it returned for the same A, P, N, M on this thread (the last two are kept), else
+/// factored here (bit-identical results either way). Throws NumericalError("lyapunov_singular")
+/// when A - G X has lambda_i + lambda_j ~ 0.
 std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X,
                                   const std::vector<CareDirection>& directions);
 

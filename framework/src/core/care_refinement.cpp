@@ -1,6 +1,7 @@
 // control::refine_care and control::care_derivatives: a Riccati solution and its derivatives in
 // extended precision (long double), for AREs with huge low-rank gains (H-infinity filter ARE at
 // sensor noise 1e-5, Table 6.2).
+#include "core/care_refinement.hpp"
 #include "core/schur_solvers.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
@@ -8,8 +9,10 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 namespace flexloc::control {
 
@@ -19,6 +22,12 @@ using detail::LongMat;
 using LongVec = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
 
 LongMat symmetric_part(const LongMat& M) { return 0.5L * (M + M.transpose()); }
+
+// The strictly lower triangle from the upper one (after a product formed into the upper only).
+void mirror_upper(LongMat& M) {
+    for (Eigen::Index j = 0; j < M.cols(); ++j)
+        for (Eigen::Index i = j + 1; i < M.rows(); ++i) M(i, j) = M(j, i);
+}
 
 // A E + E A' = C (C symmetric) for one long-double A, factored once: A = D Ab D^-1 with an exact
 // power-of-two D (DGEBAL on the rounded A), Ab = U S U' (Eigen RealSchur), then the
@@ -45,12 +54,21 @@ public:
         detail::quasi_triangular_eigenvalues(S_, blocks_, wr, wi);
         return wr.size() ? wr.maxCoeff() : -std::numeric_limits<long double>::infinity();
     }
-    // False when the solution is not finite (A and -A' with common eigenvalues).
+    // False when the solution is not finite (A and -A' with common eigenvalues). C and E are
+    // symmetric, so each two-sided product forms one triangle (3 n^3 multiplications, not 4).
     bool solve(const LongMat& C, LongMat& E) const {
-        LongMat Y = symmetric_part(U_.transpose() * (d_.cwiseInverse().asDiagonal() * C * d_.cwiseInverse().asDiagonal()) * U_);
+        const LongVec d_inverse = d_.cwiseInverse();
+        LongMat T = d_inverse.asDiagonal() * C * d_inverse.asDiagonal() * U_;
+        LongMat Y(S_.rows(), S_.cols());
+        Y.triangularView<Eigen::Upper>() = U_.transpose() * T;
+        mirror_upper(Y);
         LongMat row;
         detail::solve_quasi_triangular_lyapunov(S_, blocks_, Y, row);
-        E = d_.asDiagonal() * symmetric_part(U_ * Y * U_.transpose()) * d_.asDiagonal();
+        T.noalias() = U_ * Y;
+        E.resize(S_.rows(), S_.cols());
+        E.triangularView<Eigen::Upper>() = T * U_.transpose();
+        mirror_upper(E);
+        E = d_.asDiagonal() * E * d_.asDiagonal();
         return E.allFinite();
     }
 
@@ -63,100 +81,288 @@ private:
 
 LongMat lift(const Mat& M) { return M.cast<long double>(); }
 
-// G = P P' - N N' and Q = M M' in long double (products of the factors, not of rounded products).
-LongMat quadratic_term(const LongMat& p, const Mat& N) {
-    LongMat G = p * p.transpose();
-    if (N.size() > 0) {
-        const LongMat n = lift(N);
-        G -= n * n.transpose();
+// The same equation on a double-precision real Schur form (balanced like LongLyapunov, then
+// DGEES or Eigen through detail::SchurFactor): C rounded to double, E lifted back. For Newton
+// steps whose residual is formed in long double: the fixed point is the long-double one, and a
+// correction only needs to be accurate enough to contract (measured 1e-12 .. 8e-3 relative on
+// the thesis' filter AREs at sensor noise 1e-5, docs/numerics.md).
+class DoubleLyapunov {
+public:
+    explicit DoubleLyapunov(const LongMat& A) {
+        Mat balanced = A.cast<double>();
+        d_ = detail::balance_diagonally(balanced);
+        try {
+            factor_.factor(balanced, "flexloc::control::refine_care");
+            ok_ = factor_.wr.allFinite();
+        } catch (const NumericalError&) {
+            ok_ = false;
+        }
     }
-    return G;
+    bool ok() const { return ok_; }
+    long double spectral_abscissa() const { return factor_.spectral_abscissa(); }
+    bool solve(const LongMat& C, LongMat& E) const {
+        const Vec d_inverse = d_.cwiseInverse();
+        const Mat T = d_inverse.asDiagonal() * C.cast<double>() * d_inverse.asDiagonal() * factor_.vectors;
+        Mat Y = factor_.vectors.transpose() * T, row;
+        factor_.solve_lyapunov(Y, false, row);
+        const Mat Eb = factor_.vectors * Y * factor_.vectors.transpose();
+        E = (d_.asDiagonal() * (0.5 * (Eb + Eb.transpose())) * d_.asDiagonal()).cast<long double>();
+        return E.allFinite();
+    }
+
+private:
+    Vec d_;
+    detail::SchurFactor factor_;
+    bool ok_ = false;
+};
+
+
+// The factored ARE A'X + XA - X G X + Q = 0, G = P P' - N N', Q = M M', of refine_care and
+// care_derivatives in long double. G X and X G X are formed from the factors (X P, X N: n x m
+// products), never G itself: products of the factors, not of rounded products, and n^2 m work
+// instead of n^3.
+struct FactoredAre {
+    LongMat a, p, n, Q;
+    long double q_norm;
+    FactoredAre(const Mat& A, const Mat& P, const Mat& N, const Mat& M)
+        : a(lift(A)), p(lift(P)), n(lift(N)), Q(lift(M) * lift(M).transpose()), q_norm(Q.norm()) {}
+    // X G X for a symmetric X.
+    LongMat quadratic(const LongMat& X) const {
+        const LongMat Xp = X * p;
+        LongMat XGX = Xp * Xp.transpose();
+        if (n.size() > 0) {
+            const LongMat Xn = X * n;
+            XGX -= Xn * Xn.transpose();
+        }
+        return XGX;
+    }
+    // Relative residual of X, and the residual itself.
+    long double residual(const LongMat& X, LongMat& R) const {
+        const LongMat AX = a.transpose() * X, XGX = quadratic(X);
+        R = symmetric_part(AX + AX.transpose() - XGX + Q);
+        const long double scale = AX.norm() + XGX.norm() + q_norm;
+        return scale > 0.0L ? R.norm() / scale : R.norm();
+    }
+    // The Newton operator at X: (A - G X)'E + E (A - G X) = C, i.e. S E + E S' = C with S = (A - G X)',
+    // factored as `Factor` (LongLyapunov or DoubleLyapunov).
+    template <class Factor>
+    std::shared_ptr<const Factor> newton_operator(const LongMat& X) const {
+        LongMat closed_loop = a - p * (p.transpose() * X);
+        if (n.size() > 0) closed_loop += n * (n.transpose() * X);
+        return std::make_shared<const Factor>(LongMat(closed_loop.transpose()));
+    }
+};
+
+template <class Factor>
+bool stable(const Factor& f) {
+    return f.ok() && f.spectral_abscissa() < 0.0L;
+}
+
+bool same(const Mat& a, const Mat& b) { return a.rows() == b.rows() && a.cols() == b.cols() && (a.array() == b.array()).all(); }
+
+// refine_care's factorization of A - G X at the X it returns, for care_derivatives of the same
+// equation at that X (hinf_common and h2_optimal differentiate right after refining): the same
+// matrix factored by the same code, so a hit changes no bit of the derivatives and saves one
+// long-double Schur form. Per thread (sweeps evaluate on several); the last two, for an X- and a
+// Y-ARE refined in turn.
+struct CachedNewtonOperator {
+    Mat A, P, N, M, X;
+    std::shared_ptr<const LongLyapunov> factor;
+    bool matches(const Mat& a, const Mat& p, const Mat& n, const Mat& m, const Mat& x) const {
+        return factor && same(A, a) && same(P, p) && same(N, n) && same(M, m) && same(X, x);
+    }
+};
+struct NewtonOperatorCache {
+    std::array<CachedNewtonOperator, 2> entries;
+    std::size_t next = 0;
+    void store(CachedNewtonOperator entry) {
+        entries[next] = std::move(entry);
+        next = (next + 1) % entries.size();
+    }
+    std::shared_ptr<const LongLyapunov> find(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X) const {
+        for (const CachedNewtonOperator& e : entries)
+            if (e.matches(A, P, N, M, X)) return e.factor;
+        return nullptr;
+    }
+};
+NewtonOperatorCache& newton_operator_cache() {
+    thread_local NewtonOperatorCache cache;
+    return cache;
+}
+
+struct NewtonPass {
+    LongMat best;
+    long double initial_relative = 0.0L, best_relative = 0.0L;
+    int steps = 0, factorizations = 0;
+    bool start_stabilizing = true;
+    bool unstable_iterate = false;  // A - G X unstable at an iterate after the start
+};
+
+// Newton (Kleinman) steps from a stabilizing start X0 on `Factor` Schur forms, full or simplified
+// (detail::CareNewtonOptions). The residual need not fall monotonically (the dropped E G E term),
+// and near a slow closed-loop pole it reaches its floor while X still moves (h2_optimal's filter
+// ARE: residual 8e-16 with steps of 6e-5 ||X|| to come), so every step is taken and the iterate
+// whose own step (the Newton estimate of its error) was smallest is kept. Stops two steps after
+// that iterate without a smaller step once its residual is below 1e-12, at a residual below
+// 1e-18, or after `max_steps`. An iterate counts only when A - G X is stable (an overshoot can
+// land on the solution with a slow pole mirrored): judged on the Schur form of each full step;
+// refine_care judges the result. Measured behaviour: docs/numerics.md.
+template <class Factor>
+NewtonPass newton(const FactoredAre& are, const LongMat& X0, int max_steps, const detail::CareNewtonOptions& options) {
+    constexpr long double floor = 1e-12L;  // residuals below it wander (the rounding of the terms)
+    NewtonPass pass;
+    LongMat X = X0, R, next_R, E;
+    long double relative = are.residual(X, R);
+    pass.initial_relative = pass.best_relative = relative;
+    pass.best = X;
+    std::shared_ptr<const Factor> factor;
+    // factored_at_X: `factor` is the Schur form at X (a full step), else the step is a simplified
+    // one on an older form (when `reuse`). correction: ||E||_F of the last step taken;
+    // best_correction: the smallest step taken from an iterate, that iterate being `best`.
+    bool factored_at_X = false, reuse = false, contracted = false;
+    long double correction = -1.0L, best_correction = std::numeric_limits<long double>::infinity();
+    int since_best = 0;
+    while (pass.steps < max_steps) {
+        if (!factored_at_X && !reuse) {
+            factor = are.newton_operator<Factor>(X);
+            ++pass.factorizations;
+            factored_at_X = true;
+            if (!stable(*factor)) {
+                if (pass.steps == 0) pass.start_stabilizing = false;
+                else pass.unstable_iterate = true;
+                break;
+            }
+        }
+        if (!(relative > 1e-18L)) {  // converged to extended precision
+            pass.best = X;
+            pass.best_relative = relative;
+            break;
+        }
+        const bool simplified = !factored_at_X;
+        const bool solved = factor->solve(-R, E);
+        const long double next_correction = solved ? E.norm() : 0.0L;
+        LongMat next = solved ? symmetric_part(X + E) : X;
+        const long double next_relative = solved ? are.residual(next, next_R) : 0.0L;
+        const bool finite = solved && std::isfinite(static_cast<double>(next_relative));
+        if (simplified) {
+            // Kept while it contracts the corrections (the residual alone does not tell: near
+            // the slow closed-loop pole it sits at its floor while X still moves by 1e-5,
+            // docs/numerics.md), and at the floor once it has.
+            const bool contracts = next_correction <= options.simplified_contraction * correction;
+            if (!(finite && (contracts || (contracted && relative < floor)))) {
+                reuse = contracted = false;  // the same step again, as a full step on the Schur form at X
+                continue;
+            }
+            contracted = contracted || contracts;
+        } else if (finite && options.simplified) {
+            reuse = correction < 0.0L ? next_relative <= options.simplified_after * relative
+                                      : next_correction <= options.simplified_after * correction;
+        }
+        if (!finite) break;
+        // X is ranked by the step taken from it (the Newton estimate of its error).
+        if (next_correction < best_correction) {
+            pass.best = X;
+            pass.best_relative = relative;
+            best_correction = next_correction;
+            since_best = 0;
+        } else {
+            ++since_best;
+        }
+        if (pass.best_relative < floor && since_best >= 2) break;
+        X.swap(next);
+        R.swap(next_R);
+        relative = next_relative;
+        correction = next_correction;
+        factored_at_X = false;
+        ++pass.steps;
+    }
+    return pass;
 }
 
 }  // namespace
 
-CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X0, int max_steps) {
-    const LongMat a = lift(A), G = quadratic_term(lift(P), N), m = lift(M), Q = m * m.transpose();
-    const long double q_norm = Q.norm();
-    // Relative residual of X, and the residual itself.
-    auto residual = [&](const LongMat& X, LongMat& R) {
-        const LongMat AX = a.transpose() * X, XGX = X * G * X;
-        R = symmetric_part(AX + AX.transpose() - XGX + Q);
-        const long double scale = AX.norm() + XGX.norm() + q_norm;
-        return scale > 0.0L ? R.norm() / scale : R.norm();
-    };
+namespace detail {
+
+bool has_refined_factorization(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X) {
+    return newton_operator_cache().find(A, P, N, M, X) != nullptr;
+}
+
+CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X0, int max_steps,
+                           const CareNewtonOptions& options, CareRefinementWork* work) {
+    const FactoredAre are(A, P, N, M);
+    const LongMat start = symmetric_part(lift(X0));
+    CareRefinementWork counts;
     CareRefinement out;
-    LongMat X = symmetric_part(lift(X0)), R;
-    long double relative = residual(X, R);
-    out.initial_residual = static_cast<double>(relative);
-    // Full Newton (Kleinman) steps from a stabilizing start. The residual need not fall
-    // monotonically (the dropped E G E term), so every step is taken and the best iterate kept,
-    // stopping two steps after the best residual is below 1e-12 without improving, or after
-    // `max_steps`. Only iterates with A - G X stable count (an overshoot can land on the solution
-    // with a slow pole mirrored). Measured behaviour: docs/numerics.md.
-    LongMat best = X;
-    long double best_relative = relative;
-    int since_best = 0;
-    for (int step = 0; step < max_steps; ++step) {
-        // (A - G X)'E + E (A - G X) + R = 0, i.e. S E + E S' = -R with S = (A - G X)'.
-        const LongLyapunov lyapunov((a - G * X).transpose());
-        if (!lyapunov.ok() || !(lyapunov.spectral_abscissa() < 0.0L)) {
-            if (step == 0) out.start_stabilizing = false;
-            break;
-        }
-        if (step > 0) {
-            if (relative < best_relative) {
-                best = X;
-                best_relative = relative;
-                since_best = 0;
-            } else {
-                ++since_best;
+    // The steps on double-precision Schur forms, judged at the end on the long-double Schur form
+    // of A - G X at the returned X (which care_derivatives reuses). If that form, or one of the
+    // steps' own, says the closed loop is not stable (or the start's does), the refinement is
+    // repeated on long-double Schur forms, each iterate judged on its own (where a slow pole
+    // near 0 is resolved, docs/numerics.md).
+    std::shared_ptr<const LongLyapunov> final_factor;
+    bool judged = false;
+    if (options.double_steps) {
+        const NewtonPass pass = newton<DoubleLyapunov>(are, start, max_steps, options);
+        counts.double_factorizations += pass.factorizations;
+        if (pass.start_stabilizing && !pass.unstable_iterate) {
+            out.X = pass.best.cast<double>();
+            final_factor = are.newton_operator<LongLyapunov>(lift(out.X));
+            ++counts.long_double_factorizations;
+            if (stable(*final_factor)) {
+                out.initial_residual = static_cast<double>(pass.initial_relative);
+                out.residual = static_cast<double>(pass.best_relative);
+                out.steps = pass.steps;
+                judged = true;
             }
         }
-        if (!(best_relative > 1e-18L) || (best_relative < 1e-12L && since_best >= 2)) break;
-        LongMat E;
-        if (!lyapunov.solve(-R, E)) break;
-        X = symmetric_part(X + E);
-        relative = residual(X, R);
-        if (!std::isfinite(static_cast<double>(relative))) break;
-        ++out.steps;
     }
-    out.X = best.cast<double>();
-    out.residual = static_cast<double>(best_relative);
+    if (!judged) {
+        counts.repeated_in_long_double = options.double_steps;
+        CareNewtonOptions reference = options;
+        reference.simplified = false;  // every iterate judged on its own long-double Schur form
+        const NewtonPass pass = newton<LongLyapunov>(are, start, max_steps, reference);
+        counts.long_double_factorizations += pass.factorizations;
+        out.initial_residual = static_cast<double>(pass.initial_relative);
+        out.residual = static_cast<double>(pass.best_relative);
+        out.steps = pass.steps;
+        out.start_stabilizing = pass.start_stabilizing;
+        out.X = pass.best.cast<double>();
+        final_factor.reset();
+        if (pass.start_stabilizing) {
+            final_factor = are.newton_operator<LongLyapunov>(lift(out.X));
+            ++counts.long_double_factorizations;
+        }
+    }
+    if (final_factor && final_factor->ok()) newton_operator_cache().store({A, P, N, M, out.X, final_factor});
+    if (work) *work = counts;
     return out;
+}
+
+}  // namespace detail
+
+CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X0, int max_steps) {
+    return detail::refine_care(A, P, N, M, X0, max_steps, detail::CareNewtonOptions{});
 }
 
 std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X,
                                   const std::vector<CareDirection>& directions) {
-    const LongMat a = lift(A), p = lift(P), m = lift(M), x = lift(X);
-    const LongMat G = quadratic_term(p, N);
-    const LongLyapunov lyapunov((a - G * x).transpose());
-    if (!lyapunov.ok())
+    const FactoredAre are(A, P, N, M);
+    const LongMat x = lift(X), m = lift(M), xp = x * are.p, xn = are.n.size() > 0 ? LongMat(x * are.n) : LongMat();
+    std::shared_ptr<const LongLyapunov> factor = newton_operator_cache().find(A, P, N, M, X);
+    if (!factor) factor = are.newton_operator<LongLyapunov>(x);
+    if (!factor->ok())
         throw NumericalError("lyapunov_schur_failed", "flexloc::control::care_derivatives: no real Schur form of A - G X");
+    const Eigen::Index size = x.rows();
     std::vector<Mat> out;
     out.reserve(directions.size());
     for (const CareDirection& dir : directions) {
-        LongMat rhs = LongMat::Zero(a.rows(), a.cols());
-        if (dir.dA.size() > 0) {
-            const LongMat t = lift(dir.dA).transpose() * x;
-            rhs += t + t.transpose();
-        }
-        LongMat dG = LongMat::Zero(a.rows(), a.cols());
-        if (dir.dP.size() > 0) {
-            const LongMat t = lift(dir.dP) * p.transpose();
-            dG += t + t.transpose();
-        }
-        if (dir.dN.size() > 0) {
-            const LongMat t = lift(dir.dN) * lift(N).transpose();
-            dG -= t + t.transpose();
-        }
-        rhs -= x * dG * x;
-        if (dir.dM.size() > 0) {
-            const LongMat t = lift(dir.dM) * m.transpose();
-            rhs += t + t.transpose();
-        }
+        // dA'X + X dA - X dG X + dQ with X dG X = (X dP)(X P)' + (X P)(X dP)' - (X dN)(X N)' - (X N)(X dN)'.
+        LongMat half = LongMat::Zero(size, size);  // rhs = half + half'
+        if (dir.dA.size() > 0) half.noalias() += lift(dir.dA).transpose() * x;
+        if (dir.dP.size() > 0) half.noalias() -= (x * lift(dir.dP)) * xp.transpose();
+        if (dir.dN.size() > 0) half.noalias() += (x * lift(dir.dN)) * xn.transpose();
+        if (dir.dM.size() > 0) half.noalias() += lift(dir.dM) * m.transpose();
         LongMat dX;
-        if (!lyapunov.solve(-symmetric_part(rhs), dX))
+        if (!factor->solve(-(half + half.transpose()), dX))
             throw NumericalError("lyapunov_singular",
                                  "flexloc::control::care_derivatives: A - G X has eigenvalues with lambda_i + lambda_j ~ 0");
         out.push_back(dX.cast<double>());

@@ -6,6 +6,7 @@
 #include "finite_difference.hpp"
 #include "synthetic_plant.hpp"
 
+#include "core/care_refinement.hpp"
 #include "core/slicot.hpp"
 #include "flexloc/engine/config.hpp"
 #include "flexloc/engine/pipeline.hpp"
@@ -318,6 +319,61 @@ TEST(HinfExact, BeamGradientNearTheFilterBumpIsACancellationOfTwoAccurateTerms) 
     }
     // The cancellation: |dJ/dx1|_gamma| ~ 840 against |dJ/dx1| ~ 2.19.
     EXPECT_GT(std::abs(partial.gradient[0]), 100.0 * std::abs(base.evaluation.gradient[0]));
+}
+
+TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
+    // control::refine_care on the Sec. 6.1 beam's AREs at sensor noise 1e-5 (Table 6.2) from
+    // SB02OD's solutions, at the design gamma of x0: Newton steps on double Schur forms with
+    // long-double residuals (the default) against every step on a long-double Schur form (the
+    // reference). The filter ARE's closed loop has ||A - G Y|| ~ 1e9 and a slow pole at -4.8e-5.
+    const engine::PluginHost host({std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"});
+    const engine::Case c =
+        engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1_hinf.toml"), host);
+    EvaluationRequest value_only;
+    value_only.gradient = false;
+    const engine::PipelineResult base = engine::evaluate(c, c.x0, value_only);
+    const double gamma = base.evaluation.scalars.at("gamma");
+    const hinf::ScaledPlant s = hinf::scale(base.plant);
+    hinf::Riccati start;
+    ASSERT_TRUE(hinf::solve(base.plant, s, hinf::Method::exact, gamma, start, hinf::Accuracy::verdict).ok());
+    const Mat& A = s.A.value;
+    struct Are {
+        const char* name;
+        Mat A, P, N, M, X0;
+    };
+    const Are ares[] = {{"X", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start.X},
+                        {"Y", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, start.Y}};
+    for (const Are& e : ares) {
+        control::detail::CareNewtonOptions reference_options;
+        reference_options.double_steps = false;
+        control::detail::CareRefinementWork fast_work, reference_work;
+        const control::CareRefinement fast = control::detail::refine_care(e.A, e.P, e.N, e.M, e.X0, 16, {}, &fast_work);
+        const control::CareRefinement reference =
+            control::detail::refine_care(e.A, e.P, e.N, e.M, e.X0, 16, reference_options, &reference_work);
+        ASSERT_TRUE(fast.start_stabilizing && reference.start_stabilizing) << e.name;
+        // One long-double Schur form (the final judgment, reused by care_derivatives) instead of
+        // one per step (measured 3 and 8 for X and Y; double: 1 and 3); the double steps were not
+        // repeated.
+        EXPECT_FALSE(fast_work.repeated_in_long_double) << e.name;
+        EXPECT_EQ(fast_work.long_double_factorizations, 1) << e.name;
+        EXPECT_GT(reference_work.long_double_factorizations, 1) << e.name;
+        // The same solution (measured: identical X; Y 7e-14 apart), both at the residual floor
+        // (Y: 2.5e-17 and 1.9e-17 relative to the terms; SB02OD's start 3.6e-6).
+        EXPECT_LT((fast.X - reference.X).norm(), 1e-12 * reference.X.norm()) << e.name;
+        EXPECT_LT(fast.residual, 1e-16) << e.name;
+        EXPECT_LT(reference.residual, 1e-16) << e.name;
+        // Stabilizing, judged independently (Eigen's eigenvalues of A - G X in long double), with
+        // the same slow pole as the reference.
+        auto abscissa = [&](const Mat& X) {
+            using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+            const LMat p = e.P.cast<long double>(), n = e.N.cast<long double>(), x = X.cast<long double>();
+            const LMat closed = e.A.cast<long double>() - (p * p.transpose() - n * n.transpose()) * x;
+            return static_cast<double>(Eigen::EigenSolver<LMat>(closed, false).eigenvalues().real().maxCoeff());
+        };
+        const double fast_abscissa = abscissa(fast.X), reference_abscissa = abscissa(reference.X);
+        EXPECT_LT(fast_abscissa, 0.0) << e.name;
+        EXPECT_NEAR(fast_abscissa, reference_abscissa, 1e-6 * std::abs(reference_abscissa)) << e.name;
+    }
 }
 
 TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {

@@ -1,0 +1,39 @@
+// Internal (not SDK): control::refine_care with its options and what it did, for the tests that
+// compare its steps on double Schur forms with the long-double reference.
+#pragma once
+
+#include "flexloc/control.hpp"
+
+namespace flexloc::control::detail {
+
+/// How control::refine_care takes its Newton (Kleinman) steps.
+/// `double_steps`: on double-precision Schur forms of A - G X (residuals in long double), the
+/// result then judged on one long-double Schur form; false: the reference, every step on its own
+/// long-double Schur form (refine_care's fallback when a form says "not stable").
+/// `simplified` (double steps only): a full step factors A - G X anew; a simplified step solves
+/// on the last form, which is kept after a full step that cut the correction ||E||_F by at least
+/// `simplified_after` (the first step: the residual) and while each simplified step cuts it by
+/// `simplified_contraction` (once it has, also at the residual floor of 1e-12, where steps only
+/// wander). A simplified step that does not is taken again as a full step.
+struct CareNewtonOptions {
+    bool double_steps = true, simplified = true;
+    double simplified_after = 1e-2, simplified_contraction = 1e-1;
+};
+
+/// What one refine_care did: Schur forms computed per precision (the final long-double one of
+/// A - G X at the returned X included), and whether the double-precision steps were repeated in
+/// long double.
+struct CareRefinementWork {
+    int long_double_factorizations = 0, double_factorizations = 0;
+    bool repeated_in_long_double = false;
+};
+
+CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X0, int max_steps,
+                           const CareNewtonOptions& options, CareRefinementWork* work = nullptr);
+
+/// Whether care_derivatives(A, P, N, M, X, ...) on this thread would reuse refine_care's final
+/// long-double Schur form (X the solution refine_care returned for this A, P, N, M, one of the
+/// last two refined).
+bool has_refined_factorization(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X);
+
+}  // namespace flexloc::control::detail
