@@ -178,3 +178,46 @@ TEST(DoubleDouble, RefinedH2MatchesFiftyDigitsWhereTheDoubleSolveDoesNot) {
 }
 
 }  // namespace
+
+namespace {
+
+// The same Dot2 steps entry by entry, in the order k = 0, 1, ... (the definition the blocked
+// kernel of double_double.cpp must reproduce bit for bit).
+DoubleDoubleMat entrywise_dot2(const Mat& A, const Mat& X) {
+    DoubleDoubleMat P{Mat::Zero(A.rows(), X.cols()), Mat::Zero(A.rows(), X.cols())};
+    for (Eigen::Index j = 0; j < X.cols(); ++j)
+        for (Eigen::Index i = 0; i < A.rows(); ++i) {
+            double s = 0.0, c = 0.0;
+            for (Eigen::Index k = 0; k < A.cols(); ++k) {
+                const double p = A(i, k) * X(k, j), e = std::fma(A(i, k), X(k, j), -p);
+                const double t = s + p, z = t - s;
+                c += ((s - (t - z)) + (p - z)) + e;
+                s = t;
+            }
+            P.hi(i, j) = s;
+            P.lo(i, j) = c;
+        }
+    return P;
+}
+
+// Blocks of 8 rows x 2 columns, the leftover rows and column, a zero column: every case the
+// kernel distinguishes, with exact zeros in X (the row-at-a-time loop skips those).
+TEST(DoubleDouble, BlockedProductEqualsEntrywiseDot2) {
+    std::mt19937 rng(17);
+    std::normal_distribution<double> normal;
+    for (Eigen::Index rows : {1, 7, 8, 9, 16, 23, 40})
+        for (Eigen::Index inner : {0, 1, 5, 33})
+            for (Eigen::Index cols : {1, 2, 3, 6}) {
+                Mat A(rows, inner), X(inner, cols);
+                for (Eigen::Index k = 0; k < A.size(); ++k) A(k) = normal(rng) * std::pow(10.0, 6.0 * normal(rng));
+                for (Eigen::Index k = 0; k < X.size(); ++k) X(k) = k % 5 == 2 ? 0.0 : normal(rng);
+                if (cols == 6) X.col(3).setZero();  // its pair goes to the zero-skipping loop
+                DoubleDoubleMat P;
+                double_double_product(A, {X, {}}, P);
+                const DoubleDoubleMat expected = entrywise_dot2(A, X);
+                EXPECT_TRUE(P.hi == expected.hi && P.lo == expected.lo)
+                    << rows << " x " << inner << " x " << cols;
+            }
+}
+
+}  // namespace

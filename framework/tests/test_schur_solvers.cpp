@@ -101,3 +101,34 @@ TEST(SchurSolvers, Dtrsyl3OnASingularEquationLeavesItToTheHandWrittenSolver) {
 }
 
 }  // namespace
+
+namespace {
+
+using flexloc::control::detail::blas_product;
+
+// BLAS DGEMM behind blas_product against Eigen's products, every transpose combination, with and
+// without accumulation, and the empty inner dimension (C = beta C, zeros for beta = 0).
+TEST(BlasProduct, MatchesEigenProducts) {
+    std::mt19937 rng(23);
+    const Mat A = random_matrix(rng, 7, 5), B = random_matrix(rng, 5, 9), At = A.transpose(), Bt = B.transpose();
+    const Mat expected = A * B, start = random_matrix(rng, 7, 9);
+    const double size = expected.norm();
+    Mat C;
+    for (int transposes = 0; transposes < 4; ++transposes) {
+        const bool ta = transposes & 1, tb = transposes & 2;
+        blas_product(ta ? At : A, ta, tb ? Bt : B, tb, C);
+        EXPECT_LE((C - expected).norm(), 1e-14 * size) << transposes;
+    }
+    C = start;
+    blas_product(A, false, B, false, C, -2.0, 1.0);
+    EXPECT_LE((C - (start - 2.0 * expected)).norm(), 1e-14 * (size + start.norm()));
+    const Mat empty_left(7, 0), empty_right(0, 9);
+    C = Mat::Constant(7, 9, std::nan(""));
+    blas_product(empty_left, false, empty_right, false, C);
+    EXPECT_TRUE(C.isZero(0.0));
+    C = start;
+    blas_product(empty_left, false, empty_right, false, C, 1.0, 3.0);
+    EXPECT_TRUE(C == 3.0 * start);
+}
+
+}  // namespace

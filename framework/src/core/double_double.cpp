@@ -2,6 +2,8 @@
 // break the error-free transformations below.
 #include "flexloc/double_double.hpp"
 
+#include "core/schur_solvers.hpp"
+
 #include <cmath>
 
 namespace flexloc::control {
@@ -15,29 +17,70 @@ inline void two_sum(double a, double b, double& s, double& e) {
     e = (a - (s - z)) + (b - z);
 }
 
+// One Dot2 step: s + c += a x, with TwoProduct a x = p + e (FMA) and TwoSum s + p = t + (error);
+// the errors go to c. Every entry of a product takes these steps in the order k = 0, 1, ...
+inline void dot2_step(double a, double x, double& s, double& c) {
+    const double p = a * x;
+    const double e = std::fma(a, x, -p);
+    const double t = s + p;
+    const double z = t - s;
+    c += ((s - (t - z)) + (p - z)) + e;
+    s = t;
+}
+
 // hi, lo (rows x cols, column-major) = a (rows x inner) x (inner x cols), Dot2 per entry:
-// TwoProduct by FMA, TwoSum into hi, the errors summed in lo. The i loop vectorizes; the "fma"
-// clone (FMA, which implies AVX) is picked at load time where the CPU has FMA, the default clone
-// calls the C library's fma (exact everywhere, slower). (A clone for "arch=haswell" would be
-// picked only on that CPU model, not on AMD or later Intel CPUs.)
+// TwoProduct by FMA, TwoSum into hi, the errors summed in lo. Blocks of 8 rows x 2 columns keep
+// their 32 sums in vector registers over the whole k loop (the row-at-a-time loop loaded and
+// stored them for every k: 18 instructions per 4 entries and k instead of ~14); the leftover
+// rows, and column pairs with a zero column, take the same steps one column at a time, skipping
+// zero terms as that loop did (adding them changes no bit; testing for them in the blocked loop
+// cost it more than it saved). The
+// "fma" clone (FMA, which implies AVX) is picked at load time where the CPU has FMA, the default
+// clone calls the C library's fma (exact everywhere, slower). (A clone for "arch=haswell" would
+// be picked only on that CPU model, not on AMD or later Intel CPUs.)
 __attribute__((target_clones("fma", "default"))) void dot2_product(
     const double* __restrict a, long rows, long inner, const double* __restrict x, long cols, double* __restrict hi,
     double* __restrict lo) {
-    for (long j = 0; j < cols; ++j) {
-        double* __restrict s = hi + j * rows;
-        double* __restrict c = lo + j * rows;
-        for (long i = 0; i < rows; ++i) s[i] = c[i] = 0.0;
-        for (long k = 0; k < inner; ++k) {
-            const double xk = x[k + j * inner];
-            if (xk == 0.0) continue;
-            const double* __restrict ak = a + k * rows;
-            for (long i = 0; i < rows; ++i) {
-                const double p = ak[i] * xk;
-                const double e = std::fma(ak[i], xk, -p);
-                const double t = s[i] + p;
-                const double z = t - s[i];
-                c[i] += ((s[i] - (t - z)) + (p - z)) + e;
-                s[i] = t;
+    constexpr long block_rows = 8;
+    const auto zero_column = [&](long j) {
+        for (long k = 0; k < inner; ++k)
+            if (x[k + j * inner] != 0.0) return false;
+        return true;
+    };
+    for (long j = 0; j < cols; j += 2) {
+        const bool pair = j + 1 < cols;
+        const double* __restrict x0 = x + j * inner;
+        const double* __restrict x1 = pair ? x0 + inner : x0;
+        // A zero column (a derivative dB nonzero in one column) goes to the zero-skipping loop.
+        const long blocked_rows = zero_column(j) || (pair && zero_column(j + 1)) ? 0 : rows - rows % block_rows;
+        for (long i0 = 0; i0 < blocked_rows; i0 += block_rows) {
+            double s0[block_rows] = {}, c0[block_rows] = {}, s1[block_rows] = {}, c1[block_rows] = {};
+            for (long k = 0; k < inner; ++k) {
+                const double* __restrict ak = a + k * rows + i0;
+                const double xk0 = x0[k], xk1 = x1[k];
+                for (long i = 0; i < block_rows; ++i) {
+                    dot2_step(ak[i], xk0, s0[i], c0[i]);
+                    dot2_step(ak[i], xk1, s1[i], c1[i]);
+                }
+            }
+            for (long i = 0; i < block_rows; ++i) {
+                hi[i0 + i + j * rows] = s0[i];
+                lo[i0 + i + j * rows] = c0[i];
+                if (pair) {
+                    hi[i0 + i + (j + 1) * rows] = s1[i];
+                    lo[i0 + i + (j + 1) * rows] = c1[i];
+                }
+            }
+        }
+        for (long jj = j; jj < j + (pair ? 2 : 1); ++jj) {
+            double* __restrict s = hi + jj * rows;
+            double* __restrict c = lo + jj * rows;
+            for (long i = blocked_rows; i < rows; ++i) s[i] = c[i] = 0.0;
+            for (long k = 0; k < inner; ++k) {
+                const double xk = x[k + jj * inner];
+                if (xk == 0.0) continue;
+                const double* __restrict ak = a + k * rows;
+                for (long i = blocked_rows; i < rows; ++i) dot2_step(ak[i], xk, s[i], c[i]);
             }
         }
     }
@@ -50,7 +93,7 @@ void double_double_product(const Mat& A, const DoubleDoubleMat& X, DoubleDoubleM
     P.hi.resize(rows, cols);
     P.lo.resize(rows, cols);
     dot2_product(A.data(), rows, inner, X.hi.data(), cols, P.hi.data(), P.lo.data());
-    if (X.lo.size() != 0) P.lo.noalias() += A * X.lo;
+    if (X.lo.size() != 0) detail::blas_product(A, false, X.lo, false, P.lo, 1.0, 1.0);
 }
 
 void double_double_product(const DoubleDoubleMat& A, const DoubleDoubleMat& X, DoubleDoubleMat& P) {

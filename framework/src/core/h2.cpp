@@ -17,6 +17,7 @@ namespace flexloc::control {
 using namespace detail;
 
 using detail::balance_diagonally;
+using detail::blas_product;
 using detail::SchurFactor;
 using detail::solve_quasi_triangular_lyapunov;
 
@@ -48,7 +49,7 @@ namespace {
 DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const SchurFactor& f, bool transposed,
                                const Mat& first, const Vec& scale, Mat& row) {
     DoubleDoubleMat L{first, {}}, product, next;
-    Mat R, next_R, E;
+    Mat R, next_R, E, half;
     // L symmetric: M L + L M' = (M L) + (M L)', one compensated product per residual.
     auto residual = [&](const DoubleDoubleMat& X, Mat& out) {
         double_double_product(M, X, product);
@@ -57,9 +58,12 @@ DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const Sch
     };
     double norm = residual(L, R);
     for (int step = 0; step < 4 && norm > 0.0; ++step) {
-        E.noalias() = -(f.vectors.transpose() * R * f.vectors);
+        // E = -U' R U, solved in Schur coordinates, and back: U E U'.
+        blas_product(f.vectors, true, R, false, half);
+        blas_product(half, false, f.vectors, false, E, -1.0);
         f.solve_lyapunov(E, transposed, row);
-        E = f.vectors * E * f.vectors.transpose();
+        blas_product(f.vectors, false, E, false, half);
+        blas_product(half, false, f.vectors, true, E);
         symmetrize(E);
         if (!E.allFinite()) break;
         // Below double precision of L in the original (unbalanced) coordinates: no further step.
@@ -134,15 +138,12 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     result.spectral_abscissa = abscissa;
 
     // A L_c + L_c A' + B B' = 0 (3.21) becomes S Xc + Xc S' = -(U'B)(U'B)' with L_c = U Xc U'.
-    work.B_schur.resize(n, m);
-    work.B_schur.noalias() = work.factor.vectors.transpose() * balanced_B;
-    work.Xc.resize(n, n);
-    work.Xc.noalias() = -work.B_schur * work.B_schur.transpose();
+    blas_product(work.factor.vectors, true, balanced_B, false, work.B_schur);
+    blas_product(work.B_schur, false, work.B_schur, true, work.Xc, -1.0);
     solve_quasi_triangular_lyapunov(work.factor.schur, work.factor.blocks, work.Xc, work.row);
 
     // A' L_o + L_o A + C'C = 0 becomes S' Xo + Xo S = -(CU)'(CU); solved reversed (see factor()).
-    work.C_schur.resize(p, n);
-    work.C_schur.noalias() = balanced_C * work.factor.vectors;
+    blas_product(balanced_C, false, work.factor.vectors, false, work.C_schur);
     work.Xo.resize(n, n);
     work.Xo.noalias() = -work.C_schur.rowwise().reverse().transpose() * work.C_schur.rowwise().reverse();
     solve_quasi_triangular_lyapunov(work.factor.reversed_schur, work.factor.reversed_blocks, work.Xo, work.row);
@@ -152,20 +153,12 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
                              "flexloc::control::h2_squared: a Gramian is not finite (A nearly singular in the "
                              "Lyapunov sense)");
 
-    // J = trace(C L_c C') = trace((CU) Xc (CU)').
-    work.product.resize(p, n);
-    work.product.noalias() = work.C_schur * work.Xc;
-    result.J = work.product.cwiseProduct(work.C_schur).sum();
-
     // The Gramians in the (balanced) original coordinates (returned, and used by the gradient).
-    work.product.resize(n, n);
-    result.Lc.resize(n, n);
-    work.product.noalias() = work.factor.vectors * work.Xc;
-    result.Lc.noalias() = work.product * work.factor.vectors.transpose();
+    blas_product(work.factor.vectors, false, work.Xc, false, work.product);
+    blas_product(work.product, false, work.factor.vectors, true, result.Lc);
     symmetrize(result.Lc);
-    result.Lo.resize(n, n);
-    work.product.noalias() = work.factor.vectors * work.Xo;
-    result.Lo.noalias() = work.product * work.factor.vectors.transpose();
+    blas_product(work.factor.vectors, false, work.Xo, false, work.product);
+    blas_product(work.product, false, work.factor.vectors, true, result.Lo);
     symmetrize(result.Lo);
     // Mixed-precision refinement of both Gramians (refine_gramian), always: on an H-infinity
     // closed loop at sensor noise 1e-5 (||A_b|| / |max Re lambda| ~ 1e14) the double solve was off
@@ -193,18 +186,9 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     //   trace(L_o (dA L_c + L_c dA')) = 2 <dA, L_o L_c>,  trace(L_o (dB B' + B dB')) = 2 <dB, L_o B>,
     //   trace(dC L_c C') = <dC, C L_c>,
     // so each design variable costs O(n^2), not a matrix product.
-    if (!dA.empty()) {
-        work.Lo_Lc.resize(n, n);
-        work.Lo_Lc.noalias() = result.Lo * result.Lc;
-    }
-    if (!dB.empty()) {
-        work.Lo_B.resize(n, m);
-        work.Lo_B.noalias() = result.Lo * B;
-    }
-    if (!dC.empty()) {
-        work.C_Lc.resize(p, n);
-        work.C_Lc.noalias() = C * result.Lc;
-    }
+    if (!dA.empty()) blas_product(result.Lo, false, result.Lc, false, work.Lo_Lc);
+    if (!dB.empty()) blas_product(result.Lo, false, B, false, work.Lo_B);
+    if (!dC.empty()) blas_product(C, false, result.Lc, false, work.C_Lc);
     for (std::size_t k = 0; k < design_size; ++k) {
         double derivative = 0.0;
         if (const Mat* d = derivative_or_null(dA, k)) derivative += d->cwiseProduct(work.Lo_Lc).sum();

@@ -27,7 +27,30 @@ extern "C" void dtrsyl3_(const char* trana, const char* tranb, const int* isgn, 
                          double* scale, int* iwork, const int* liwork, double* swork, const int* ldswork, int* info,
                          std::size_t trana_len, std::size_t tranb_len);
 
+// BLAS: C = alpha op(A) op(B) + beta C.
+extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+                       const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+                       const double* beta, double* c, const int* ldc, std::size_t transa_len, std::size_t transb_len);
+
 namespace flexloc::control::detail {
+
+void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B, Mat& C, double alpha, double beta) {
+    const Eigen::Index rows = transpose_A ? A.cols() : A.rows(), inner = transpose_A ? A.rows() : A.cols(),
+                       cols = transpose_B ? B.rows() : B.cols();
+    if (beta == 0.0) C.resize(rows, cols);
+    if (rows == 0 || cols == 0) return;
+    if (inner == 0) {  // an empty sum: DGEMM would scale C by beta, which for beta = 0 is no defined C
+        if (beta == 0.0)
+            C.setZero();
+        else
+            C *= beta;
+        return;
+    }
+    const int m = static_cast<int>(rows), n = static_cast<int>(cols), k = static_cast<int>(inner);
+    const int lda = static_cast<int>(A.rows()), ldb = static_cast<int>(B.rows()), ldc = m;
+    dgemm_(transpose_A ? "T" : "N", transpose_B ? "T" : "N", &m, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &beta,
+           C.data(), &ldc, 1, 1);
+}
 
 Vec balance_diagonally(Mat& A) {
     const Eigen::Index n = A.rows();

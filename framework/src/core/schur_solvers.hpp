@@ -48,6 +48,13 @@ void solve_quasi_triangular_sylvester(const Mat& P, const std::vector<Eigen::Ind
 /// DTRSYL3 had to perturb near-singular diagonal blocks (INFO = 1): the caller then solves by hand.
 bool lapack_quasi_triangular_sylvester(const Mat& P, const Mat& Q, bool transposed, Mat& X, Mat& backup);
 
+/// C = alpha op(A) op(B) + beta C by BLAS DGEMM, op(X) = X' where `transpose_*` says so; C is
+/// resized when beta = 0 and must not alias A or B. OpenBLAS picks FMA kernels for the CPU at load
+/// time, while Eigen's own products run on SSE2 in this portable build: at 40 .. 202 states DGEMM
+/// takes a half to a fifth of Eigen's time (docs/performance.md, "The Gramian refinement's cost").
+void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B, Mat& C, double alpha = 1.0,
+                  double beta = 0.0);
+
 struct SchurFactor;
 /// P X + X Q' = C (`transposed`: P' X + X Q = C) on the Schur forms of two factorizations, in place.
 /// LAPACK DTRSYL3 when both have at least `SchurFactor::lapack_sylvester_from` states, else
