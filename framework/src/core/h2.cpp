@@ -3,12 +3,12 @@
 #include "flexloc/control.hpp"
 
 #include "core/control_checks.hpp"
+#include "core/gramian_refinement.hpp"
 #include "core/schur_solvers.hpp"
 #include "core/slicot.hpp"
 #include "flexloc/errors.hpp"
 
 #include <fmt/format.h>
-#include "flexloc/double_double.hpp"
 
 #include <vector>
 
@@ -34,51 +34,6 @@ struct GramianWork {
     SchurFactor factor;
     Mat B_schur, C_schur, Xc, Xo, row, product, C_Lc, Lo_Lc, Lo_B;
 };
-
-}  // namespace
-
-namespace {
-
-// Mixed-precision iterative refinement of a Gramian: M L + L M' + Q = 0 (M = A, or A' for the
-// observability Gramian; transposed says which, for the Schur form A = U S U' already factored).
-// Residual in double-double, correction M E + E M' = -R on S in double: Bartels-Stewart alone lost
-// percents of J on the exact designs' closed loops at sensor noise 1e-5. A step is kept when it
-// halves the residual (at most 4); the loop stops once E is below double precision of L in the
-// original (unbalanced, `scale`) coordinates. Measurements and the stop rules' reasons:
-// docs/numerics.md.
-DoubleDoubleMat refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const SchurFactor& f, bool transposed,
-                               const Mat& first, const Vec& scale, Mat& row) {
-    DoubleDoubleMat L{first, {}}, product, next;
-    Mat R, next_R, E, half;
-    // L symmetric: M L + L M' = (M L) + (M L)', one compensated product per residual.
-    auto residual = [&](const DoubleDoubleMat& X, Mat& out) {
-        double_double_product(M, X, product);
-        symmetric_residual(product, Q, out);
-        return out.norm();
-    };
-    double norm = residual(L, R);
-    for (int step = 0; step < 4 && norm > 0.0; ++step) {
-        // E = -U' R U, solved in Schur coordinates, and back: U E U'.
-        blas_product(f.vectors, true, R, false, half);
-        blas_product(half, false, f.vectors, false, E, -1.0);
-        f.solve_lyapunov(E, transposed, row);
-        blas_product(f.vectors, false, E, false, half);
-        blas_product(half, false, f.vectors, true, E);
-        symmetrize(E);
-        if (!E.allFinite()) break;
-        // Below double precision of L in the original (unbalanced) coordinates: no further step.
-        const auto original = [&](const Mat& X) { return (scale.asDiagonal() * X * scale.asDiagonal()).norm(); };
-        if (original(E) <= 0x1p-53 * original(L.hi)) break;
-        next = L;
-        add_to_double_double(next, E);
-        const double next_norm = residual(next, next_R);
-        if (!(next_norm < 0.5 * norm)) break;
-        std::swap(L, next);
-        std::swap(R, next_R);
-        norm = next_norm;
-    }
-    return L;
-}
 
 }  // namespace
 
@@ -160,20 +115,27 @@ H2Result h2_squared(const Mat& A, const Mat& B, const Mat& C, const std::vector<
     blas_product(work.factor.vectors, false, work.Xo, false, work.product);
     blas_product(work.product, false, work.factor.vectors, true, result.Lo);
     symmetrize(result.Lo);
-    // Mixed-precision refinement of both Gramians (refine_gramian), always: on an H-infinity
-    // closed loop at sensor noise 1e-5 (||A_b|| / |max Re lambda| ~ 1e14) the double solve was off
-    // by percents in J; refining only above a conditioning threshold made J switch method inside a
-    // finite-difference stencil (plate_pzt_6_4_hinf at (1.0, 0.4): 4e-5 against 7e-7 always).
+    // Mixed-precision refinement of both Gramians (refine_gramian), always at least one residual
+    // and correction: on an H-infinity closed loop at sensor noise 1e-5 (||A_b|| / |max Re lambda|
+    // ~ 1e14) the double solve was off by percents in J; refining only above a conditioning
+    // threshold made J switch method inside a finite-difference stencil (plate_pzt_6_4_hinf at
+    // (1.0, 0.4): 4e-5 against 7e-7 always). The loop ends early only where the full loop would
+    // return the same bits (the predicted stop, gramian_refinement.hpp).
     {
         DoubleDoubleMat Qc, Qo;
         double_double_product(balanced_B, {balanced_B.transpose(), {}}, Qc);
         double_double_product(balanced_C.transpose(), {balanced_C, {}}, Qo);
-        const DoubleDoubleMat Lc = refine_gramian(balanced_A, Qc, work.factor, false, result.Lc, balance, work.row);
-        const DoubleDoubleMat Lo =
-            refine_gramian(balanced_A.transpose(), Qo, work.factor, true, result.Lo, balance.cwiseInverse(), work.row);
-        result.J = double_double_inner(Qo, Lc);  // trace(C L_c C') = <C'C, L_c>
-        result.Lc = Lc.hi;  // hi is hi + lo rounded to double (add_to_double_double renormalizes)
-        result.Lo = Lo.hi;
+        // The observability Gramian first: its first correction bounds the controllability
+        // Gramian's first contraction rate from below (gramian_refinement.hpp).
+        RefinementPrediction prediction;
+        const RefinedGramian Lo = refine_gramian(balanced_A.transpose(), Qo, work.factor, true, result.Lo,
+                                                 balance.cwiseInverse(), work.row, prediction);
+        prediction.first_rate = Lo.first_rate;
+        const RefinedGramian Lc =
+            refine_gramian(balanced_A, Qc, work.factor, false, result.Lc, balance, work.row, prediction);
+        result.J = double_double_inner(Qo, Lc.L);  // trace(C L_c C') = <C'C, L_c>
+        result.Lc = Lc.L.hi;  // hi is hi + lo rounded to double (add_to_double_double renormalizes)
+        result.Lo = Lo.L.hi;
     }
     if (!balance.isOnes(0.0)) {
         result.Lc = balance.asDiagonal() * result.Lc * balance.asDiagonal();
