@@ -4,6 +4,8 @@
 #include "flexloc/control.hpp"
 #include "flexloc/double_double.hpp"
 
+#include "control_reference.hpp"
+
 #include <boost/multiprecision/cpp_bin_float.hpp>
 #include <gtest/gtest.h>
 
@@ -159,15 +161,7 @@ Big reference_h2(const Mat& A, const Mat& B, const Mat& C) {
 // spread 14, a stop test in the balanced coordinates 6e-12 at spread 12.
 TEST(DoubleDouble, RefinedH2MatchesFiftyDigitsWhereTheDoubleSolveDoesNot) {
     for (double spread : {8.0, 10.0, 12.0, 14.0}) {
-        const int n = 8;
-        std::mt19937 rng(11);
-        std::normal_distribution<double> normal;
-        Mat A = Mat::Zero(n, n);
-        for (int j = 0; j < n; ++j)
-            for (int i = 0; i < n; ++i) A(i, j) = normal(rng) * std::pow(10.0, spread * (j - i) / n);
-        for (int i = 0; i < n; ++i) A(i, i) = -std::pow(10.0, spread * i / n) - 1e-6;
-        const Mat B = Mat::NullaryExpr(n, 1, [&] { return normal(rng); });
-        const Mat C = Mat::NullaryExpr(2, n, [&] { return normal(rng); });
+        const auto [A, B, C] = flexloc::test_support::graded_nonnormal_system(spread);
         const double exact = reference_h2(A, B, C).convert_to<double>();
         const double refined = flexloc::control::h2_squared(A, B, C, {}, {}, {}).J;
         const Mat L = flexloc::control::lyapunov(A, B * B.transpose());

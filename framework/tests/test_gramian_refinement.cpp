@@ -6,6 +6,8 @@
 
 #include "flexloc/control.hpp"
 
+#include "control_reference.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -117,15 +119,7 @@ TEST(GramianRefinement, PredictedStopSkipsTheSecondResidualOnAWellConditionedLoo
 TEST(GramianRefinement, PredictedStopReturnsTheFullLoopsGramianOnIllConditionedLoops) {
     int full_residuals = 0, predicted_residuals = 0, longest_full = 0, later_stops = 0;
     for (double spread : {8.0, 10.0, 12.0, 14.0}) {
-        const int n = 8;
-        std::mt19937 rng(11);
-        std::normal_distribution<double> normal;
-        Mat A = Mat::Zero(n, n);
-        for (int j = 0; j < n; ++j)
-            for (int i = 0; i < n; ++i) A(i, j) = normal(rng) * std::pow(10.0, spread * (j - i) / n);
-        for (int i = 0; i < n; ++i) A(i, i) = -std::pow(10.0, spread * i / n) - 1e-6;
-        const Mat B = Mat::NullaryExpr(n, 1, [&] { return normal(rng); });
-        const Mat C = Mat::NullaryExpr(2, n, [&] { return normal(rng); });
+        const auto [A, B, C] = flexloc::test_support::graded_nonnormal_system(spread);
         const Loop loop = prepare(A, B, C);
         const Both predicted = refine_both(loop, true), full = refine_both(loop, false);
         SCOPED_TRACE(spread);

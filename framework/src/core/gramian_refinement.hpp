@@ -31,7 +31,7 @@ struct RefinedGramian {
 /// The margin of the predicted stop: the next correction is predicted as (contraction rate) x
 /// (this correction), and the loop stops when that is below 2^-53 x this margin of ||L|| in the
 /// original coordinates. Below 2^-53 ||L|| the full loop stops there as well, so both return the
-/// same bits. Measured on 2,850 refinements of the thesis cases (docs/numerics.md): the next
+/// same bits. Measured on 2,608 refinements of the thesis cases (docs/numerics.md): the next
 /// correction was at most 1.7e3 times the prediction after the first step and 4e3 times after
 /// later ones, once the controllability Gramian's first rate is bounded below by the
 /// observability Gramian's (both solve with one Schur form; on its own the first rate

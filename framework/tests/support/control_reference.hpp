@@ -117,4 +117,22 @@ inline ModalSystem modal_system(const std::vector<double>& frequencies, double d
     return s;
 }
 
+/// An ill-conditioned test system for the Gramian refinement: A (n x n) non-normal, its entries
+/// graded over `spread` orders of magnitude, with a pole at about -1e-6; B n x 1, C 2 x n.
+struct GradedSystem {
+    Mat A, B, C;
+};
+inline GradedSystem graded_nonnormal_system(double spread, int n = 8) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> normal;
+    GradedSystem g;
+    g.A = Mat::Zero(n, n);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) g.A(i, j) = normal(rng) * std::pow(10.0, spread * (j - i) / n);
+    for (int i = 0; i < n; ++i) g.A(i, i) = -std::pow(10.0, spread * i / n) - 1e-6;
+    g.B = Mat::NullaryExpr(n, 1, [&] { return normal(rng); });
+    g.C = Mat::NullaryExpr(2, n, [&] { return normal(rng); });
+    return g;
+}
+
 }  // namespace flexloc::test_support
