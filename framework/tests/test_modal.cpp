@@ -275,6 +275,34 @@ TEST(BlockDiagonalization, DirectionsThatLeaveAAloneKeepTheirDerivatives) {
     }
 }
 
+TEST(BlockDiagonalization, InPlaceGivesThePlantOfTheCopy) {
+    // block_diagonalize(GeneralizedPlant&&) transforms its argument in place; the const& overload
+    // leaves its argument alone. Both give the same plant, bit for bit, on the chain disturbance
+    // weight -> modes -> dynamic error weight (where the in-place order of the block columns
+    // matters).
+    SignalWeights w = thesis_weights(1, 2, 3, bandpass);
+    w.error[2] = TransferFunction{{2.0}, {0.5, 1.0}};
+    const Vec x = (Vec(2) << 0.25, 0.65).finished();
+    const GeneralizedPlant g = TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(x, true));
+    const GeneralizedPlant copy_of_g = g;
+    const GeneralizedPlant from_const = block_diagonalize(g);
+    const GeneralizedPlant in_place = block_diagonalize(GeneralizedPlant(g));
+    const DMat GeneralizedPlant::*matrices[] = {&GeneralizedPlant::A,   &GeneralizedPlant::B1,  &GeneralizedPlant::B2,
+                                                &GeneralizedPlant::C1,  &GeneralizedPlant::C2,  &GeneralizedPlant::D11,
+                                                &GeneralizedPlant::D12, &GeneralizedPlant::D21, &GeneralizedPlant::D22};
+    for (const auto matrix : matrices) {
+        EXPECT_EQ((in_place.*matrix).value, (from_const.*matrix).value);
+        EXPECT_EQ((g.*matrix).value, (copy_of_g.*matrix).value);
+        ASSERT_EQ((in_place.*matrix).d.size(), 2u);
+        for (int k = 0; k < 2; ++k) {
+            EXPECT_EQ((in_place.*matrix).d[k], (from_const.*matrix).d[k]);
+            EXPECT_EQ((g.*matrix).d[k], (copy_of_g.*matrix).d[k]);
+        }
+    }
+    EXPECT_TRUE(in_place.block_diagonal);
+    EXPECT_FALSE(g.block_diagonal);
+}
+
 TEST(BlockDiagonalization, RefusesWeightPoleOnStructuralMode) {
     // A weight whose complex poles coincide with mode 2 (omega = 4, zeta = 0.01) cannot be separated.
     const double w0 = 4.0, z = 0.01;

@@ -33,6 +33,9 @@ std::vector<ModalBlock> modal_blocks_of(const Mat& A, BlockOrigin origin, int ch
 /// C = C_g T^-1. Derivatives follow from differentiated Sylvester equations.
 /// Throws NumericalError("repeated_eigenvalues") when two coupled blocks share an eigenvalue.
 GeneralizedPlant block_diagonalize(const GeneralizedPlant& plant);
+/// The same, transforming `plant` in place (SDK 3.2): no copy of its n_x derivative matrices
+/// when the caller no longer needs the plant as it was.
+GeneralizedPlant block_diagonalize(GeneralizedPlant&& plant);
 
 /// Diagonal Gramian entries of a block-diagonal plant (4.61)-(4.62), Lemma 4.2.2, one per state:
 /// 2x2 block: ||B_i||_F^2 / (4 zeta w) for both states; 1x1 block a: -b b' / (2 a).

@@ -7,7 +7,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -64,7 +63,11 @@ private:
 
 }  // namespace
 
-GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
+GeneralizedPlant block_diagonalize(const GeneralizedPlant& plant) { return block_diagonalize(GeneralizedPlant(plant)); }
+
+// In place: T and dT are computed from g's A before anything of g is overwritten; then B, C and
+// their derivatives are transformed where they are, and A keeps its diagonal blocks.
+GeneralizedPlant block_diagonalize(GeneralizedPlant&& g) {
     const int K = static_cast<int>(g.blocks.size());
     const int n = g.states();
     const int nd = g.design_size();
@@ -171,9 +174,16 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
     }
     auto cols = [&](auto& M, int b) { return M.middleCols(g.blocks[b].offset, g.blocks[b].size); };
     auto rows = [&](auto& M, int b) { return M.middleRows(g.blocks[b].offset, g.blocks[b].size); };
-    // out += Nm M for Nm = N or a dT.
+    // out += Nm M for Nm = N or a dT. M may be `out` itself (B <- T B in place): N's block
+    // columns j come from the last in the topological order, and N_ij != 0 only for blocks i
+    // placed after j, so rows(M, j) is still unchanged when it is read (copied first, as the
+    // product writes all of out).
+    Mat rhs;
     auto add_product = [&](const Mat& Nm, const Mat& M, Mat& out) {
-        for (const int j : columns) out.noalias() += cols(Nm, j) * rows(M, j);
+        for (const int j : columns) {
+            rhs = rows(M, j);
+            out.noalias() += cols(Nm, j) * rhs;
+        }
     };
     Mat column;
     // M <- M T^-1 in place.
@@ -183,35 +193,35 @@ GeneralizedPlant block_diagonalize(const GeneralizedPlant& g) {
             cols(M, j) -= column;
         }
     };
-    // `out` starts as the copy of g: B, C and their derivatives are transformed in place from the
-    // copies (add_product reads g's, so nothing is read after it is overwritten).
-    GeneralizedPlant out = g;
-    out.A.value.setZero();
-    for (int i = 0; i < K; ++i) wblk(out.A.value, i, i) = blk(G, i, i);
-    add_product(N, g.B1.value, out.B1.value);
-    add_product(N, g.B2.value, out.B2.value);
-    times_T_inverse(out.C1.value);
-    times_T_inverse(out.C2.value);
-    for (int d = 0; d < nd; ++d) {
-        const bool moves = A_moves[d];
-        if (moves) {  // otherwise out.A.d[d] is the copy of the zero dA_g
-            out.A.d[d].setZero();
-            for (int i = 0; i < K; ++i) wblk(out.A.d[d], i, i) = blk(g.A.d[d], i, i);
+    // M <- its diagonal blocks (A = blockdiag, dA likewise), kept side by side in a 2 x n strip.
+    Mat kept(2, n);
+    auto keep_diagonal_blocks = [&](Mat& M) {
+        for (const ModalBlock& b : g.blocks) kept.block(0, b.offset, b.size, b.size) = M.block(b.offset, b.offset, b.size, b.size);
+        M.setZero();
+        for (const ModalBlock& b : g.blocks) M.block(b.offset, b.offset, b.size, b.size) = kept.block(0, b.offset, b.size, b.size);
+    };
+    // d(T B) = T dB + dT B needs B before it is transformed.
+    for (int d = 0; d < nd; ++d)
+        for (auto [dB, value] : {std::pair{&g.B1.d[d], &g.B1.value}, std::pair{&g.B2.d[d], &g.B2.value}}) {
+            add_product(N, *dB, *dB);
+            if (A_moves[d]) add_product(dT[d], *value, *dB);
         }
-        for (auto [B, dB, value] : {std::tuple{&out.B1.d[d], &g.B1.d[d], &g.B1.value},
-                                    std::tuple{&out.B2.d[d], &g.B2.d[d], &g.B2.value}}) {
-            add_product(N, *dB, *B);  // d(T B) = T dB + dT B, *B = dB to start with
-            if (moves) add_product(dT[d], *value, *B);
+    add_product(N, g.B1.value, g.B1.value);
+    add_product(N, g.B2.value, g.B2.value);
+    // d(C T^-1) = (dC - (C T^-1) dT) T^-1 needs C T^-1.
+    times_T_inverse(g.C1.value);
+    times_T_inverse(g.C2.value);
+    for (int d = 0; d < nd; ++d)
+        for (auto [dC, transformed] : {std::pair{&g.C1.d[d], &g.C1.value}, std::pair{&g.C2.d[d], &g.C2.value}}) {
+            if (A_moves[d])
+                for (const int j : columns) cols(*dC, j).noalias() -= *transformed * cols(dT[d], j);
+            times_T_inverse(*dC);
         }
-        for (auto [C, transformed] : {std::pair{&out.C1.d[d], &out.C1.value}, std::pair{&out.C2.d[d], &out.C2.value}}) {
-            // (dC - (C T^-1) dT) T^-1, *C = dC to start with
-            if (moves)
-                for (const int j : columns) cols(*C, j).noalias() -= *transformed * cols(dT[d], j);
-            times_T_inverse(*C);
-        }
-    }
-    out.block_diagonal = true;
-    return out;
+    keep_diagonal_blocks(g.A.value);
+    for (int d = 0; d < nd; ++d)
+        if (A_moves[d]) keep_diagonal_blocks(g.A.d[d]);  // otherwise dA_g = 0 already
+    g.block_diagonal = true;
+    return std::move(g);
 }
 
 }  // namespace flexloc

@@ -224,7 +224,7 @@ PipelineResult evaluate(const Case& c, const Vec& x, const EvaluationRequest& re
     in_stage(fmt::format("building the generalized plant ({})", c.weighting_plugin), [&] {
         GeneralizedPlant g = c.weighting->generalized_plant(r.modal);
         check_generalized_plant(c.weighting_plugin, g, r.modal, design_size, request.gradient);
-        r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(g) : std::move(g);
+        r.plant = c.controller->needs_block_diagonal_plant() ? block_diagonalize(std::move(g)) : std::move(g);
     });
     r.evaluation = in_stage(fmt::format("evaluating the controller ({})", c.controller_plugin), [&] {
         try {
