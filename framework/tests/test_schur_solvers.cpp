@@ -100,6 +100,55 @@ TEST(SchurSolvers, Dtrsyl3OnASingularEquationLeavesItToTheHandWrittenSolver) {
     EXPECT_EQ(X, C);
 }
 
+TEST(SchurSolvers, HandWrittenSolversHandleEveryPairOfBlockSizes) {
+    // The 1x1 and 2x2 Kronecker solves are unrolled per pair of block sizes (1,1), (1,2), (2,1),
+    // (2,2): a Schur form with real poles among the complex pairs reaches all four, in both
+    // orientations, checked by the residual and against DTRSYL3.
+    std::mt19937 rng(1506);
+    auto mixed_schur = [&](Eigen::Index pairs, std::vector<double> reals) {
+        const Eigen::Index n = 2 * pairs + static_cast<Eigen::Index>(reals.size());
+        Mat A = Mat::Zero(n, n);
+        for (Eigen::Index i = 0; i < pairs; ++i) {
+            const double w = static_cast<double>((i + 1) * (i + 1));
+            A.block(2 * i, 2 * i, 2, 2) << 0.0, w, -w, -0.02 * w;
+        }
+        for (std::size_t r = 0; r < reals.size(); ++r) A(2 * pairs + r, 2 * pairs + r) = reals[r];
+        const Mat G = 0.3 * random_matrix(rng, n, 2);
+        SchurFactor f;
+        f.factor(A - G * G.transpose(), "test");
+        return f;
+    };
+    auto has_block_sizes = [](const SchurFactor& f) {
+        bool one = false, two = false;
+        for (std::size_t b = 0; b + 1 < f.blocks.size(); ++b) (f.blocks[b + 1] - f.blocks[b] == 1 ? one : two) = true;
+        return one && two;
+    };
+    const SchurFactor p = mixed_schur(3, {-0.5, -2.0, -7.0}), q = mixed_schur(2, {-1.5, -4.0});
+    ASSERT_TRUE(has_block_sizes(p) && has_block_sizes(q));
+    const Eigen::Index m = p.schur.rows(), n = q.schur.rows();
+    for (const bool transposed : {false, true}) {
+        const Mat C = random_matrix(rng, m, n);
+        const Mat X = hand_written_sylvester(p, q, C, transposed);
+        const Mat residual = transposed ? Mat(p.schur.transpose() * X + X * q.schur - C)
+                                        : Mat(p.schur * X + X * q.schur.transpose() - C);
+        EXPECT_LT(residual.norm() / ((p.schur.norm() + q.schur.norm()) * X.norm()), 1e-15) << transposed;
+        Mat reference = C, backup;
+        ASSERT_TRUE(lapack_quasi_triangular_sylvester(p.schur, q.schur, transposed, reference, backup));
+        EXPECT_LT(relative_difference(X, reference), 1e-12) << transposed;
+
+        const Mat R = random_matrix(rng, m, m), S = R * R.transpose();
+        Mat Y = S, row;
+        p.solve_lyapunov(Y, transposed, row);
+        const Mat lyapunov_residual = transposed ? Mat(p.schur.transpose() * Y + Y * p.schur - S)
+                                                 : Mat(p.schur * Y + Y * p.schur.transpose() - S);
+        EXPECT_LT(lyapunov_residual.norm() / (2.0 * p.schur.norm() * Y.norm()), 1e-15) << transposed;
+        EXPECT_TRUE(Y.isApprox(Y.transpose(), 0.0)) << "the Lyapunov solution is exactly symmetric";
+        Mat lyapunov_reference = S;
+        ASSERT_TRUE(lapack_quasi_triangular_sylvester(p.schur, p.schur, transposed, lyapunov_reference, backup));
+        EXPECT_LT(relative_difference(Y, lyapunov_reference), 1e-12) << transposed;
+    }
+}
+
 }  // namespace
 
 namespace {

@@ -72,40 +72,65 @@ namespace {
 
 // Solves P_kk Y + Y Q_ll' = R (Y, R are s x q, s, q <= 2; P_kk = P(k0.., k0..), Q_ll = Q(l0.., l0..))
 // through the Kronecker system (I_q (x) P_kk + Q_ll (x) I_s) vec Y = vec R, by Gaussian
-// elimination with partial pivoting on a fixed 4x5 array (these tiny solves run O(n^2) times: no
-// library call overhead). A zero pivot means lambda_i + mu_j = 0; the callers check stability
-// first, and any Inf/NaN produced here is caught by their finiteness checks.
-template <class Matrix, class Rhs>
-void solve_small(const Matrix& P, Eigen::Index k0, Eigen::Index s, const Matrix& Q, Eigen::Index l0, Eigen::Index q,
-                 Rhs&& rhs) {
+// elimination with partial pivoting on a fixed array (these tiny solves run O(n^2) times: no
+// library call overhead). The block sizes are template arguments so that the compiler unrolls the
+// elimination; the operations and their order are those of one loop over any size, so every size
+// gives the same bits. A zero pivot means lambda_i + mu_j = 0; the callers check stability first,
+// and any Inf/NaN produced here is caught by their finiteness checks.
+template <int s, int q, class Matrix, class Rhs>
+void solve_small_fixed(const Matrix& P, Eigen::Index k0, const Matrix& Q, Eigen::Index l0, Rhs& rhs) {
     using Scalar = typename Matrix::Scalar;
-    const int size = static_cast<int>(s * q);
-    Scalar K[4][5] = {};
+    constexpr int size = s * q, last = size;  // column `last` holds the right-hand side
+    Scalar K[size][size + 1] = {};
     for (int b = 0; b < q; ++b)
         for (int a = 0; a < s; ++a) {
             for (int c = 0; c < s; ++c) K[b * s + a][b * s + c] += P(k0 + a, k0 + c);
             for (int d = 0; d < q; ++d) K[b * s + a][d * s + a] += Q(l0 + b, l0 + d);
-            K[b * s + a][4] = rhs(a, b);
+            K[b * s + a][last] = rhs(a, b);
         }
     for (int col = 0; col < size; ++col) {
         int pivot = col;
         for (int r = col + 1; r < size; ++r)
             if (std::abs(K[r][col]) > std::abs(K[pivot][col])) pivot = r;
         if (pivot != col)
-            for (int c = 0; c < 5; ++c) std::swap(K[pivot][c], K[col][c]);
+            for (int c = 0; c <= last; ++c) std::swap(K[pivot][c], K[col][c]);
         for (int r = col + 1; r < size; ++r) {
             const Scalar factor = K[r][col] / K[col][col];
             for (int c = col; c < size; ++c) K[r][c] -= factor * K[col][c];
-            K[r][4] -= factor * K[col][4];
+            K[r][last] -= factor * K[col][last];
         }
     }
     for (int r = size - 1; r >= 0; --r) {
-        Scalar value = K[r][4];
-        for (int c = r + 1; c < size; ++c) value -= K[r][c] * K[c][4];
-        K[r][4] = value / K[r][r];
+        Scalar value = K[r][last];
+        for (int c = r + 1; c < size; ++c) value -= K[r][c] * K[c][last];
+        K[r][last] = value / K[r][r];
     }
     for (int b = 0; b < q; ++b)
-        for (int a = 0; a < s; ++a) rhs(a, b) = K[b * s + a][4];
+        for (int a = 0; a < s; ++a) rhs(a, b) = K[b * s + a][last];
+}
+
+template <class Matrix, class Rhs>
+void solve_small(const Matrix& P, Eigen::Index k0, Eigen::Index s, const Matrix& Q, Eigen::Index l0, Eigen::Index q,
+                 Rhs&& rhs) {
+    if (s == 2) {
+        if (q == 2)
+            solve_small_fixed<2, 2>(P, k0, Q, l0, rhs);
+        else
+            solve_small_fixed<2, 1>(P, k0, Q, l0, rhs);
+    } else if (q == 2) {
+        solve_small_fixed<1, 2>(P, k0, Q, l0, rhs);
+    } else {
+        solve_small_fixed<1, 1>(P, k0, Q, l0, rhs);
+    }
+}
+
+// The diagonal blocks of a Lyapunov equation: S_kk Y + Y S_kk' = R (s = q).
+template <class Matrix, class Rhs>
+void solve_small_diagonal(const Matrix& S, Eigen::Index k0, Eigen::Index s, Rhs& rhs) {
+    if (s == 2)
+        solve_small_fixed<2, 2>(S, k0, S, k0, rhs);
+    else
+        solve_small_fixed<1, 1>(S, k0, S, k0, rhs);
 }
 
 }  // namespace
@@ -154,12 +179,16 @@ void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::I
             solve_small(S, k0, s, S, l0, q, block);
         }
         // The diagonal block: C_kk - P - P' with P = S(k, >k) X(>k, k) = S(k, >k) X(k, >k)'.
-        Small diagonal = X.block(k0, k0, s, s);
+        // A zeroed 2 x 2 whose leading s x s block is the diagonal block: the unrolled 2 x 2
+        // solve reads no storage that GCC cannot prove written.
+        Eigen::Matrix<Scalar, 2, 2> diagonal_storage = Eigen::Matrix<Scalar, 2, 2>::Zero();
+        auto diagonal = diagonal_storage.topLeftCorner(s, s);
+        diagonal = X.block(k0, k0, s, s);
         if (width > 0) {
             const Small P = S.block(k0, tail, s, width).lazyProduct(R.rightCols(width).transpose());
             diagonal -= P + P.transpose();
         }
-        solve_small(S, k0, s, S, k0, s, diagonal);
+        solve_small_diagonal(S, k0, s, diagonal);
         diagonal = Scalar(0.5) * (diagonal + diagonal.transpose()).eval();
         X.block(k0, k0, s, s) = diagonal;
         if (width > 0) {

@@ -6,7 +6,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <string>
+#include <utility>
 
 namespace flexloc::hinf {
 
@@ -29,8 +31,105 @@ Options<Parameters> options() {
     return o;
 }
 
+namespace {
+
+// The closed loop's blocks A_e = [A + B2~F, -B2~F; -W, A + W + Z L C2~], B_e = [B1; B1 + Z L D21~],
+// C_e = [C1 + D12~F, -D12~F] from their pieces: the value (`value`) or one derivative direction.
+void assemble(const Mat& BF, const Mat& W, const Mat& A, const Mat& ZLC2, const Mat& B1, const Mat& ZLD21,
+              const Mat& C1, const Mat& DF, DClosedLoop& loop, bool value) {
+    const Eigen::Index n = A.rows();
+    Mat a(2 * n, 2 * n), b(2 * n, B1.cols()), c(C1.rows(), 2 * n);
+    a << A + BF, -BF, -W, A + W + ZLC2;
+    b << B1, B1 + ZLD21;
+    c << C1 + DF, -DF;
+    if (value) {
+        loop.A.value = std::move(a);
+        loop.B.value = std::move(b);
+        loop.C.value = std::move(c);
+    } else {
+        loop.A.d.push_back(std::move(a));
+        loop.B.d.push_back(std::move(b));
+        loop.C.d.push_back(std::move(c));
+    }
+}
+
+// D_e = D11 with zero derivatives.
+void add_feedthrough(const GeneralizedPlant& plant, std::size_t design_size, DClosedLoop& loop) {
+    loop.D.value = plant.D11.value;
+    for (std::size_t k = 0; k < design_size; ++k)
+        loop.D.d.push_back(Mat::Zero(plant.D11.value.rows(), plant.D11.value.cols()));
+}
+
+// Whether every off-diagonal entry of the square M is exactly zero.
+bool exactly_diagonal(const Mat& M) {
+    const Eigen::Index n = M.rows();
+    if (M.cols() != n) return false;
+    for (Eigen::Index j = 0; j < n; ++j)
+        for (Eigen::Index i = 0; i < n; ++i)
+            if (i != j && M(i, j) != 0.0) return false;
+    return true;
+}
+
+bool all_exactly_diagonal(const std::vector<Mat>& list) {
+    return std::all_of(list.begin(), list.end(), [](const Mat& M) { return exactly_diagonal(M); });
+}
+
+// central_closed_loop for diagonal X, Y, dX, dY (the low-authority AREs (4.83)-(4.84) and their
+// derivatives (5.30)-(5.31)): Z = (I - g^-2 Y X)^-1 and dZ are diagonal too, and every product
+// with X, Y, Z or their derivatives is a row or column scaling, O(n^2) instead of a dense O(n^3)
+// product. Each entry is the one nonzero term of the dense product, formed with the same
+// operations in the same order (a scalar factor applied after the scaling, as Eigen's dense
+// product applies it to the sum), so the loop has the dense path's bits (test_hinf.cpp checks it).
+DClosedLoop diagonal_central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma,
+                                         const Vec& x, const Vec& y, const std::vector<Mat>& dX,
+                                         const std::vector<Mat>& dY, const Vec& dgamma) {
+    const double g2i = 1.0 / (gamma * gamma);
+    const Mat& A = s.A.value;
+    const Mat& B1 = s.B1.value;
+    const Mat& B2 = s.B2.value;
+    const Mat& C1 = s.C1.value;
+    const Mat& C2 = s.C2.value;
+    const Mat D12 = plant.D12.value * s.Su_inv;
+    const Mat D21 = s.Sy * plant.D21.value;
+    const Mat F = -(B2.transpose() * x.asDiagonal());
+    const Mat L = -(y.asDiagonal() * C2.transpose());
+    const Vec yx = y.cwiseProduct(x);
+    const Vec z = (1.0 - g2i * yx.array()).inverse().matrix();
+    const Mat B1B1 = B1 * B1.transpose();
+    const Mat ZL = z.asDiagonal() * L;
+    const Mat BF = B2 * F, W = g2i * (B1B1 * x.asDiagonal()), ZLC2 = ZL * C2;
+    DClosedLoop loop;
+    assemble(BF, W, A, ZLC2, B1, ZL * D21, C1, D12 * F, loop, true);
+    for (std::size_t k = 0; k < dX.size(); ++k) {
+        const double dg2i = -2.0 * g2i / gamma * dgamma[static_cast<Eigen::Index>(k)];
+        const auto dx = dX[k].diagonal(), dy = dY[k].diagonal();
+        const Mat dF = -(s.B2.d[k].transpose() * x.asDiagonal()) - B2.transpose() * dx.asDiagonal();
+        const Mat dL = -(dy.asDiagonal() * C2.transpose()) - y.asDiagonal() * s.C2.d[k].transpose();
+        const Vec m = (dg2i * yx.array() + g2i * (dy.cwiseProduct(x) + y.cwiseProduct(dx)).array()).matrix();
+        const Vec dz = z.cwiseProduct(m).cwiseProduct(z);
+        const Mat dB1B1 = s.B1.d[k] * B1.transpose() + B1 * s.B1.d[k].transpose();
+        const Mat dZL = dz.asDiagonal() * L + z.asDiagonal() * dL;
+        const Mat dW = dg2i * (B1B1 * x.asDiagonal()) + g2i * (dB1B1 * x.asDiagonal() + B1B1 * dx.asDiagonal());
+        assemble(s.B2.d[k] * F + B2 * dF, dW, s.A.d[k], dZL * C2 + ZL * s.C2.d[k], s.B1.d[k], dZL * D21, s.C1.d[k],
+                 D12 * dF, loop, false);
+    }
+    add_feedthrough(plant, dX.size(), loop);
+    loop.controller = StateSpace{A + BF + W + ZLC2, -ZL * s.Sy, s.Su_inv * F, Mat::Zero(s.Su_inv.rows(), s.Sy.cols())};
+    return loop;
+}
+
+}  // namespace
+
 DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,
                                 const Mat& Y, const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma) {
+    if (exactly_diagonal(X) && exactly_diagonal(Y) && all_exactly_diagonal(dX) && all_exactly_diagonal(dY))
+        return diagonal_central_closed_loop(plant, s, gamma, X.diagonal(), Y.diagonal(), dX, dY, dgamma);
+    return dense_central_closed_loop(plant, s, gamma, X, Y, dX, dY, dgamma);
+}
+
+DClosedLoop dense_central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,
+                                      const Mat& Y, const std::vector<Mat>& dX, const std::vector<Mat>& dY,
+                                      const Vec& dgamma) {
     const int n = static_cast<int>(X.rows());
     const double g2i = 1.0 / (gamma * gamma);
     const Mat& A = s.A.value;
@@ -46,24 +145,8 @@ DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant
     const Mat B1B1 = B1 * B1.transpose();
     // The blocks of A_e = [A + B2~F, -B2~F; -W, A + W + Z L C2~], W = g^-2 B1 B1'X, and
     // B_e = [B1; B1 + Z L D21~], C_e = [C1 + D12~F, -D12~F].
-    auto assemble = [&](const Mat& BF, const Mat& W, const Mat& dA, const Mat& ZLC2, const Mat& dB1, const Mat& ZLD21,
-                        const Mat& dC1, const Mat& DF, DMat& Ae, DMat& Be, DMat& Ce, bool value) {
-        Mat a(2 * n, 2 * n), b(2 * n, B1.cols()), c(C1.rows(), 2 * n);
-        a << dA + BF, -BF, -W, dA + W + ZLC2;
-        b << dB1, dB1 + ZLD21;
-        c << dC1 + DF, -DF;
-        if (value) {
-            Ae.value = a;
-            Be.value = b;
-            Ce.value = c;
-        } else {
-            Ae.d.push_back(a);
-            Be.d.push_back(b);
-            Ce.d.push_back(c);
-        }
-    };
     DClosedLoop loop;
-    assemble(B2 * F, g2i * B1B1 * X, A, Z * L * C2, B1, Z * L * D21, C1, D12 * F, loop.A, loop.B, loop.C, true);
+    assemble(B2 * F, g2i * B1B1 * X, A, Z * L * C2, B1, Z * L * D21, C1, D12 * F, loop, true);
     for (size_t k = 0; k < dX.size(); ++k) {
         // (5.34)-(5.35) in these coordinates, plus the gamma terms (gamma follows gamma_min(x)).
         const double dg2i = -2.0 * g2i / gamma * dgamma[static_cast<Eigen::Index>(k)];
@@ -73,10 +156,9 @@ DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant
         const Mat dB1B1 = s.B1.d[k] * B1.transpose() + B1 * s.B1.d[k].transpose();
         const Mat dZL = dZ * L + Z * dL;
         assemble(s.B2.d[k] * F + B2 * dF, dg2i * B1B1 * X + g2i * (dB1B1 * X + B1B1 * dX[k]), s.A.d[k],
-                 dZL * C2 + Z * L * s.C2.d[k], s.B1.d[k], dZL * D21, s.C1.d[k], D12 * dF, loop.A, loop.B, loop.C, false);
+                 dZL * C2 + Z * L * s.C2.d[k], s.B1.d[k], dZL * D21, s.C1.d[k], D12 * dF, loop, false);
     }
-    loop.D.value = plant.D11.value;
-    for (size_t k = 0; k < dX.size(); ++k) loop.D.d.push_back(Mat::Zero(plant.D11.value.rows(), plant.D11.value.cols()));
+    add_feedthrough(plant, dX.size(), loop);
     // The central controller (4.25) in its own coordinates x_hat = x - e, mapped back by (4.85)
     // (y~ = S_y y, u = S_u^-1 u~): A_K = A + B2~F + W + Z L C2~, B_K = -Z L S_y, C_K = S_u^-1 F.
     loop.controller = StateSpace{A + B2 * F + g2i * B1B1 * X + Z * L * C2, -Z * L * s.Sy, s.Su_inv * F,

@@ -134,8 +134,16 @@ GammaMin gamma_min(const GeneralizedPlant& plant, const ScaledPlant& s, Method m
 /// the cancellation A_K - B_K C2 of the huge observer gains (~1e10 at sensor noise 1e-5), which
 /// in the (x, x_K) coordinates left ~1e-6 absolute roundoff in the coupling block.
 /// dX, dY, dgamma are total derivatives; derivatives by (5.34)-(5.35).
+/// When X, Y, dX, dY are all exactly diagonal (the low-authority AREs), the products with them are
+/// row and column scalings (O(n^2) per design variable instead of O(n^3)), with the same bits as
+/// dense_central_closed_loop.
 DClosedLoop central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,
                                 const Mat& Y, const std::vector<Mat>& dX, const std::vector<Mat>& dY, const Vec& dgamma);
+/// The same closed loop by dense products whatever X and Y are (what central_closed_loop does when
+/// one of them is not diagonal); exposed for the test that both paths agree bit for bit.
+DClosedLoop dense_central_closed_loop(const GeneralizedPlant& plant, const ScaledPlant& s, double gamma, const Mat& X,
+                                      const Mat& Y, const std::vector<Mat>& dX, const std::vector<Mat>& dY,
+                                      const Vec& dgamma);
 
 /// The objective of both plugins: gamma_min, gamma, controller, closed loop, J = H2^2.
 Evaluation evaluate(const GeneralizedPlant& plant, Method method, const Parameters& p, const EvaluationRequest& request);

@@ -145,6 +145,57 @@ TEST_P(HinfMethods, DerivativesMatchFiniteDifferences) {
 INSTANTIATE_TEST_SUITE_P(DiagonalAndExact, HinfMethods, ::testing::Values(hinf::Method::diagonal, hinf::Method::exact),
                          [](const auto& info) { return info.param == hinf::Method::diagonal ? "diagonal" : "exact"; });
 
+namespace {
+
+void expect_same_bits(const DMat& diagonal, const DMat& dense, const char* what) {
+    EXPECT_TRUE(diagonal.value.cwiseEqual(dense.value).all()) << what;
+    ASSERT_EQ(diagonal.d.size(), dense.d.size()) << what;
+    for (std::size_t k = 0; k < dense.d.size(); ++k) EXPECT_TRUE(diagonal.d[k].cwiseEqual(dense.d[k]).all()) << what << " d" << k;
+}
+
+}  // namespace
+
+TEST(HinfDiagonal, CentralClosedLoopOfDiagonalAresHasTheDenseProductsBits) {
+    // The low-authority X, Y and their total derivatives are diagonal: central_closed_loop then
+    // scales rows and columns instead of multiplying dense matrices, and must give the dense
+    // products' bits (each entry is their one nonzero term, the scalar factors applied last).
+    const hinf::Parameters p{};
+    const GeneralizedPlant g = plant_at(x0, true, 0.01, synthetic_weights(0.4, 0.1));
+    // At 7 states and more, Eigen multiplies these matrices by its GEMM kernel, which applies a
+    // scalar factor to the finished sum as the scaling path does (below, coefficient by coefficient).
+    ASSERT_GE(g.states(), 7);
+    const hinf::ScaledPlant s = hinf::scale(g);
+    const hinf::GammaMin gm = hinf::gamma_min(g, s, hinf::Method::diagonal, p, true);
+    const double gamma = p.gamma_factor * gm.value;
+    hinf::Riccati r;
+    ASSERT_TRUE(hinf::solve(g, s, hinf::Method::diagonal, gamma, r).ok());
+    hinf::differentiate(g, s, hinf::Method::diagonal, r);
+    const Vec dgamma = p.gamma_factor * gm.d;
+    std::vector<Mat> dX, dY;
+    for (int k = 0; k < g.design_size(); ++k) {
+        dX.push_back(r.dX[k] + r.dX_dgamma * dgamma[k]);
+        dY.push_back(r.dY[k] + r.dY_dgamma * dgamma[k]);
+    }
+    ASSERT_GT(std::abs(dgamma[0]), 0.0);  // the gamma terms of dZ and dW are exercised
+    const DClosedLoop scaled = hinf::central_closed_loop(g, s, gamma, r.X, r.Y, dX, dY, dgamma);
+    const DClosedLoop dense = hinf::dense_central_closed_loop(g, s, gamma, r.X, r.Y, dX, dY, dgamma);
+    expect_same_bits(scaled.A, dense.A, "A_e");
+    expect_same_bits(scaled.B, dense.B, "B_e");
+    expect_same_bits(scaled.C, dense.C, "C_e");
+    expect_same_bits(scaled.D, dense.D, "D_e");
+    ASSERT_TRUE(scaled.controller && dense.controller);
+    EXPECT_TRUE(scaled.controller->A.cwiseEqual(dense.controller->A).all());
+    EXPECT_TRUE(scaled.controller->B.cwiseEqual(dense.controller->B).all());
+    EXPECT_TRUE(scaled.controller->C.cwiseEqual(dense.controller->C).all());
+    // One off-diagonal entry in Y: the dense path, which gives a different loop.
+    Mat Y = r.Y;
+    Y(0, 1) = Y(1, 0) = 1e-3 * r.Y(0, 0);
+    const DClosedLoop coupled = hinf::central_closed_loop(g, s, gamma, r.X, Y, dX, dY, dgamma);
+    const DClosedLoop coupled_dense = hinf::dense_central_closed_loop(g, s, gamma, r.X, Y, dX, dY, dgamma);
+    expect_same_bits(coupled.A, coupled_dense.A, "A_e with a coupled Y");
+    EXPECT_FALSE(coupled.A.value.cwiseEqual(dense.A.value).all());
+}
+
 TEST(HinfExact, SolvesBothRiccatiEquationsAndTheNormIsBelowGamma) {
     // Small sensor noise makes the Y-ARE badly scaled (D21 D21' = noise^2), Table 6.2's 1e-5 most.
     for (double noise : {1e-2, 1e-3, 1e-5}) {
