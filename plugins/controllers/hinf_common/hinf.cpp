@@ -60,6 +60,15 @@ void add_feedthrough(const GeneralizedPlant& plant, std::size_t design_size, DCl
         loop.D.d.push_back(Mat::Zero(plant.D11.value.rows(), plant.D11.value.cols()));
 }
 
+// The scaled plant's matrices both closed-loop paths use: D12~, D21~ (4.82) and B1 B1'.
+struct LoopPieces {
+    const Mat &A, &B1, &B2, &C1, &C2;
+    const Mat D12, D21, B1B1;
+    LoopPieces(const GeneralizedPlant& plant, const ScaledPlant& s)
+        : A(s.A.value), B1(s.B1.value), B2(s.B2.value), C1(s.C1.value), C2(s.C2.value),
+          D12(plant.D12.value * s.Su_inv), D21(s.Sy * plant.D21.value), B1B1(s.B1.value * s.B1.value.transpose()) {}
+};
+
 // Whether every off-diagonal entry of the square M is exactly zero.
 bool exactly_diagonal(const Mat& M) {
     const Eigen::Index n = M.rows();
@@ -84,18 +93,12 @@ DClosedLoop diagonal_central_closed_loop(const GeneralizedPlant& plant, const Sc
                                          const Vec& x, const Vec& y, const std::vector<Mat>& dX,
                                          const std::vector<Mat>& dY, const Vec& dgamma) {
     const double g2i = 1.0 / (gamma * gamma);
-    const Mat& A = s.A.value;
-    const Mat& B1 = s.B1.value;
-    const Mat& B2 = s.B2.value;
-    const Mat& C1 = s.C1.value;
-    const Mat& C2 = s.C2.value;
-    const Mat D12 = plant.D12.value * s.Su_inv;
-    const Mat D21 = s.Sy * plant.D21.value;
+    const LoopPieces pieces(plant, s);
+    const auto& [A, B1, B2, C1, C2, D12, D21, B1B1] = pieces;
     const Mat F = -(B2.transpose() * x.asDiagonal());
     const Mat L = -(y.asDiagonal() * C2.transpose());
     const Vec yx = y.cwiseProduct(x);
     const Vec z = (1.0 - g2i * yx.array()).inverse().matrix();
-    const Mat B1B1 = B1 * B1.transpose();
     const Mat ZL = z.asDiagonal() * L;
     const Mat BF = B2 * F, W = g2i * (B1B1 * x.asDiagonal()), ZLC2 = ZL * C2;
     DClosedLoop loop;
@@ -132,17 +135,11 @@ DClosedLoop dense_central_closed_loop(const GeneralizedPlant& plant, const Scale
                                       const Vec& dgamma) {
     const int n = static_cast<int>(X.rows());
     const double g2i = 1.0 / (gamma * gamma);
-    const Mat& A = s.A.value;
-    const Mat& B1 = s.B1.value;
-    const Mat& B2 = s.B2.value;
-    const Mat& C1 = s.C1.value;
-    const Mat& C2 = s.C2.value;
-    const Mat D12 = plant.D12.value * s.Su_inv;  // D12~ (4.82)
-    const Mat D21 = s.Sy * plant.D21.value;      // D21~
-    const Mat F = -B2.transpose() * X;           // (4.25)
+    const LoopPieces pieces(plant, s);
+    const auto& [A, B1, B2, C1, C2, D12, D21, B1B1] = pieces;
+    const Mat F = -B2.transpose() * X;  // (4.25)
     const Mat L = -Y * C2.transpose();
     const Mat Z = Eigen::PartialPivLU<Mat>(Mat::Identity(n, n) - g2i * Y * X).inverse();
-    const Mat B1B1 = B1 * B1.transpose();
     // The blocks of A_e = [A + B2~F, -B2~F; -W, A + W + Z L C2~], W = g^-2 B1 B1'X, and
     // B_e = [B1; B1 + Z L D21~], C_e = [C1 + D12~F, -D12~F].
     DClosedLoop loop;
