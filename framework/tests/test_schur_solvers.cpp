@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 namespace {
@@ -178,6 +180,58 @@ TEST(BlasProduct, MatchesEigenProducts) {
     C = start;
     blas_product(empty_left, false, empty_right, false, C, 1.0, 3.0);
     EXPECT_TRUE(C == 3.0 * start);
+}
+
+}  // namespace
+
+namespace {
+
+using flexloc::control::detail::CMat;
+using Complex = std::complex<double>;
+
+CMat random_complex(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols) {
+    std::normal_distribution<double> normal;
+    CMat M(rows, cols);
+    for (Eigen::Index j = 0; j < cols; ++j)
+        for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = Complex(normal(rng), normal(rng));
+    return M;
+}
+
+// ZGEMM behind the complex blas_product against Eigen: every op ('N', 'T', 'C') on both sides,
+// blocks with an outer stride as operands and as the result, a real expression cast to complex
+// (evaluated by the Ref), accumulation with complex alpha and beta, and a shape mismatch thrown.
+TEST(BlasProduct, ComplexMatchesEigenProducts) {
+    std::mt19937 rng(29);
+    const CMat A = random_complex(rng, 6, 4), B = random_complex(rng, 4, 5);
+    const CMat expected = A * B;
+    const double size = expected.norm();
+    // op(stored) = A (B): the transpose is stored for 'T', the adjoint for 'C'.
+    const auto stored = [](const CMat& M, char o) -> CMat {
+        return o == 'N' ? M : o == 'T' ? CMat(M.transpose()) : CMat(M.adjoint());
+    };
+    for (char oa : {'N', 'T', 'C'})
+        for (char ob : {'N', 'T', 'C'}) {
+            const CMat As = stored(A, oa), Bs = stored(B, ob);
+            CMat C(6, 5);
+            blas_product(As, oa, Bs, ob, C);
+            EXPECT_LE((C - expected).norm(), 1e-14 * size) << oa << ob;
+        }
+    // Blocks of larger matrices (outer strides 9 and 8) in and out, C = alpha A B + beta C.
+    CMat big_A = random_complex(rng, 9, 7), big_C = random_complex(rng, 8, 8);
+    big_A.block(2, 1, 6, 4) = A;
+    const CMat start = big_C;
+    const Complex alpha(0.5, -2.0), beta(-1.0, 0.25);
+    blas_product(big_A.block(2, 1, 6, 4), 'N', B, 'N', big_C.block(1, 2, 6, 5), alpha, beta);
+    CMat expected_C = start;
+    expected_C.block(1, 2, 6, 5) = alpha * expected + beta * start.block(1, 2, 6, 5);
+    EXPECT_LE((big_C - expected_C).norm(), 1e-14 * (big_C.norm() + size));
+    // A real matrix cast to complex, as the eigen path passes B and C.
+    const Mat real = random_matrix(rng, 4, 5);
+    CMat C(6, 5);
+    blas_product(A, 'N', real.cast<Complex>(), 'N', C);
+    EXPECT_LE((C - A * real.cast<Complex>()).norm(), 1e-14 * C.norm());
+    CMat wrong(5, 5);
+    EXPECT_THROW(blas_product(A, 'N', B, 'N', wrong), std::invalid_argument);
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 // so after the decompositions nothing costs n^3.
 #include "core/h2_eigen.hpp"
 
+#include "core/schur_solvers.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -76,14 +78,18 @@ bool EigenObserverH2::solve(const Mat& A, const std::vector<Eigen::Index>& start
     const CMat &W1 = f1_.right(), &W2 = f2_.right(), &L1 = f1_.left(), &L2 = f2_.left();
     const Eigen::Index q = B.cols(), p = C.rows();
     // B~ = T^-1 B, C~ = C T, F~ = W1^-1 B2, G~ = C_K W2.
+    // Every product below by ZGEMM (blas_product): Eigen's complex GEMM runs on SSE2 here.
     Bs_.resize(2 * n, q);
-    Bs_.topRows(n).noalias() = L1 * B.topRows(n).cast<Complex>();
-    Bs_.bottomRows(n).noalias() = L2 * B.bottomRows(n).cast<Complex>();
+    blas_product(L1, 'N', B.topRows(n).cast<Complex>(), 'N', Bs_.topRows(n));
+    blas_product(L2, 'N', B.bottomRows(n).cast<Complex>(), 'N', Bs_.bottomRows(n));
     Cs_.resize(p, 2 * n);
-    Cs_.leftCols(n).noalias() = C.leftCols(n).cast<Complex>() * W1;
-    Cs_.rightCols(n).noalias() = C.rightCols(n).cast<Complex>() * W2;
-    Fs_.noalias() = L1 * B2.cast<Complex>();
-    Gs_.noalias() = CK.cast<Complex>() * W2;
+    blas_product(C.leftCols(n).cast<Complex>(), 'N', W1, 'N', Cs_.leftCols(n));
+    blas_product(C.rightCols(n).cast<Complex>(), 'N', W2, 'N', Cs_.rightCols(n));
+    const Eigen::Index m = B2.cols();
+    Fs_.resize(n, m);
+    blas_product(L1, 'N', B2.cast<Complex>(), 'N', Fs_);
+    Gs_.resize(CK.rows(), n);
+    blas_product(CK.cast<Complex>(), 'N', W2, 'N', Gs_);
     reciprocal_sums(l1, l1, den11_);
     reciprocal_sums(l1, l2, den12_);
     reciprocal_sums(l2, l2, den22_);
@@ -96,32 +102,37 @@ bool EigenObserverH2::solve(const Mat& A, const std::vector<Eigen::Index>& start
     auto Y11 = Y_.topLeftCorner(n, n), Y12 = Y_.topRightCorner(n, n), Y21 = Y_.bottomLeftCorner(n, n),
          Y22 = Y_.bottomRightCorner(n, n);
     // Controllability Gramian from the bottom right.
-    X22.noalias() = -B2s * B2s.adjoint();
+    blas_product(B2s, 'N', B2s, 'C', X22, -1.0);
     X22.array() *= den22_.array();
-    thin_.noalias() = Gs_ * X22;
-    X12.noalias() = -B1s * B2s.adjoint();
-    X12.noalias() -= Fs_ * thin_;
+    thin_.resize(Gs_.rows(), n);
+    blas_product(Gs_, 'N', X22, 'N', thin_);
+    blas_product(B1s, 'N', B2s, 'C', X12, -1.0);
+    blas_product(Fs_, 'N', thin_, 'N', X12, -1.0, 1.0);
     X12.array() *= den12_.array();
     X21 = X12.adjoint();
-    thin_.noalias() = Gs_ * X21;
-    rhs_.noalias() = -Fs_ * thin_;
+    blas_product(Gs_, 'N', X12, 'C', thin_);
+    rhs_.resize(n, n);
+    blas_product(Fs_, 'N', thin_, 'N', rhs_, -1.0);
     X11 = rhs_ + rhs_.adjoint();
-    X11.noalias() -= B1s * B1s.adjoint();
+    blas_product(B1s, 'N', B1s, 'C', X11, -1.0, 1.0);
     X11.array() *= den11_.array();
     // Observability Gramian from the top left; J = Re <X, C~^H C~> from its right-hand sides.
-    Y11.noalias() = C1s.adjoint() * C1s;
+    blas_product(C1s, 'C', C1s, 'N', Y11);
     double J = real_inner(X11, Y11);
     Y11.array() *= -den11_.conjugate().array();
-    Y12.noalias() = C1s.adjoint() * C2s;
+    blas_product(C1s, 'C', C2s, 'N', Y12);
     J += 2.0 * real_inner(X12, Y12);
-    thin_.noalias() = Y11 * Fs_;
-    Y12.noalias() = -Y12 - thin_ * Gs_;
+    thin_.resize(n, m);
+    blas_product(Y11, 'N', Fs_, 'N', thin_);
+    Y12 = -Y12;
+    blas_product(thin_, 'N', Gs_, 'N', Y12, -1.0, 1.0);
     Y12.array() *= den12_.conjugate().array();
     Y21 = Y12.adjoint();
-    thin_.noalias() = Fs_.adjoint() * Y12;
-    rhs_.noalias() = -Gs_.adjoint() * thin_;
+    thin_.resize(m, n);
+    blas_product(Fs_, 'C', Y12, 'N', thin_);
+    blas_product(Gs_, 'C', thin_, 'N', rhs_, -1.0);
     Y22 = rhs_ + rhs_.adjoint();
-    rhs_.noalias() = C2s.adjoint() * C2s;
+    blas_product(C2s, 'C', C2s, 'N', rhs_);
     J += real_inner(X22, rhs_);
     Y22 -= rhs_;
     Y22.array() *= den22_.conjugate().array();
@@ -138,35 +149,39 @@ void EigenObserverH2::to_eigen(const Mat& M, bool adjoint, CMat& Z) const {
     const Eigen::Index n = f1_.values().size();
     Z.resize(2 * n, M.cols());
     if (adjoint) {
-        Z.topRows(n).noalias() = f1_.right().adjoint() * M.topRows(n).cast<Complex>();
-        Z.bottomRows(n).noalias() = f2_.right().adjoint() * M.bottomRows(n).cast<Complex>();
+        blas_product(f1_.right(), 'C', M.topRows(n).cast<Complex>(), 'N', Z.topRows(n));
+        blas_product(f2_.right(), 'C', M.bottomRows(n).cast<Complex>(), 'N', Z.bottomRows(n));
     } else {
-        Z.topRows(n).noalias() = f1_.left() * M.topRows(n).cast<Complex>();
-        Z.bottomRows(n).noalias() = f2_.left() * M.bottomRows(n).cast<Complex>();
+        blas_product(f1_.left(), 'N', M.topRows(n).cast<Complex>(), 'N', Z.topRows(n));
+        blas_product(f2_.left(), 'N', M.bottomRows(n).cast<Complex>(), 'N', Z.bottomRows(n));
     }
 }
 
-void EigenObserverH2::from_eigen(const CMat& Z, bool adjoint_inverse, Mat& out) const {
+void EigenObserverH2::from_eigen(const CMat& Z, bool adjoint_inverse, Mat& out) {
     const Eigen::Index n = f1_.values().size();
     out.resize(2 * n, Z.cols());
+    product_.resize(2 * n, Z.cols());
     if (adjoint_inverse) {
-        out.topRows(n).noalias() = 2.0 * (f1_.left().adjoint() * Z.topRows(n)).real();
-        out.bottomRows(n).noalias() = 2.0 * (f2_.left().adjoint() * Z.bottomRows(n)).real();
+        blas_product(f1_.left(), 'C', Z.topRows(n), 'N', product_.topRows(n));
+        blas_product(f2_.left(), 'C', Z.bottomRows(n), 'N', product_.bottomRows(n));
     } else {
-        out.topRows(n).noalias() = 2.0 * (f1_.right() * Z.topRows(n)).real();
-        out.bottomRows(n).noalias() = 2.0 * (f2_.right() * Z.bottomRows(n)).real();
+        blas_product(f1_.right(), 'N', Z.topRows(n), 'N', product_.topRows(n));
+        blas_product(f2_.right(), 'N', Z.bottomRows(n), 'N', product_.bottomRows(n));
     }
+    out = 2.0 * product_.real();
 }
 
 void EigenObserverH2::sensitivity_products(const Mat& W, const Mat& V, Mat& JA_W, Mat& JAt_V) {
     // J_A W = 2 T^-H Y X T^H W, J_A' V = 2 T X Y T^-1 V.
     to_eigen(W, true, thin_);
-    thin2_.noalias() = X_ * thin_;
-    thin_.noalias() = Y_ * thin2_;
+    thin2_.resize(thin_.rows(), thin_.cols());
+    blas_product(X_, 'N', thin_, 'N', thin2_);
+    blas_product(Y_, 'N', thin2_, 'N', thin_);
     from_eigen(thin_, true, JA_W);
     to_eigen(V, false, thin_);
-    thin2_.noalias() = Y_ * thin_;
-    thin_.noalias() = X_ * thin2_;
+    thin2_.resize(thin_.rows(), thin_.cols());
+    blas_product(Y_, 'N', thin_, 'N', thin2_);
+    blas_product(X_, 'N', thin2_, 'N', thin_);
     from_eigen(thin_, false, JAt_V);
 }
 
@@ -174,20 +189,26 @@ void EigenObserverH2::sensitivity_block(int i, int j, Mat& block) {
     const Eigen::Index n = f1_.values().size();
     const RankUpdateEigen* blocks[2] = {&f1_, &f2_};
     // J_A,ij = 2 Re(L_i^H (Y X)_ij W_j^H).
-    rhs_.noalias() = Y_.middleRows(i * n, n) * X_.middleCols(j * n, n);
-    thin_.noalias() = blocks[i]->left().adjoint() * rhs_;
-    block.noalias() = 2.0 * (thin_ * blocks[j]->right().adjoint()).real();
+    rhs_.resize(n, n);
+    blas_product(Y_.middleRows(i * n, n), 'N', X_.middleCols(j * n, n), 'N', rhs_);
+    thin_.resize(n, n);
+    blas_product(blocks[i]->left(), 'C', rhs_, 'N', thin_);
+    blas_product(thin_, 'N', blocks[j]->right(), 'C', rhs_);
+    block = 2.0 * rhs_.real();
 }
 
 void EigenObserverH2::input_output_sensitivities(Mat& J_B, Mat& J_C) {
     const Eigen::Index n = f1_.values().size();
     // J_B = 2 T^-H (Y B~), J_C = 2 (C~ X) T^H.
-    thin2_.noalias() = Y_ * Bs_;
+    thin2_.resize(2 * n, Bs_.cols());
+    blas_product(Y_, 'N', Bs_, 'N', thin2_);
     from_eigen(thin2_, true, J_B);
-    thin_.noalias() = Cs_ * X_;
-    J_C.resize(thin_.rows(), 2 * n);
-    J_C.leftCols(n).noalias() = 2.0 * (thin_.leftCols(n) * f1_.right().adjoint()).real();
-    J_C.rightCols(n).noalias() = 2.0 * (thin_.rightCols(n) * f2_.right().adjoint()).real();
+    thin_.resize(Cs_.rows(), 2 * n);
+    blas_product(Cs_, 'N', X_, 'N', thin_);
+    product_.resize(thin_.rows(), 2 * n);
+    blas_product(thin_.leftCols(n), 'N', f1_.right(), 'C', product_.leftCols(n));
+    blas_product(thin_.rightCols(n), 'N', f2_.right(), 'C', product_.rightCols(n));
+    J_C = 2.0 * product_.real();
 }
 
 void EigenObserverH2::gramians(Mat& Lc, Mat& Lo) {

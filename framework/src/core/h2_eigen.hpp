@@ -50,9 +50,9 @@ public:
 private:
     // Z = T^H M (`adjoint`) or T^-1 M, and out = 2 Re(T Z) or 2 Re(T^-H Z), blockwise.
     void to_eigen(const Mat& M, bool adjoint, CMat& Z) const;
-    void from_eigen(const CMat& Z, bool adjoint_inverse, Mat& out) const;
+    void from_eigen(const CMat& Z, bool adjoint_inverse, Mat& out);
     RankUpdateEigen f1_, f2_;
-    CMat X_, Y_, Bs_, Cs_, Fs_, Gs_, rhs_, thin_, thin2_;
+    CMat X_, Y_, Bs_, Cs_, Fs_, Gs_, rhs_, thin_, thin2_, product_;
     CMat den11_, den12_, den22_;  // (lambda_i + conj(mu_j))^-1 per pair of blocks
     double J_ = 0.0, abscissa_ = 0.0;
     const char* failure_ = "";

@@ -6,6 +6,8 @@
 // determinant in O(n m^2) per evaluation, and every eigenvector in O(n m^2) from its eigenvalue.
 #include "core/rank_update_eigen.hpp"
 
+#include "core/schur_solvers.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -187,8 +189,11 @@ void RankUpdateEigen::secular_matrices(bool derivative, Small& M, Small& Mp) {
     // One real product of the resolvent columns with the pole terms V~(a, i) U~(i, b) gives every
     // entry of M = I - V~'(lambda - D)^-1 U~ and M' = V~'(lambda - D)^-2 U~ (n m^2 in all, no
     // complex GEMM overhead per entry).
+    // By DGEMM (4 x n x 2 m^2): Eigen's lazy product of these shapes ran at ~34 k instructions per
+    // root update at 201 states, 18 % of beam_modal's evaluation (docs/performance.md, "Issue 13,
+    // session 10"). Rows 2, 3 (the squares) are formed also when only M is asked for.
     const Eigen::Index m = Ut_.cols(), mm = m * m;
-    sums_ = basis_.leftCols(derivative ? 4 : 2).transpose().lazyProduct(terms_);
+    blas_product(basis_, true, terms_, false, sums_);
     for (Eigen::Index b = 0; b < m; ++b)
         for (Eigen::Index a = 0; a < m; ++a) {
             const Eigen::Index ab = a + b * m;
@@ -360,9 +365,11 @@ bool RankUpdateEigen::eigenvectors() {
     }
     // w~_k = (lambda_k - D)^-1_{i != j} U~ z_k + e_j, l~_k = t_k' V~' (lambda_k - D)^-1_{i != j} + e_j',
     // all at once: two n x m x n products (entry j, R_j (u~_j' z) = 1 up to the eigenvalue's error, set to 1).
-    modal_right_.noalias() = Ut_ * Z_;
+    modal_right_.resize(n, n);
+    blas_product(Ut_, 'N', Z_, 'N', modal_right_);
     modal_right_.array() *= resolvents_.array();
-    modal_left_.noalias() = T_.transpose() * Vt_;
+    modal_left_.resize(n, n);
+    blas_product(T_, 'T', Vt_, 'N', modal_left_);
     modal_left_.array() *= resolvents_.transpose().array();
     for (Eigen::Index k = 0; k < n; ++k) {
         modal_right_(dominant_[static_cast<std::size_t>(k)], k) = 1.0;
@@ -420,11 +427,14 @@ bool RankUpdateEigen::verify(const Mat& A, const std::vector<Eigen::Index>& star
         residual_left_.col(s + 1) = bb * left_.col(s) + e * left_.col(s + 1);
     }
     const double size_F = std::sqrt(norm_A) + U.norm() * Vt.norm();
-    thin_.noalias() = Vt * right_;
-    residual_right_.noalias() += U * thin_;
+    // The thin products by ZGEMM (blas_product; Eigen's complex products run on SSE2 here).
+    thin_.resize(Vt.rows(), n);
+    blas_product(Vt.cast<Complex>(), 'N', right_, 'N', thin_);
+    blas_product(U.cast<Complex>(), 'N', thin_, 'N', residual_right_, 1.0, 1.0);
     residual_right_ -= right_ * values_.asDiagonal();
-    thin_.noalias() = left_ * U;
-    residual_left_.noalias() += thin_ * Vt;
+    thin_.resize(n, U.cols());
+    blas_product(left_, 'N', U.cast<Complex>(), 'N', thin_);
+    blas_product(thin_, 'N', Vt.cast<Complex>(), 'N', residual_left_, 1.0, 1.0);
     residual_left_ -= values_.asDiagonal() * left_;
     const Vec right_norms = residual_right_.colwise().norm().transpose();
     const Vec left_norms = residual_left_.rowwise().norm().cwiseQuotient(left_.rowwise().norm());

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 // LAPACK: balance a general matrix (JOB = 'S': diagonal similarity only).
@@ -32,7 +33,37 @@ extern "C" void dgemm_(const char* transa, const char* transb, const int* m, con
                        const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
                        const double* beta, double* c, const int* ldc, std::size_t transa_len, std::size_t transb_len);
 
+// BLAS: C = alpha op(A) op(B) + beta C, complex.
+extern "C" void zgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+                       const std::complex<double>* alpha, const std::complex<double>* a, const int* lda,
+                       const std::complex<double>* b, const int* ldb, const std::complex<double>* beta,
+                       std::complex<double>* c, const int* ldc, std::size_t transa_len, std::size_t transb_len);
+
 namespace flexloc::control::detail {
+
+void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B, char op_B, Eigen::Ref<CMat> C,
+                  std::complex<double> alpha, std::complex<double> beta) {
+    const bool plain_A = op_A == 'N', plain_B = op_B == 'N';
+    const Eigen::Index rows = plain_A ? A.rows() : A.cols(), inner = plain_A ? A.cols() : A.rows(),
+                       cols = plain_B ? B.cols() : B.rows();
+    if ((plain_B ? B.rows() : B.cols()) != inner || C.rows() != rows || C.cols() != cols)
+        throw std::invalid_argument(fmt::format("flexloc::control::detail::blas_product: shapes {}x{} ({}) * {}x{} ({}) -> {}x{}",
+                                                A.rows(), A.cols(), op_A, B.rows(), B.cols(), op_B, C.rows(), C.cols()));
+    if (rows == 0 || cols == 0) return;
+    if (inner == 0) {  // an empty sum, as in the real overload
+        if (beta == 0.0)
+            C.setZero();
+        else
+            C *= beta;
+        return;
+    }
+    const int m = static_cast<int>(rows), n = static_cast<int>(cols), k = static_cast<int>(inner);
+    const int lda = static_cast<int>(std::max<Eigen::Index>(1, A.outerStride())),
+              ldb = static_cast<int>(std::max<Eigen::Index>(1, B.outerStride())),
+              ldc = static_cast<int>(std::max<Eigen::Index>(1, C.outerStride()));
+    const char transa[2] = {op_A, 0}, transb[2] = {op_B, 0};
+    zgemm_(transa, transb, &m, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &beta, C.data(), &ldc, 1, 1);
+}
 
 void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B, Mat& C, double alpha, double beta) {
     const Eigen::Index rows = transpose_A ? A.cols() : A.rows(), inner = transpose_A ? A.rows() : A.cols(),

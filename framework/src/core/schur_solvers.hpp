@@ -55,6 +55,16 @@ bool lapack_quasi_triangular_sylvester(const Mat& P, const Mat& Q, bool transpos
 void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B, Mat& C, double alpha = 1.0,
                   double beta = 0.0);
 
+using CMat = Eigen::MatrixXcd;
+/// C = alpha op(A) op(B) + beta C for complex matrices by BLAS ZGEMM, op = 'N', 'T' or 'C' (the
+/// adjoint). A, B may be blocks or expressions (Ref evaluates an expression into a temporary); C,
+/// a matrix or a block, must have its shape already and must not alias A or B. Why: the eigen
+/// path's products (h2_eigen.cpp) were ~40 % of beam_modal's time in Eigen's SSE2 complex GEMM,
+/// whose packing of the large factor alone was 13 % (perf, docs/performance.md "Issue 13,
+/// session 10"); OpenBLAS's ZGEMM runs its FMA kernels.
+void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B, char op_B, Eigen::Ref<CMat> C,
+                  std::complex<double> alpha = 1.0, std::complex<double> beta = 0.0);
+
 struct SchurFactor;
 /// P X + X Q' = C (`transposed`: P' X + X Q = C) on the Schur forms of two factorizations, in place.
 /// LAPACK DTRSYL3 when both have at least `SchurFactor::lapack_sylvester_from` states, else
