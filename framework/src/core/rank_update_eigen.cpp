@@ -12,6 +12,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace flexloc::control::detail {
 
 namespace {
@@ -71,6 +75,58 @@ struct SmallLu {
         for (Eigen::Index c = m - 1; c >= 0; --c) std::swap(b[c], b[pivot[c]]);
     }
 };
+
+// sums(r, c) = sum_i basis(i, r) terms(i, c) for r < Rows and every (even number of) column c of
+// terms: the secular sums of every root update. Why by hand: Eigen's lazy product of these shapes
+// ran scalar, ~27 k instructions per update at 201 states, 29 % of beam_modal's evaluation
+// (docs/performance.md, "Issue 13, session 10"). Here two columns of terms at a time against all
+// Rows basis columns, even and odd i in the two lanes of an SSE2 register (x86-64's baseline), the
+// lanes added at the end; the portable loop below sums in that same order.
+template <int Rows>
+void secular_sums(const Mat& basis, const Mat& terms, Mat& sums) {
+    const Eigen::Index n = basis.rows(), pairs = n / 2;
+    for (Eigen::Index c = 0; c + 1 < terms.cols(); c += 2) {
+        const double *t0 = terms.col(c).data(), *t1 = terms.col(c + 1).data();
+        double even0[Rows], odd0[Rows], even1[Rows], odd1[Rows];
+#if defined(__SSE2__)
+        __m128d acc0[Rows], acc1[Rows];
+        for (int r = 0; r < Rows; ++r) acc0[r] = acc1[r] = _mm_setzero_pd();
+        for (Eigen::Index p = 0; p < pairs; ++p) {
+            const __m128d a = _mm_loadu_pd(t0 + 2 * p), b = _mm_loadu_pd(t1 + 2 * p);
+            for (int r = 0; r < Rows; ++r) {
+                const __m128d x = _mm_loadu_pd(basis.col(r).data() + 2 * p);
+                acc0[r] = _mm_add_pd(acc0[r], _mm_mul_pd(x, a));
+                acc1[r] = _mm_add_pd(acc1[r], _mm_mul_pd(x, b));
+            }
+        }
+        for (int r = 0; r < Rows; ++r) {
+            _mm_storel_pd(&even0[r], acc0[r]);
+            _mm_storeh_pd(&odd0[r], acc0[r]);
+            _mm_storel_pd(&even1[r], acc1[r]);
+            _mm_storeh_pd(&odd1[r], acc1[r]);
+        }
+#else
+        for (int r = 0; r < Rows; ++r) even0[r] = odd0[r] = even1[r] = odd1[r] = 0.0;
+        for (Eigen::Index p = 0; p < pairs; ++p)
+            for (int r = 0; r < Rows; ++r) {
+                const double* x = basis.col(r).data() + 2 * p;
+                even0[r] += x[0] * t0[2 * p];
+                odd0[r] += x[1] * t0[2 * p + 1];
+                even1[r] += x[0] * t1[2 * p];
+                odd1[r] += x[1] * t1[2 * p + 1];
+            }
+#endif
+        for (int r = 0; r < Rows; ++r) {
+            double s0 = even0[r] + odd0[r], s1 = even1[r] + odd1[r];
+            if (n % 2 != 0) {
+                s0 += basis(n - 1, r) * t0[n - 1];
+                s1 += basis(n - 1, r) * t1[n - 1];
+            }
+            sums(r, c) = s0;
+            sums(r, c + 1) = s1;
+        }
+    }
+}
 
 // x = S^-1 y for one block (rows `start`.. of y), in place on the complex rows of `out`.
 template <class In, class Out>
@@ -189,11 +245,12 @@ void RankUpdateEigen::secular_matrices(bool derivative, Small& M, Small& Mp) {
     // One real product of the resolvent columns with the pole terms V~(a, i) U~(i, b) gives every
     // entry of M = I - V~'(lambda - D)^-1 U~ and M' = V~'(lambda - D)^-2 U~ (n m^2 in all, no
     // complex GEMM overhead per entry).
-    // By DGEMM (4 x n x 2 m^2): Eigen's lazy product of these shapes ran at ~34 k instructions per
-    // root update at 201 states, 18 % of beam_modal's evaluation (docs/performance.md, "Issue 13,
-    // session 10"). Rows 2, 3 (the squares) are formed also when only M is asked for.
     const Eigen::Index m = Ut_.cols(), mm = m * m;
-    blas_product(basis_, true, terms_, false, sums_);
+    sums_.resize(4, 2 * mm);
+    if (derivative)
+        secular_sums<4>(basis_, terms_, sums_);
+    else
+        secular_sums<2>(basis_, terms_, sums_);
     for (Eigen::Index b = 0; b < m; ++b)
         for (Eigen::Index a = 0; a < m; ++a) {
             const Eigen::Index ab = a + b * m;
