@@ -80,6 +80,14 @@ void BM_BeamModal(benchmark::State& state) {
 void BM_BeamModal_JOnly(benchmark::State& state) {
     run(state, beam_config(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))), false);
 }
+// BM_BeamModal with the observer loop's eigen path at every size (h2_eigen.hpp): against
+// BM_BeamModal below the threshold, the measurement that places it.
+void BM_BeamModal_EigenPath(benchmark::State& state) {
+    const long eigen_from = control::detail::observer_eigen_path_from();
+    control::detail::set_observer_eigen_path_from(0);
+    run(state, beam_config(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))), true);
+    control::detail::set_observer_eigen_path_from(eigen_from);
+}
 
 // state.range(0) = k: a k x k mesh of the Sec. 6.2 plate, 50 modes. The pair starts slightly off
 // the configuration's point so that no mesh makes the plate's w_mn / w_nm pairs exactly repeated
@@ -145,6 +153,8 @@ BENCHMARK(BM_BeamModal)->ArgsProduct({{10, 20, 50, 100, 200}, {2}})->Unit(benchm
 BENCHMARK(BM_BeamModal)->ArgsProduct({{10}, {4, 8, 16, 32}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BeamModal_JOnly)->ArgsProduct({{10, 100}, {2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BeamModal_JOnly)->ArgsProduct({{10}, {16}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BeamModal)->ArgsProduct({{30, 40}, {2}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BeamModal_EigenPath)->ArgsProduct({{10, 20, 30, 40, 50}, {2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlateFe)->DenseRange(8, 16, 4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlateFe)->Arg(24)->Arg(32)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_PlateFe)->Arg(40)->Arg(50)->Arg(60)->Unit(benchmark::kMillisecond)->Iterations(1);

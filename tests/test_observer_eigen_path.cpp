@@ -102,8 +102,10 @@ TEST(ObserverEigenPath, FallsBackToTheSchurPath) {
 // whose Gramians are refined in double-double (a reference independent of either block solver).
 // Measured: plate_6_2 eigen 5.3e-15 / Schur 4.7e-13, beam 50 modes 5.3e-14 / 1.4e-13, 100 modes
 // 5.3e-13 / 3.2e-13, beam_pzt_6_3 2.8e-15 / 1.7e-12; only beam_6_1_3_bandpass (21 states, below
-// the default threshold) has the eigen path worse, 3.5e-11 / 6.4e-14. The bound 1e-11 is for the
-// cases the default threshold sends to the eigen path; it is 20x the worst measured.
+// the default threshold) has the eigen path worse, 3.5e-11 / 6.4e-14. With the SSE2 secular sums
+// and the threshold at 60 states (session 10): plate_6_2 6.1e-15 / 4.7e-13, 30 modes (61 states)
+// 5.4e-13 / 3.4e-14, 50 modes 3.4e-13 / 1.4e-13, 100 modes 8.3e-13 / 3.2e-13. The bound 1e-11 is
+// for the cases the default threshold sends to the eigen path; it is 12x the worst measured.
 TEST(ObserverEigenPath, IsNearTheRefinedDenseReferenceWhereItIsTheDefault) {
     auto check = [](const engine::Case& c, const std::string& what) {
         SCOPED_TRACE(what);
@@ -116,7 +118,7 @@ TEST(ObserverEigenPath, IsNearTheRefinedDenseReferenceWhereItIsTheDefault) {
     };
     check(engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/plate_6_2.toml"), host()),
           "plate_6_2");
-    for (const int modes : {50, 100}) {
+    for (const int modes : {30, 50, 100}) {
         engine::Config config = engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1.toml");
         config.apply_override("structure.modes=" + std::to_string(modes));
         check(engine::load_case(config, host()), std::to_string(modes) + " modes");

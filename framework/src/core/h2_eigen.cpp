@@ -22,7 +22,7 @@
 namespace flexloc::control::detail {
 
 namespace {
-std::atomic<long> eigen_path_from{100};
+std::atomic<long> eigen_path_from{60};
 std::atomic<long> successful_solves{0};
 }  // namespace
 

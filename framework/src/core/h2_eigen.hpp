@@ -17,10 +17,11 @@ namespace flexloc::control::detail {
 /// with diagonal Lambda: each is an entrywise division by lambda_i + conj(mu_j) of a right-hand
 /// side that is a product of thin matrices (T^-1 B, C T, W1^-1 B2, C_K W2) with the blocks already
 /// solved. One object per thread: it keeps its work arrays between solves.
-/// The plant size from which evaluate_observer_closed_loop takes the eigen path (default 100 states:
-/// J + gradient of beam_modal with 2 pairs, CPU time against the Schur path measured at 21 states
-/// 2.0x slower, 41 states 1.3x slower, 101 states 1.55x faster, 201 states 1.9x faster; see
-/// docs/performance.md). Tests set 0 (always) or a huge value (never) to compare both paths.
+/// The plant size from which evaluate_observer_closed_loop takes the eigen path (default 60 states:
+/// J + gradient of beam_modal with 2 pairs, CPU time against the Schur path measured after the
+/// ZGEMM products at 21 states 1.6x slower, 41 states equal, 61 states 1.47x faster, 81 states 2.1x,
+/// 101 states 1.5x; docs/performance.md, "Issue 13, session 10"). Tests set 0 (always) or a huge
+/// value (never) to compare both paths.
 void set_observer_eigen_path_from(long states);
 long observer_eigen_path_from();
 /// How many EigenObserverH2::solve calls succeeded in this process (tests check the path is taken).
