@@ -41,6 +41,23 @@ extern "C" void zgemm_(const char* transa, const char* transb, const int* m, con
 
 namespace flexloc::control::detail {
 
+namespace {
+
+// An empty C, or an empty sum (inner = 0): C = beta C without BLAS, which for beta = 0 would
+// leave C undefined. Returns true when nothing is left to multiply.
+template <class Result, class Scalar>
+bool trivial_product(Eigen::Index rows, Eigen::Index cols, Eigen::Index inner, Result& C, Scalar beta) {
+    if (rows == 0 || cols == 0) return true;
+    if (inner != 0) return false;
+    if (beta == 0.0)
+        C.setZero();
+    else
+        C *= beta;
+    return true;
+}
+
+}  // namespace
+
 void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B, char op_B, Eigen::Ref<CMat> C,
                   std::complex<double> alpha, std::complex<double> beta) {
     const bool plain_A = op_A == 'N', plain_B = op_B == 'N';
@@ -49,14 +66,7 @@ void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B,
     if ((plain_B ? B.rows() : B.cols()) != inner || C.rows() != rows || C.cols() != cols)
         throw std::invalid_argument(fmt::format("flexloc::control::detail::blas_product: shapes {}x{} ({}) * {}x{} ({}) -> {}x{}",
                                                 A.rows(), A.cols(), op_A, B.rows(), B.cols(), op_B, C.rows(), C.cols()));
-    if (rows == 0 || cols == 0) return;
-    if (inner == 0) {  // an empty sum, as in the real overload
-        if (beta == 0.0)
-            C.setZero();
-        else
-            C *= beta;
-        return;
-    }
+    if (trivial_product(rows, cols, inner, C, beta)) return;
     const int m = static_cast<int>(rows), n = static_cast<int>(cols), k = static_cast<int>(inner);
     const int lda = static_cast<int>(std::max<Eigen::Index>(1, A.outerStride())),
               ldb = static_cast<int>(std::max<Eigen::Index>(1, B.outerStride())),
@@ -69,14 +79,7 @@ void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B
     const Eigen::Index rows = transpose_A ? A.cols() : A.rows(), inner = transpose_A ? A.rows() : A.cols(),
                        cols = transpose_B ? B.rows() : B.cols();
     if (beta == 0.0) C.resize(rows, cols);
-    if (rows == 0 || cols == 0) return;
-    if (inner == 0) {  // an empty sum: DGEMM would scale C by beta, which for beta = 0 is no defined C
-        if (beta == 0.0)
-            C.setZero();
-        else
-            C *= beta;
-        return;
-    }
+    if (trivial_product(rows, cols, inner, C, beta)) return;
     const int m = static_cast<int>(rows), n = static_cast<int>(cols), k = static_cast<int>(inner);
     const int lda = static_cast<int>(A.rows()), ldb = static_cast<int>(B.rows()), ldc = m;
     dgemm_(transpose_A ? "T" : "N", transpose_B ? "T" : "N", &m, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &beta,
