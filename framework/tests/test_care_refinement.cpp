@@ -116,7 +116,7 @@ TEST(RefineCare, DoubleStepsReachTheLongDoubleReference) {
                 control::detail::refine_care(e.A, e.P, e.N, e.M, start, 16, reference_options, &reference_work);
             EXPECT_TRUE(fast.start_stabilizing);
             EXPECT_FALSE(fast_work.repeated_in_long_double);
-            EXPECT_EQ(fast_work.long_double_factorizations, 1);  // the final judgment only
+            EXPECT_EQ(fast_work.long_double_factorizations, 0);  // the final judgment on a double form too
             EXPECT_GT(reference_work.long_double_factorizations, 1);
             EXPECT_EQ(reference_work.double_factorizations, 0);
             EXPECT_LT(fast.residual, 1e-17) << "trial " << trial;
@@ -176,4 +176,62 @@ TEST(CareDerivatives, ReuseTheRefinementsSchurFormBitForBit) {
     shifted(0, 0) = std::nextafter(Y(0, 0), 2.0 * Y(0, 0));
     EXPECT_FALSE(control::detail::has_refined_factorization(e.A, e.P, e.N, e.M, shifted));
     EXPECT_FALSE(control::detail::has_refined_factorization(e.A, e.P, e.N, 2.0 * e.M, Y));
+}
+
+TEST(CareDerivatives, RefinedDoubleSolvesMatchTheLongDoubleForm) {
+    // care_derivatives on refine_care's final double Schur form (solves refined against
+    // long-double residuals, the default) against the same on its long-double Schur form
+    // (long_double_judgment): the same X, derivatives equal to the long-double solve's accuracy.
+    std::mt19937 rng(59);
+    control::detail::CareNewtonOptions long_double_form;
+    long_double_form.long_double_judgment = true;
+    for (int trial = 0, drawn = 0; trial < 5; ++drawn) {
+        ASSERT_LT(drawn, 50);
+        const FactoredCare e = random_factored_care(rng, 6);
+        Mat X0;
+        try {
+            X0 = e.solve();
+        } catch (const NumericalError&) {
+            continue;  // a random plant without a stabilizing solution: draw another
+        }
+        ++trial;
+        const control::CareDirection dir{random_matrix(rng, 6, 6), random_matrix(rng, 6, 2), 0.2 * random_matrix(rng, 6, 1),
+                                         random_matrix(rng, 6, 3)};
+        control::detail::CareRefinementWork fast_work, reference_work;
+        const Mat X = control::detail::refine_care(e.A, e.P, e.N, e.M, X0, 16, {}, &fast_work).X;
+        EXPECT_EQ(fast_work.long_double_factorizations, 0);
+        const std::vector<Mat> fast = control::care_derivatives(e.A, e.P, e.N, e.M, X, {dir});
+        const Mat X_reference = control::detail::refine_care(e.A, e.P, e.N, e.M, X0, 16, long_double_form, &reference_work).X;
+        EXPECT_EQ(reference_work.long_double_factorizations, 1);
+        ASSERT_TRUE((X_reference.array() == X.array()).all()) << "trial " << trial;  // the same steps; only the judgment differs
+        ASSERT_TRUE(control::detail::has_refined_factorization(e.A, e.P, e.N, e.M, X));
+        const std::vector<Mat> reference = control::care_derivatives(e.A, e.P, e.N, e.M, X, {dir});
+        EXPECT_LT((fast[0] - reference[0]).norm(), 1e-14 * reference[0].norm()) << "trial " << trial;
+    }
+}
+
+TEST(CareDerivatives, SolveFallsBackToTheLongDoubleFormWhereDoubleHasNone) {
+    // S = diag(1, -(1 - 2^-60)): lambda_1 + lambda_2 = 2^-60 in long double, 0 once S is rounded
+    // to double, so the double solve is not finite; the long-double form solves it. A stable S
+    // needs no fallback and gives the long-double solution.
+    using LongMat = flexloc::control::detail::LongMat;
+    LongMat S = LongMat::Zero(2, 2);
+    S(0, 0) = 1.0L;
+    S(1, 1) = -(1.0L - std::ldexp(1.0L, -60));
+    const LongMat C = LongMat::Ones(2, 2);
+    LongMat E;
+    bool long_double = false;
+    ASSERT_TRUE(control::detail::solve_newton_operator(S, C, E, long_double));
+    EXPECT_TRUE(long_double);
+    EXPECT_NEAR(static_cast<double>(E(0, 1) / std::ldexp(1.0L, 60)), 1.0, 1e-12);  // e12 = c12 / 2^-60
+    const LongMat residual = S * E + E * S.transpose() - C;
+    EXPECT_LT(static_cast<double>(residual.norm()), 1e-12);
+
+    std::mt19937 rng(61);
+    const LongMat stable = random_stable(rng, 6).cast<long double>();
+    const LongMat C6 = LongMat(random_symmetric(rng, 6).cast<long double>());
+    ASSERT_TRUE(control::detail::solve_newton_operator(stable, C6, E, long_double));
+    EXPECT_FALSE(long_double);
+    const LongMat r6 = stable * E + E * stable.transpose() - C6;
+    EXPECT_LT(static_cast<double>(r6.norm() / C6.norm()), 1e-17);
 }

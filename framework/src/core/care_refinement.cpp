@@ -147,9 +147,13 @@ struct FactoredAre {
     // factored as `Factor` (LongLyapunov or DoubleLyapunov).
     template <class Factor>
     std::shared_ptr<const Factor> newton_operator(const LongMat& X) const {
+        return std::make_shared<const Factor>(operator_matrix(X));
+    }
+    // S = (A - G X)' in long double.
+    LongMat operator_matrix(const LongMat& X) const {
         LongMat closed_loop = a - p * (p.transpose() * X);
         if (n.size() > 0) closed_loop += n * (n.transpose() * X);
-        return std::make_shared<const Factor>(LongMat(closed_loop.transpose()));
+        return closed_loop.transpose();
     }
 };
 
@@ -160,14 +164,68 @@ bool stable(const Factor& f) {
 
 bool same(const Mat& a, const Mat& b) { return a.rows() == b.rows() && a.cols() == b.cols() && (a.array() == b.array()).all(); }
 
-// refine_care's factorization of A - G X at the X it returns, for care_derivatives of the same
-// equation at that X (hinf_common and h2_optimal differentiate right after refining): the same
-// matrix factored by the same code, so a hit changes no bit of the derivatives and saves one
-// long-double Schur form. Per thread (sweeps evaluate on several); the last two, for an X- and a
-// Y-ARE refined in turn.
+// The Newton operator S E + E S' at the X refine_care returns, S = (A - G X)' in long double,
+// factored once for the final judgment and for care_derivatives' solves: on a double Schur form
+// (`fast`), each solve then refined against S's long-double residual (solve below), or on a
+// long-double Schur form (`reference`, refine_care's long-double path and the fallback of a
+// refined solve that does not converge, made when first needed).
+class FinalOperator {
+public:
+    FinalOperator(LongMat S, bool long_double) : S_(std::move(S)) {
+        if (long_double) reference_ = std::make_shared<const LongLyapunov>(S_);
+        else fast_ = std::make_shared<const DoubleLyapunov>(S_);
+    }
+    bool ok() const { return fast_ ? fast_->ok() : reference_->ok(); }
+    bool stable() const { return fast_ ? control::stable(*fast_) : control::stable(*reference_); }
+    // S E + E S' = C. On the double form: E from the double solve, then corrections solved on
+    // the same form for the residual C - (S E + E S') formed in long double, while they contract
+    // (the double solve's relative error, measured 1.6e-6 on the Sec. 6.1 beam's filter ARE, is
+    // the contraction factor). The corrections end at cond * eps_ld ||E||, the long-double solve's
+    // own accuracy (numerics.md "Riccati refinement in long double"): a correction that cuts the
+    // previous one by less than 10x is that floor, accepted below 1e-8 ||E||; otherwise (or when
+    // the double form has none, e.g. eigenvalues with lambda_i + lambda_j rounding to 0 in double)
+    // the long-double Schur form of S solves it. False when the solution is not finite.
+    bool solve(const LongMat& C, LongMat& E) const {
+        if (fast_ && fast_->ok() && refined_solve(C, E)) return true;
+        if (!reference_) reference_ = std::make_shared<const LongLyapunov>(S_);
+        return reference_->ok() && reference_->solve(C, E);
+    }
+    // Whether a Schur form of S exists (after a failed solve: the long-double one too).
+    bool factored() const { return (fast_ && fast_->ok()) || (reference_ && reference_->ok()); }
+    bool used_long_double() const { return reference_ != nullptr; }
+    bool refined_solve(const LongMat& C, LongMat& E) const {
+        constexpr int max_corrections = 4;
+        constexpr long double converged = 1e-17L, floor_accepted = 1e-8L, contraction = 0.1L;
+        if (!fast_->solve(C, E)) return false;
+        LongMat SE, R, dE;
+        long double previous = std::numeric_limits<long double>::infinity();
+        for (int k = 0; k < max_corrections; ++k) {
+            SE.noalias() = S_ * E;
+            R = C - SE - SE.transpose();
+            if (!fast_->solve(R, dE)) return false;
+            E += dE;
+            const long double relative = dE.norm() / std::max(E.norm(), std::numeric_limits<long double>::min());
+            if (!std::isfinite(static_cast<double>(relative))) return false;
+            if (relative <= converged) return true;
+            if (relative > contraction * previous) return relative < floor_accepted;
+            previous = relative;
+        }
+        return previous < floor_accepted;
+    }
+
+private:
+    LongMat S_;
+    std::shared_ptr<const DoubleLyapunov> fast_;
+    mutable std::shared_ptr<const LongLyapunov> reference_;
+};
+
+// refine_care's final operator at the X it returns, for care_derivatives of the same equation at
+// that X (hinf_common and h2_optimal differentiate right after refining): the same matrix
+// factored by the same code, so a hit changes no bit of the derivatives and saves one Schur form.
+// Per thread (sweeps evaluate on several); the last two, for an X- and a Y-ARE refined in turn.
 struct CachedNewtonOperator {
     Mat A, P, N, M, X;
-    std::shared_ptr<const LongLyapunov> factor;
+    std::shared_ptr<const FinalOperator> factor;
     bool matches(const Mat& a, const Mat& p, const Mat& n, const Mat& m, const Mat& x) const {
         return factor && same(A, a) && same(P, p) && same(N, n) && same(M, m) && same(X, x);
     }
@@ -179,9 +237,12 @@ struct NewtonOperatorCache {
         entries[next] = std::move(entry);
         next = (next + 1) % entries.size();
     }
-    std::shared_ptr<const LongLyapunov> find(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X) const {
-        for (const CachedNewtonOperator& e : entries)
+    // The most recent match first (the same X refined twice: the later refinement's form).
+    std::shared_ptr<const FinalOperator> find(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X) const {
+        for (std::size_t i = 1; i <= entries.size(); ++i) {
+            const CachedNewtonOperator& e = entries[(next + entries.size() - i) % entries.size()];
             if (e.matches(A, P, N, M, X)) return e.factor;
+        }
         return nullptr;
     }
 };
@@ -283,6 +344,13 @@ NewtonPass newton(const FactoredAre& are, const LongMat& X0, int max_steps, cons
 
 namespace detail {
 
+bool solve_newton_operator(const LongMat& S, const LongMat& C, LongMat& E, bool& long_double) {
+    const FinalOperator op(S, false);
+    const bool solved = op.solve(C, E);
+    long_double = op.used_long_double();
+    return solved;
+}
+
 bool has_refined_factorization(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X) {
     return newton_operator_cache().find(A, P, N, M, X) != nullptr;
 }
@@ -298,16 +366,16 @@ CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& 
     // steps' own, says the closed loop is not stable (or the start's does), the refinement is
     // repeated on long-double Schur forms, each iterate judged on its own (where a slow pole
     // near 0 is resolved, docs/numerics.md).
-    std::shared_ptr<const LongLyapunov> final_factor;
+    std::shared_ptr<const FinalOperator> final_factor;
     bool judged = false;
     if (options.double_steps) {
         const NewtonPass pass = newton<DoubleLyapunov>(are, start, max_steps, options);
         counts.double_factorizations += pass.factorizations;
         if (pass.start_stabilizing && !pass.unstable_iterate) {
             out.X = pass.best.cast<double>();
-            final_factor = are.newton_operator<LongLyapunov>(lift(out.X));
-            ++counts.long_double_factorizations;
-            if (stable(*final_factor)) {
+            final_factor = std::make_shared<const FinalOperator>(are.operator_matrix(lift(out.X)), options.long_double_judgment);
+            ++(options.long_double_judgment ? counts.long_double_factorizations : counts.double_factorizations);
+            if (final_factor->stable()) {
                 out.initial_residual = static_cast<double>(pass.initial_relative);
                 out.residual = static_cast<double>(pass.best_relative);
                 out.steps = pass.steps;
@@ -328,7 +396,7 @@ CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& 
         out.X = pass.best.cast<double>();
         final_factor.reset();
         if (pass.start_stabilizing) {
-            final_factor = are.newton_operator<LongLyapunov>(lift(out.X));
+            final_factor = std::make_shared<const FinalOperator>(are.operator_matrix(lift(out.X)), true);
             ++counts.long_double_factorizations;
         }
     }
@@ -347,10 +415,8 @@ std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, cons
                                   const std::vector<CareDirection>& directions) {
     const FactoredAre are(A, P, N, M);
     const LongMat x = lift(X), m = lift(M), xp = x * are.p, xn = are.n.size() > 0 ? LongMat(x * are.n) : LongMat();
-    std::shared_ptr<const LongLyapunov> factor = newton_operator_cache().find(A, P, N, M, X);
-    if (!factor) factor = are.newton_operator<LongLyapunov>(x);
-    if (!factor->ok())
-        throw NumericalError("lyapunov_schur_failed", "flexloc::control::care_derivatives: no real Schur form of A - G X");
+    std::shared_ptr<const FinalOperator> factor = newton_operator_cache().find(A, P, N, M, X);
+    if (!factor) factor = std::make_shared<const FinalOperator>(are.operator_matrix(x), false);
     const Eigen::Index size = x.rows();
     std::vector<Mat> out;
     out.reserve(directions.size());
@@ -362,9 +428,13 @@ std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, cons
         if (dir.dN.size() > 0) half.noalias() += (x * lift(dir.dN)) * xn.transpose();
         if (dir.dM.size() > 0) half.noalias() += lift(dir.dM) * m.transpose();
         LongMat dX;
-        if (!factor->solve(-(half + half.transpose()), dX))
+        if (!factor->solve(-(half + half.transpose()), dX)) {
+            if (!factor->factored())
+                throw NumericalError("lyapunov_schur_failed",
+                                     "flexloc::control::care_derivatives: no real Schur form of A - G X (double or long double)");
             throw NumericalError("lyapunov_singular",
                                  "flexloc::control::care_derivatives: A - G X has eigenvalues with lambda_i + lambda_j ~ 0");
+        }
         out.push_back(dX.cast<double>());
     }
     return out;

@@ -94,9 +94,28 @@ Mat mirrored_start(const Mat& A, const Mat& P, const Mat& N, const Mat& X) {
     return (x + 0.5L * (D + D.transpose())).cast<double>();
 }
 
+bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
+    constexpr double converged_residual = 1e-12;  // the floor below which refine_care's residuals wander
+    const Mat& A = s.A.value;
+    Mat start;
+    try {
+        const Mat G = s.B2.value * s.B2.value.transpose() - s.B1.value * s.B1.value.transpose() / (gamma * gamma);
+        start = control::care(A, Mat(0.5 * (G + G.transpose())), s.C1.value.transpose() * s.C1.value);
+    } catch (const NumericalError&) {
+        return false;  // no stabilizing solution found by SB02MD: SB02OD decides
+    }
+    const control::CareRefinement x = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start);
+    const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(x.X, Eigen::EigenvaluesOnly).eigenvalues();
+    const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+    if (!x.start_stabilizing || !(x.residual < converged_residual) || ev[0] < -1e-6 * scale) return false;
+    X = x.X;
+    return true;
+}
+
 }  // namespace detail
 
 using detail::mirrored_start;
+using detail::refined_x_from_hamiltonian;
 using detail::spectral_radius;
 
 namespace {
@@ -239,7 +258,10 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         Mat Bx(n, s.B2_unscaled.cols() + nw);
         Bx << s.B2_unscaled, s.B1.value;
         const Mat Rx = block_diag(s.R1, -g2 * Mat::Identity(nw, nw));
-        try {
+        // The final design's X (accuracy `refined`): Newton from SB02MD's solution when that
+        // converges (detail::refined_x_from_hamiltonian), else SB02OD's as for every verdict.
+        const bool x_refined = accuracy == Accuracy::refined && refined_x_from_hamiltonian(s, gamma, out.X);
+        if (!x_refined) try {
             out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
         } catch (const NumericalError& e) {
             c.kind = "x_are";
@@ -260,7 +282,8 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             return c;
         }
         // X, Y >= 0 is judged on SB02OD's solutions (U2 U1^-1 of the stable deflating subspace),
-        // like every verdict of the gamma bisection. The refined solutions below are the same
+        // like every verdict of the gamma bisection (the final design's X from SB02MD: on the
+        // refined X, with the same rule, in refined_x_from_hamiltonian). The refined solutions below are the same
         // matrices to their conditioning, but Y's near-null direction (smallest eigenvalue ~1e-14
         // of the largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement
         // at sensor noise 1e-5, which would contradict the bisection's verdict at the same gamma.
@@ -323,8 +346,8 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
                 result = f.X;
                 return true;
             };
-            if (!refined("x_are", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), Bx,
-                         s.C1.value.transpose() * s.C1.value, Rx, out.X, out.X))
+            if (!x_refined && !refined("x_are", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), Bx,
+                                       s.C1.value.transpose() * s.C1.value, Rx, out.X, out.X))
                 return c;
             if (!refined("y_are", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, By,
                          s.B1.value * s.B1.value.transpose(), Ry, out.Y, out.Y))

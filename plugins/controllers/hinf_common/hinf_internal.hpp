@@ -3,6 +3,8 @@
 // repair of a non-stabilizing ARE solution (exposed for its test).
 #pragma once
 
+#include "hinf.hpp"
+
 #include "flexloc/types.hpp"
 
 namespace flexloc::hinf::detail {
@@ -22,5 +24,14 @@ double d_spectral_radius(const SpectralRadius& r, const Mat& X, const Mat& Y, co
 /// the rank-1 or rank-2 term that mirrors it to -mu (hinf_are.cpp). Empty when the wrong-side
 /// eigenvalues are not one real eigenvalue or one pair.
 Mat mirrored_start(const Mat& A, const Mat& P, const Mat& N, const Mat& X);
+
+/// The final design's refined X of (4.23) at gamma without SB02OD's extended pencil (the QZ of
+/// order 2n + m): SB02MD on the Hamiltonian of order 2n with G = B2~B2~' - B1 B1'/gamma^2 formed
+/// (harmless for the X-ARE: D12~'D12~ = I and gamma is not small; the filter ARE's R = D21 D21',
+/// 1e-10 at sensor noise 1e-5, stays with SB02OD), then control::refine_care from it. True (X set)
+/// when SB02MD finds a solution, Newton from it starts stabilizing and reaches a relative residual
+/// below 1e-12, and X >= 0 (the 1e-6 rule of `solve`); false otherwise (solve then uses SB02OD,
+/// which names any failure).
+bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
 
 }  // namespace flexloc::hinf::detail

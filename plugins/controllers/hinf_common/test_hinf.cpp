@@ -372,17 +372,27 @@ TEST(HinfExact, BeamGradientNearTheFilterBumpIsACancellationOfTwoAccurateTerms) 
     EXPECT_GT(std::abs(partial.gradient[0]), 100.0 * std::abs(base.evaluation.gradient[0]));
 }
 
-TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
-    // control::refine_care on the Sec. 6.1 beam's AREs at sensor noise 1e-5 (Table 6.2) from
-    // SB02OD's solutions, at the design gamma of x0: Newton steps on double Schur forms with
-    // long-double residuals (the default) against every step on a long-double Schur form (the
-    // reference). The filter ARE's closed loop has ||A - G Y|| ~ 1e9 and a slow pole at -4.8e-5.
+namespace {
+
+// The Sec. 6.1 beam at sensor noise 1e-5 (Table 6.2) evaluated at its start point without
+// gradient: the plant as hinf_exact saw it and the evaluation's scalars (gamma, gamma_min).
+engine::PipelineResult beam_hinf_at_start() {
     const engine::PluginHost host({std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"});
     const engine::Case c =
         engine::load_case(engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1_hinf.toml"), host);
     EvaluationRequest value_only;
     value_only.gradient = false;
-    const engine::PipelineResult base = engine::evaluate(c, c.x0, value_only);
+    return engine::evaluate(c, c.x0, value_only);
+}
+
+}  // namespace
+
+TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
+    // control::refine_care on the Sec. 6.1 beam's AREs at sensor noise 1e-5 (Table 6.2) from
+    // SB02OD's solutions, at the design gamma of x0: Newton steps on double Schur forms with
+    // long-double residuals (the default) against every step on a long-double Schur form (the
+    // reference). The filter ARE's closed loop has ||A - G Y|| ~ 1e9 and a slow pole at -4.8e-5.
+    const engine::PipelineResult base = beam_hinf_at_start();
     const double gamma = base.evaluation.scalars.at("gamma");
     const hinf::ScaledPlant s = hinf::scale(base.plant);
     hinf::Riccati start;
@@ -402,11 +412,11 @@ TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
         const control::CareRefinement reference =
             control::detail::refine_care(e.A, e.P, e.N, e.M, e.X0, 16, reference_options, &reference_work);
         ASSERT_TRUE(fast.start_stabilizing && reference.start_stabilizing) << e.name;
-        // One long-double Schur form (the final judgment, reused by care_derivatives) instead of
-        // one per step (measured 3 and 8 for X and Y; double: 1 and 3); the double steps were not
-        // repeated.
+        // No long-double Schur form (the final judgment on a double one, reused by
+        // care_derivatives) instead of one per step (measured 3 and 8 for X and Y; double: 1 and
+        // 3, plus the final one); the double steps were not repeated.
         EXPECT_FALSE(fast_work.repeated_in_long_double) << e.name;
-        EXPECT_EQ(fast_work.long_double_factorizations, 1) << e.name;
+        EXPECT_EQ(fast_work.long_double_factorizations, 0) << e.name;
         EXPECT_GT(reference_work.long_double_factorizations, 1) << e.name;
         // The same solution (measured: identical X; Y 7e-14 apart), both at the residual floor
         // (Y: 2.5e-17 and 1.9e-17 relative to the terms; SB02OD's start 3.6e-6).
@@ -425,6 +435,37 @@ TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
         EXPECT_LT(fast_abscissa, 0.0) << e.name;
         EXPECT_NEAR(fast_abscissa, reference_abscissa, 1e-6 * std::abs(reference_abscissa)) << e.name;
     }
+}
+
+TEST(HinfExact, FinalXAreFromSb02mdEqualsSb02odsAndFallsBack) {
+    // The final design's X-ARE (4.23) on the Sec. 6.1 beam (sensor noise 1e-5, Table 6.2): Newton
+    // from SB02MD's solution against Newton from SB02OD's (the verdicts' solver) at the design
+    // gamma; below the X-ARE's bound SB02MD finds none, and solve names the X-ARE from SB02OD.
+    const engine::PipelineResult base = beam_hinf_at_start();
+    const double gamma = base.evaluation.scalars.at("gamma"), gamma_min = base.evaluation.scalars.at("gamma_min");
+    const hinf::ScaledPlant s = hinf::scale(base.plant);
+    const Mat& A = s.A.value;
+    Mat X;
+    ASSERT_TRUE(hinf::detail::refined_x_from_hamiltonian(s, gamma, X));
+    const int nw = static_cast<int>(s.B1.value.cols());
+    Mat Bx(A.rows(), s.B2_unscaled.cols() + nw);
+    Bx << s.B2_unscaled, s.B1.value;
+    Mat Rx = Mat::Zero(Bx.cols(), Bx.cols());
+    Rx.topLeftCorner(s.R1.rows(), s.R1.cols()) = s.R1;
+    Rx.bottomRightCorner(nw, nw) = -gamma * gamma * Mat::Identity(nw, nw);
+    const Mat sb02od = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+    const Mat reference = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), sb02od).X;
+    EXPECT_LT((X - reference).norm(), 1e-13 * reference.norm());
+    hinf::Riccati r;
+    ASSERT_TRUE(hinf::solve(base.plant, s, hinf::Method::exact, gamma, r).ok());
+    EXPECT_TRUE((r.X.array() == X.array()).all());
+    // Below gamma_min (the X-ARE bound on this beam) no stabilizing X exists.
+    const double below = 0.9 * gamma_min;
+    Mat none;
+    EXPECT_FALSE(hinf::detail::refined_x_from_hamiltonian(s, below, none));
+    const hinf::Check failed = hinf::solve(base.plant, s, hinf::Method::exact, below, r);
+    EXPECT_EQ(failed.kind, "x_are") << failed.message;
+    EXPECT_NE(failed.message.find("X-ARE (4.23)"), std::string::npos) << failed.message;
 }
 
 TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {
