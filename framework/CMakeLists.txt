@@ -16,6 +16,11 @@ target_include_directories(flexloc_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(flexloc_core PUBLIC cxx_std_20)
 target_link_libraries(flexloc_core PUBLIC Eigen3::Eigen fmt::fmt PRIVATE flexloc_slicot)
+# Eigen aligns what it allocates to its widest vector (16 bytes with SSE2, 32 with AVX, 64 with
+# AVX-512) and frees accordingly, so a matrix allocated in a unit built with one instruction set
+# and freed in one built with another corrupts the heap. Pinned for every unit that sees the SDK:
+# the host, the plugins and out-of-tree plugins whatever their -march (vector loads go unaligned).
+target_compile_definitions(flexloc_core PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
 # libflexloc_core.so.<SDK major>: a plugin records the SDK generation it was linked against.
 set_target_properties(flexloc_core PROPERTIES BUILD_RPATH "$ORIGIN" INSTALL_RPATH "$ORIGIN"
                       VERSION ${FLEXLOC_SDK_VERSION}.0 SOVERSION ${FLEXLOC_SDK_VERSION_MAJOR} EXPORT_NAME core)

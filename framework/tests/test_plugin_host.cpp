@@ -300,6 +300,8 @@ TEST(PluginAbi, HostTagHasEveryPart) {
     const std::string tag = flexloc::engine::host_abi_tag();
     EXPECT_EQ(tag.rfind("sdk=" FLEXLOC_SDK_VERSION ";headers=" FLEXLOC_SDK_HEADERS_HASH ";compiler=gcc ", 0), 0u) << tag;
     EXPECT_NE(tag.find(";stdlib=libstdc++ cxx11abi=1;eigen=3.4."), std::string::npos) << tag;
+    // Eigen's allocation alignment is pinned in flexloc::core's interface (framework/CMakeLists.txt).
+    EXPECT_NE(tag.find(";eigen_align=16"), std::string::npos) << tag;
     EXPECT_EQ(std::string(FLEXLOC_SDK_HEADERS_HASH).size(), 16u);
 }
 
@@ -350,11 +352,11 @@ TEST(PluginAbi, DifferencesArePerPart) {
     EXPECT_FALSE(abi_differences("flexloc-sdk-1;12.2.0;cxx11abi=1", "sdk=2.0").empty());
 }
 
-TEST(PluginAbi, StaleSdkAndOtherLibraryAbiAreRefusedBeforeLoading) {
-    // Both fixtures abort in a static constructor: loading them would end this test.
+TEST(PluginAbi, StaleSdkOtherLibraryAbiAndEigenAlignmentAreRefusedBeforeLoading) {
+    // Every fixture here aborts in a static constructor: loading them would end this test.
     const PluginHost host({kAbi});
     EXPECT_TRUE(host.plugins().empty());
-    ASSERT_EQ(host.failures().size(), 2u);
+    ASSERT_EQ(host.failures().size(), 3u);
 
     const std::string stale = kAbi + "/libflexloc_fixture_stale_sdk.so";
     const LoadFailure* stale_failure = failure_for(host, stale);
@@ -378,4 +380,14 @@ TEST(PluginAbi, StaleSdkAndOtherLibraryAbiAreRefusedBeforeLoading) {
         << cxx03_failure->reason;
     EXPECT_EQ(cxx03_failure->reason.find("SDK headers"), std::string::npos) << cxx03_failure->reason;
     EXPECT_FALSE(is_loaded(cxx03));
+
+    // Built with AVX and Eigen's own alignment (32): it would free the host's matrices wrongly.
+    const std::string align32 = kAbi + "/libflexloc_fixture_eigen_align_32.so";
+    const LoadFailure* align_failure = failure_for(host, align32);
+    ASSERT_NE(align_failure, nullptr);
+    EXPECT_NE(align_failure->reason.find("ABI mismatch: Eigen's allocation alignment (EIGEN_MAX_ALIGN_BYTES; "
+                                         "find_package(flexloc) sets it) differs (plugin '32', this flexloc '16')"),
+              std::string::npos)
+        << align_failure->reason;
+    EXPECT_FALSE(is_loaded(align32));
 }

@@ -85,10 +85,13 @@
 ///   compiler compiler and version
 ///   stdlib   C++ standard library and its ABI (_GLIBCXX_USE_CXX11_ABI)
 ///   eigen    Eigen version (the SDK's types hold Eigen matrices)
+///   eigen_align  EIGEN_MAX_ALIGN_BYTES: how Eigen aligns (and so frees) the memory a matrix owns;
+///            the SDK pins it to 16 for every instruction set (flexloc::core's interface)
 #define FLEXLOC_ABI_TAG                                                                           \
     "sdk=" FLEXLOC_SDK_VERSION ";headers=" FLEXLOC_SDK_HEADERS_HASH ";compiler=" FLEXLOC_ABI_COMPILER_ \
     ";stdlib=" FLEXLOC_ABI_STDLIB_ ";eigen=" FLEXLOC_STRINGIFY(EIGEN_WORLD_VERSION) "."          \
-    FLEXLOC_STRINGIFY(EIGEN_MAJOR_VERSION) "." FLEXLOC_STRINGIFY(EIGEN_MINOR_VERSION)
+    FLEXLOC_STRINGIFY(EIGEN_MAJOR_VERSION) "." FLEXLOC_STRINGIFY(EIGEN_MINOR_VERSION)            \
+    ";eigen_align=" FLEXLOC_STRINGIFY(EIGEN_MAX_ALIGN_BYTES)
 
 /// The section of a plugin file that holds its ABI tag (read by the host without loading it).
 #define FLEXLOC_ABI_SECTION ".flexloc_abi"

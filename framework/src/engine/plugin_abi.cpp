@@ -44,6 +44,7 @@ std::string meaning_of(const std::string& key) {
         {"compiler", "compiler"},
         {"stdlib", "C++ standard library ABI (_GLIBCXX_USE_CXX11_ABI)"},
         {"eigen", "Eigen version"},
+        {"eigen_align", "Eigen's allocation alignment (EIGEN_MAX_ALIGN_BYTES; find_package(flexloc) sets it)"},
     };
     const auto found = meanings.find(key);
     return found != meanings.end() ? found->second : key;
