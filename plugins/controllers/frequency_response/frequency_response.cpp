@@ -428,11 +428,26 @@ Value peak(const PlantResponse& T, const PeakGrid& p, bool gradient) {
     std::sort(grid.begin(), grid.end());
     grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
     Value out;
+    // The value a peak is reported with: sigma_max of the forward-mode `at` (the numerics the
+    // callers' results are pinned to, bit for bit).
     auto sigma = [&](double w) { ++out.evaluations; return top_singular(T.at(w, nullptr)).sigma; };
+    // The grid's samples only locate the maxima: T from the allocation-free `evaluate` and its
+    // sigma_max without singular vectors (one Point and one SVD reused over the grid), a third of
+    // the reference's cost (beam_6_1: ~13 k against ~39 k instructions), equal to it to roundoff
+    // (the projectors by Gram-Schmidt instead of Householder). Every value that can become the
+    // peak is the reference's (below), so the peak is what sampling by `at` gives.
+    PlantResponse::Point point;
+    Eigen::JacobiSVD<CMat> values_only;
+    auto located = [&](double w) {
+        ++out.evaluations;
+        T.evaluate(w, point);
+        values_only.compute(point.T());
+        return values_only.singularValues().size() ? values_only.singularValues()[0] : 0.0;
+    };
     std::vector<double> samples(grid.size());
     double best_sample = -1.0;
     for (size_t i = 0; i < grid.size(); ++i) {
-        samples[i] = sigma(grid[i]);
+        samples[i] = located(grid[i]);
         best_sample = std::max(best_sample, samples[i]);
     }
     // Local maxima of the samples, highest first. Each is refined between its neighbours by
@@ -452,7 +467,8 @@ Value peak(const PlantResponse& T, const PeakGrid& p, bool gradient) {
     if (maxima.size() > max_refined) maxima.resize(max_refined);
     double best_sigma = -1.0, w_best = 0.0;
     for (size_t i : maxima) {
-        if (samples[i] > best_sigma) { best_sigma = samples[i]; w_best = grid[i]; }
+        const double sampled = sigma(grid[i]);  // the reference value at the located maximum
+        if (sampled > best_sigma) { best_sigma = sampled; w_best = grid[i]; }
         const double a = i > 0 ? grid[i - 1] : grid[i] * 0.5;
         const double b = i + 1 < grid.size() ? grid[i + 1] : grid[i] * 2.0;
         std::uintmax_t iterations = 100;

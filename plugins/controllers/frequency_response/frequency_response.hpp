@@ -93,8 +93,8 @@ private:
         Eigen::VectorXcd coefficient;  // E_k,ij vec(c_i g_j^T)
     };
     std::vector<CloseTerm> close_;
-    // The forward-mode `at` (which peak and singular_value_at use, keeping hinf_common's numerics
-    // bit for bit): C V, V^-1 B, D per block; a derivative that is exactly zero is an empty matrix.
+    // The forward-mode `at` (which peak's values and singular_value_at use, keeping hinf_common's
+    // numerics bit for bit): C V, V^-1 B, D per block; a derivative that is exactly zero is an empty matrix.
     CMat C1V_, C2V_, G1_, G2_, D11_, D12_, D21_;
     std::vector<CMat> dC1V_, dC2V_, E_, dG1_, dG2_, dD11_, dD12_, dD21_;  // E_k = V^-1 dA V
     bool any_E_ = false;
@@ -120,7 +120,8 @@ struct PeakGrid {
 /// (4.58): sup_w sigma_max(T(jw)) sampled on the log grid, at every resonance +- 1, 2, 4
 /// half-widths and every real pole; each sampled local maximum within 0.7 of the best is refined
 /// by Brent's method between its neighbours (tolerance relative to the peak's width); gradient
-/// Re(u* dT v) at the peak.
+/// Re(u* dT v) at the peak. The grid is sampled by `PlantResponse::evaluate` (it only locates the
+/// maxima); the located maxima, the refinement and so the value are the forward-mode `at`'s.
 Value peak(const PlantResponse& T, const PeakGrid& grid, bool gradient);
 /// sigma_max(T(jw)) at one frequency (w = 0 allowed), with Re(u* dT v) when `gradient`.
 Value singular_value_at(const PlantResponse& T, double w, bool gradient);

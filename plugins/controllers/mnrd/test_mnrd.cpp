@@ -256,3 +256,35 @@ TEST(Mnrd, ContractedDerivativeEqualsTheForwardMatrices) {
     for (const Vec& x : {Vec((Vec(2) << 0.25, 0.65).finished()), Vec((Vec(2) << 0.35, 0.35).finished())})
         expect_contraction_matches_forward(thesis_beam(x), beam_frequencies, "beam_6_1");
 }
+
+TEST(Mnrd, PeakIsTheReferenceMaximumLocatedFromTheFastSamples) {
+    // frequency_response::peak samples its grid with `evaluate` and reports the forward-mode
+    // `at`'s values: the peak must be exactly the reference sigma_max at its own frequency, and no
+    // lower than the reference's maximum over a dense scan (every resonance +- 6 half-widths in
+    // 1/8 steps and a log grid 20x finer than the peak's), for every part; and not above it by
+    // more than the scan's own resolution.
+    for (const GeneralizedPlant& g : {plant_at(x0, false), plant_at(x1, false, 0.01, 1e-5), thesis_beam((Vec(2) << 0.25, 0.65).finished())}) {
+        for (frequency_response::Part part : {frequency_response::Part::optimistic, frequency_response::Part::full_information, frequency_response::Part::full_control}) {
+            const frequency_response::PlantResponse T(g, false, part);
+            const frequency_response::Value v = frequency_response::peak(T, {}, false);
+            EXPECT_EQ(v.value, frequency_response::singular_value_at(T, v.frequency, false).value) << "part " << static_cast<int>(part);
+            std::vector<double> scan;
+            // The search's domain: [w_min / 2, w_max] (the first sample is refined down to half of
+            // it; the full-control part peaks at w -> 0 with rate sensors).
+            for (int i = 0; i < 10000; ++i) scan.push_back(0.05 * std::pow(2e5, i / 9999.0));
+            for (const auto& [w, d] : T.resonances())
+                for (int k = -48; k <= 48; ++k) scan.push_back(w + k * d / 8.0);
+            // best: over the scan; inside: from w_min up, where the maxima are interior and Brent's
+            // tolerance in w costs only its square in sigma (at the domain's end, a slope, ~1e-9).
+            double best = 0.0, inside = 0.0;
+            for (double w : scan) {
+                if (!(w > 0.0)) continue;
+                const double s = frequency_response::singular_value_at(T, w, false).value;
+                best = std::max(best, s);
+                if (w >= 0.1) inside = std::max(inside, s);
+            }
+            EXPECT_GE(v.value, inside * (1.0 - 1e-12)) << "part " << static_cast<int>(part);
+            EXPECT_LE(v.value, best * (1.0 + 5e-3)) << "part " << static_cast<int>(part);  // a scan point within 1/16 half-width: 0.2 %
+        }
+    }
+}
