@@ -83,10 +83,8 @@ void BM_BeamModal_JOnly(benchmark::State& state) {
 // BM_BeamModal with the observer loop's eigen path at every size (h2_eigen.hpp): against
 // BM_BeamModal below the threshold, the measurement that places it.
 void BM_BeamModal_EigenPath(benchmark::State& state) {
-    const long eigen_from = control::detail::observer_eigen_path_from();
-    control::detail::set_observer_eigen_path_from(0);
+    const control::detail::ObserverEigenPathFrom always(0);
     run(state, beam_config(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))), true);
-    control::detail::set_observer_eigen_path_from(eigen_from);
 }
 
 // state.range(0) = k: a k x k mesh of the Sec. 6.2 plate, 50 modes. The pair starts slightly off
@@ -109,10 +107,10 @@ struct ObserverBlock {
 };
 ObserverBlock observer_block(int modes) {
     const engine::Case c = engine::load_case(beam_config(modes, 2), host());
-    const long eigen_from = control::detail::observer_eigen_path_from();
-    control::detail::set_observer_eigen_path_from(std::numeric_limits<long>::max());  // only the decompositions timed below
-    const engine::PipelineResult r = engine::evaluate(c, c.x0, EvaluationRequest{});
-    control::detail::set_observer_eigen_path_from(eigen_from);
+    const engine::PipelineResult r = [&] {
+        const control::detail::ObserverEigenPathFrom never(std::numeric_limits<long>::max());  // only the decompositions timed below
+        return engine::evaluate(c, c.x0, EvaluationRequest{});
+    }();
     ObserverBlock b;
     b.A = r.plant.A.value;
     b.U = -r.plant.B2.value;

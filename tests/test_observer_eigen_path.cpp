@@ -32,14 +32,14 @@ BothPaths evaluate_both(const engine::Case& c, const Vec& x) {
     EvaluationRequest request;
     request.gradient = true;
     BothPaths r;
-    const long from = control::detail::observer_eigen_path_from();
-    control::detail::set_observer_eigen_path_from(0);  // at every size, not only where it is faster
-    const long before = control::detail::eigen_solves();
-    r.eigen = engine::evaluate(c, x, request);
-    r.eigen_solves = control::detail::eigen_solves() - before;
-    control::detail::set_observer_eigen_path_from(std::numeric_limits<long>::max());
+    {
+        const control::detail::ObserverEigenPathFrom always(0);  // at every size, not only where it is faster
+        const long before = control::detail::eigen_solves();
+        r.eigen = engine::evaluate(c, x, request);
+        r.eigen_solves = control::detail::eigen_solves() - before;
+    }
+    const control::detail::ObserverEigenPathFrom never(std::numeric_limits<long>::max());
     r.schur = engine::evaluate(c, x, request);
-    control::detail::set_observer_eigen_path_from(from);
     return r;
 }
 

@@ -275,32 +275,46 @@ TEST(BlockDiagonalization, DirectionsThatLeaveAAloneKeepTheirDerivatives) {
     }
 }
 
-TEST(BlockDiagonalization, InPlaceGivesThePlantOfTheCopy) {
-    // block_diagonalize(GeneralizedPlant&&) transforms its argument in place; the const& overload
-    // leaves its argument alone. Both give the same plant, bit for bit, on the chain disturbance
-    // weight -> modes -> dynamic error weight (where the in-place order of the block columns
-    // matters).
+TEST(BlockDiagonalization, InPlaceIsASimilarityWithExactDerivativesOnTheWeightChain) {
+    // block_diagonalize(GeneralizedPlant&&) transforms its argument in place (the const& overload
+    // copies, then calls it), on the chain disturbance weight -> modes -> dynamic error weight,
+    // where the order in which the block columns of B <- T B are overwritten matters: a wrong
+    // order leaves A block diagonal but changes the transfer function or the derivatives.
     SignalWeights w = thesis_weights(1, 2, 3, bandpass);
     w.error[2] = TransferFunction{{2.0}, {0.5, 1.0}};
     const Vec x = (Vec(2) << 0.25, 0.65).finished();
-    const GeneralizedPlant g = TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(x, true));
-    const GeneralizedPlant copy_of_g = g;
-    const GeneralizedPlant from_const = block_diagonalize(g);
-    const GeneralizedPlant in_place = block_diagonalize(GeneralizedPlant(g));
-    const DMat GeneralizedPlant::*matrices[] = {&GeneralizedPlant::A,   &GeneralizedPlant::B1,  &GeneralizedPlant::B2,
-                                                &GeneralizedPlant::C1,  &GeneralizedPlant::C2,  &GeneralizedPlant::D11,
-                                                &GeneralizedPlant::D12, &GeneralizedPlant::D21, &GeneralizedPlant::D22};
-    for (const auto matrix : matrices) {
-        EXPECT_EQ((in_place.*matrix).value, (from_const.*matrix).value);
-        EXPECT_EQ((g.*matrix).value, (copy_of_g.*matrix).value);
-        ASSERT_EQ((in_place.*matrix).d.size(), 2u);
-        for (int k = 0; k < 2; ++k) {
-            EXPECT_EQ((in_place.*matrix).d[k], (from_const.*matrix).d[k]);
-            EXPECT_EQ((g.*matrix).d[k], (copy_of_g.*matrix).d[k]);
-        }
+    auto chain = [&](const Vec& y, bool derivatives) {
+        return TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(y, derivatives));
+    };
+    const GeneralizedPlant g = chain(x, true);
+    const GeneralizedPlant b = block_diagonalize(GeneralizedPlant(g));
+    ASSERT_TRUE(b.block_diagonal);
+    Mat off = b.A.value;
+    for (const ModalBlock& blk : b.blocks) off.block(blk.offset, blk.offset, blk.size, blk.size).setZero();
+    EXPECT_EQ(off.norm(), 0.0);
+    Mat Bg(g.states(), g.B1.value.cols() + g.B2.value.cols()), Bb = Bg;
+    Bg << g.B1.value, g.B2.value;
+    Bb << b.B1.value, b.B2.value;
+    Mat Cg(g.C1.value.rows() + g.C2.value.rows(), g.states()), Cb = Cg;
+    Cg << g.C1.value, g.C2.value;
+    Cb << b.C1.value, b.C2.value;
+    const Mat D = Mat::Zero(Cg.rows(), Bg.cols());
+    for (double om : {0.1, 0.5, 1.0, 4.0, 9.0, 39.5, 100.0}) {
+        const CMat Gg = frequency_response(g.A.value, Bg, Cg, D, cd(0, om));
+        const CMat Gb = frequency_response(b.A.value, Bb, Cb, D, cd(0, om));
+        EXPECT_LT((Gg - Gb).norm(), 1e-9 * Gg.norm()) << "omega = " << om;
     }
-    EXPECT_TRUE(in_place.block_diagonal);
-    EXPECT_FALSE(g.block_diagonal);
+    // 1e-6: as in KeepsTransferFunctionsAndDiagonalizes, the bandpass' coefficients span 1 to
+    // 2.4e6, so the central differences lose about 7 digits to cancellation.
+    auto at = [&](const Vec& y) { return block_diagonalize(chain(y, false)); };
+    for (int k = 0; k < 2; ++k) {
+        SCOPED_TRACE(::testing::Message() << "k " << k);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-6);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-6);
+    }
 }
 
 TEST(BlockDiagonalization, RefusesWeightPoleOnStructuralMode) {

@@ -107,7 +107,9 @@ TEST(RankUpdateEigen, RefusesARepeatedEigenvalue) {
     u.U.bottomRows(2).setZero();
     RankUpdateEigen eig;
     EXPECT_FALSE(eig.decompose(u.A, u.starts, u.U, u.Vt));
-    EXPECT_STRNE(eig.failure(), "");
+    // The two eigenvectors built for the double eigenvalue come out (nearly) parallel, so the
+    // condition check refuses it before the distinct-eigenvalue check is reached.
+    EXPECT_STREQ(eig.failure(), "eigenvector_condition");
 }
 
 TEST(RankUpdateEigen, RefusesAnIllConditionedBasis) {

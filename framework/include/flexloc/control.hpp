@@ -90,9 +90,10 @@ Mat care_long_double(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, con
 /// by cond * 1e-19 instead of cond * 1e-16: for AREs with huge low-rank gains (sensor noise 1e-5,
 /// Table 6.2: G ~ 1e10 C2'C2) SB02OD's solution carries a residual of 1e-11..3e-6 relative to
 /// the ARE's terms that a double-precision residual cannot remove (and may sit on the wrong side
-/// of a slow closed-loop pole). The result is judged on one long-double real Schur form of
-/// A - G X (which care_derivatives reuses for the same equation and X); where it or a step's
-/// form is not stable, the steps are repeated each on its own long-double Schur form. The
+/// of a slow closed-loop pole). The result is judged on one balanced double-precision Schur form
+/// of A - G X at the returned X (which care_derivatives reuses for the same equation and X);
+/// where it, the start's or a step's form is not stable, the steps are repeated each on its own
+/// long-double Schur form. The
 /// iterate whose own step is smallest is kept; stops two steps after it once its residual is
 /// below 1e-12, or after `max_steps`; X0 comes back unchanged if no step improves it.
 /// Residuals are ||R||_F / (||A'X||_F + ||X G X||_F + ||M M'||_F). Never throws on a bad step.
@@ -113,10 +114,12 @@ struct CareDirection {
 /// dX along each direction for the stabilizing X of refine_care's ARE: the Lyapunov equations
 ///   (A - G X)' dX + dX (A - G X) + dA'X + X dA - X dG X + dQ = 0,
 ///   dG = dP P' + P dP' - dN N' - N dN',  dQ = dM M' + M dM'
-/// ((5.28)-(5.29), (5.32)-(5.33)), right-hand sides formed from the factors and solved on one
-/// long-double Schur form of A - G X (same reason as refine_care: with huge low-rank gains a
-/// double solve loses the derivative along the slow closed-loop modes): refine_care's own when X
-/// is what it returned for the same A, P, N, M on this thread (the last two are kept), else
+/// ((5.28)-(5.29), (5.32)-(5.33)), right-hand sides formed from the factors in long double and
+/// solved on a double Schur form of A - G X, each solution corrected against its long-double
+/// residual while the corrections contract (same reason as refine_care: with huge low-rank gains
+/// a plain double solve loses the derivative along the slow closed-loop modes); a solve whose
+/// corrections stall goes to the long-double Schur form. The form is refine_care's own when X is
+/// what it returned for the same A, P, N, M on this thread (the last two are kept), else
 /// factored here (bit-identical results either way). Throws NumericalError("lyapunov_singular")
 /// when A - G X has lambda_i + lambda_j ~ 0.
 std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X,

@@ -9,7 +9,7 @@ namespace flexloc::control::detail {
 
 /// How control::refine_care takes its Newton (Kleinman) steps.
 /// `double_steps`: on double-precision Schur forms of A - G X (residuals in long double), the
-/// result then judged on one long-double Schur form; false: the reference, every step on its own
+/// result then judged on one final Schur form (see `long_double_judgment`); false: the reference, every step on its own
 /// long-double Schur form (refine_care's fallback when a form says "not stable").
 /// `simplified` (double steps only): a full step factors A - G X anew; a simplified step solves
 /// on the last form, which is kept after a full step that cut the correction ||E||_F by at least
@@ -42,7 +42,7 @@ CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& 
 bool solve_newton_operator(const LongMat& S, const LongMat& C, LongMat& E, bool& long_double);
 
 /// Whether care_derivatives(A, P, N, M, X, ...) on this thread would reuse refine_care's final
-/// long-double Schur form (X the solution refine_care returned for this A, P, N, M, one of the
+/// Schur form (X the solution refine_care returned for this A, P, N, M, one of the
 /// last two refined).
 bool has_refined_factorization(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X);
 

@@ -359,7 +359,7 @@ Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK,
     const Mat &D12 = plant.D12.value, &D21 = plant.D21.value;
     const Mat &BK = K_BK.value, &CK = K_CK.value;
     const Mat B2_CK = B2 * CK, BK_C2 = BK * C2;
-    const Mat A11 = A - B2_CK, A22 = A + BK_C2;
+    const Mat A11 = A - B2_CK;
     Mat formed_AK;
     if (!K_AK)
         formed_AK = A11 + BK_C2;
@@ -387,7 +387,9 @@ Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK,
     // that verification fails, the Schur coordinates.
     thread_local control::detail::EigenObserverH2 eigen_h2;
     thread_local std::vector<Eigen::Index> starts;
-    if (n >= control::detail::observer_eigen_path_from() && modal_block_starts(plant, starts) && B2.cols() <= 8 && C2.rows() <= 8 &&
+    using control::detail::RankUpdateEigen;
+    if (n >= control::detail::observer_eigen_path_from() && B2.cols() <= RankUpdateEigen::max_rank &&
+        C2.rows() <= RankUpdateEigen::max_rank && modal_block_starts(plant, starts) &&
         eigen_h2.solve(A, starts, B2, CK, BK, C2, Bt, Ct)) {
         Vec gradient;
         if (request.gradient) gradient = observer_gradient(plant, K_AK, K_BK, K_CK, eigen_h2);
@@ -396,6 +398,7 @@ Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK,
     }
     // One solver per thread: its work arrays are kept between evaluations.
     thread_local control::detail::BlockTriangularH2 h2;
+    const Mat A22 = A + BK_C2;
     double J = 0.0;
     try {
         J = h2.solve_low_rank(A11, B2, CK, A22, Bt, Ct);  // A~12 = B2 C_K, rank m

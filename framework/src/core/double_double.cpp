@@ -22,9 +22,9 @@ inline void two_sum(double a, double b, double& s, double& e) {
 inline void dot2_step(double a, double x, double& s, double& c) {
     const double p = a * x;
     const double e = std::fma(a, x, -p);
-    const double t = s + p;
-    const double z = t - s;
-    c += ((s - (t - z)) + (p - z)) + e;
+    double t, err;
+    two_sum(s, p, t, err);
+    c += err + e;
     s = t;
 }
 

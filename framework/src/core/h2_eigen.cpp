@@ -211,21 +211,4 @@ void EigenObserverH2::input_output_sensitivities(Mat& J_B, Mat& J_C) {
     J_C = 2.0 * product_.real();
 }
 
-void EigenObserverH2::gramians(Mat& Lc, Mat& Lo) {
-    const Eigen::Index n = f1_.values().size();
-    const RankUpdateEigen* blocks[2] = {&f1_, &f2_};
-    Lc.resize(2 * n, 2 * n);
-    Lo.resize(2 * n, 2 * n);
-    // L_c = T X T^H, L_o = T^-H Y T^-1, block by block.
-    for (int i = 0; i < 2; ++i)
-        for (int j = 0; j < 2; ++j) {
-            rhs_.noalias() = blocks[i]->right() * X_.block(i * n, j * n, n, n);
-            Lc.block(i * n, j * n, n, n).noalias() = (rhs_ * blocks[j]->right().adjoint()).real();
-            rhs_.noalias() = blocks[i]->left().adjoint() * Y_.block(i * n, j * n, n, n);
-            Lo.block(i * n, j * n, n, n).noalias() = (rhs_ * blocks[j]->left()).real();
-        }
-    Lc = (0.5 * (Lc + Lc.transpose())).eval();
-    Lo = (0.5 * (Lo + Lo.transpose())).eval();
-}
-
 }  // namespace flexloc::control::detail

@@ -308,7 +308,6 @@ bool RankUpdateEigen::find_roots() {
         for (Eigen::Index k = 0; k < n; ++k) {
             if (done[static_cast<std::size_t>(k)]) continue;
             active = true;
-            ++updates_;
             const Complex lambda = values_[k];
             if (!resolvent(lambda, true)) {
                 // On a pole to the last bit: a root the update does not move (deflated).
@@ -518,7 +517,6 @@ bool RankUpdateEigen::decompose(const Mat& A, const std::vector<Eigen::Index>& s
     failure_ = "";
     condition_ = residual_ = 0.0;
     sweeps_ = 0;
-    updates_ = 0;
     if (U.cols() > max_rank || U.cols() != Vt.rows() || U.rows() != A.rows() || Vt.cols() != A.rows())
         return fail("rank");
     if (!modal_basis(A, starts, U, Vt)) return false;

@@ -90,7 +90,7 @@ private:
     CMat Z_, T_;         // m x n: z_k, t_k
     CMat residual_right_, residual_left_, thin_;
     double condition_ = 0.0, residual_ = 0.0;
-    int sweeps_ = 0, updates_ = 0;
+    int sweeps_ = 0;
     const char* failure_ = "";
 };
 

@@ -158,15 +158,6 @@ void solve_small(const Matrix& P, Eigen::Index k0, Eigen::Index s, const Matrix&
     }
 }
 
-// The diagonal blocks of a Lyapunov equation: S_kk Y + Y S_kk' = R (s = q).
-template <class Matrix, class Rhs>
-void solve_small_diagonal(const Matrix& S, Eigen::Index k0, Eigen::Index s, Rhs& rhs) {
-    if (s == 2)
-        solve_small_fixed<2, 2>(S, k0, S, k0, rhs);
-    else
-        solve_small_fixed<1, 1>(S, k0, S, k0, rhs);
-}
-
 }  // namespace
 
 // Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
@@ -222,7 +213,7 @@ void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::I
             const Small P = S.block(k0, tail, s, width).lazyProduct(R.rightCols(width).transpose());
             diagonal -= P + P.transpose();
         }
-        solve_small_diagonal(S, k0, s, diagonal);
+        solve_small(S, k0, s, S, k0, s, diagonal);  // S_kk Y + Y S_kk' = R
         diagonal = Scalar(0.5) * (diagonal + diagonal.transpose()).eval();
         X.block(k0, k0, s, s) = diagonal;
         if (width > 0) {

@@ -69,18 +69,11 @@ struct LoopPieces {
           D12(plant.D12.value * s.Su_inv), D21(s.Sy * plant.D21.value), B1B1(s.B1.value * s.B1.value.transpose()) {}
 };
 
-// Whether every off-diagonal entry of the square M is exactly zero.
-bool exactly_diagonal(const Mat& M) {
-    const Eigen::Index n = M.rows();
-    if (M.cols() != n) return false;
-    for (Eigen::Index j = 0; j < n; ++j)
-        for (Eigen::Index i = 0; i < n; ++i)
-            if (i != j && M(i, j) != 0.0) return false;
-    return true;
-}
+// Whether every off-diagonal entry of the square M is exactly zero (Eigen's test with precision 0).
+bool exactly_diagonal(const Mat& M) { return M.isDiagonal(0.0); }
 
 bool all_exactly_diagonal(const std::vector<Mat>& list) {
-    return std::all_of(list.begin(), list.end(), [](const Mat& M) { return exactly_diagonal(M); });
+    return std::all_of(list.begin(), list.end(), exactly_diagonal);
 }
 
 // central_closed_loop for diagonal X, Y, dX, dY (the low-authority AREs (4.83)-(4.84) and their

@@ -18,6 +18,26 @@
 
 namespace flexloc::hinf {
 
+namespace {
+
+// X >= 0 as every verdict and the final design judge it: the smallest eigenvalue of the symmetric
+// M against its largest |lambda|. Why 1e-6 relative: along gamma the stabilizing solution grows
+// monotonically as gamma falls (dX/dgamma <= 0, X >= X_H2 >= 0) until it blows up through a
+// singular U1 and comes back indefinite with a large negative eigenvalue; a genuine failure is
+// never a tiny one. Tiny negative eigenvalues are roundoff in a near-null direction: -1.7e-9
+// relative on the Sec. 6.1 beam at noise 1e-5 near (0.503, 0.498), which with the old -1e-9
+// bound made Y >= 0 "active" at 2.71185 while a design reaches ||T_zw|| = 2.70925.
+struct SymmetricSpectrum {
+    double smallest = 0.0, scale = 0.0;
+    bool nonnegative() const { return !(smallest < -1e-6 * scale); }
+};
+SymmetricSpectrum symmetric_spectrum(const Mat& M) {
+    const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(M, Eigen::EigenvaluesOnly).eigenvalues();
+    return {ev[0], std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min())};
+}
+
+}  // namespace
+
 namespace detail {
 
 SpectralRadius spectral_radius(const Mat& X, const Mat& Y) {
@@ -105,9 +125,7 @@ bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
         return false;  // no stabilizing solution found by SB02MD: SB02OD decides
     }
     const control::CareRefinement x = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start);
-    const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(x.X, Eigen::EigenvaluesOnly).eigenvalues();
-    const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-    if (!x.start_stabilizing || !(x.residual < converged_residual) || ev[0] < -1e-6 * scale) return false;
+    if (!x.start_stabilizing || !(x.residual < converged_residual) || !symmetric_spectrum(x.X).nonnegative()) return false;
     X = x.X;
     return true;
 }
@@ -288,18 +306,11 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         // of the largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement
         // at sensor noise 1e-5, which would contradict the bisection's verdict at the same gamma.
         for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
-            const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(*M, Eigen::EigenvaluesOnly).eigenvalues();
-            const double scale = std::max(ev.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-            // Why 1e-6 relative: along gamma the stabilizing solution grows monotonically as gamma
-            // falls (dX/dgamma <= 0, X >= X_H2 >= 0) until it blows up through a singular U1 and
-            // comes back indefinite with a large negative eigenvalue; a genuine failure is never
-            // a tiny one. Tiny negative eigenvalues are roundoff in a near-null direction: -1.7e-9
-            // relative on the Sec. 6.1 beam at noise 1e-5 near (0.503, 0.498), which with the old
-            // -1e-9 bound made Y >= 0 "active" at 2.71185 while a design reaches ||T_zw|| = 2.70925.
-            if (ev[0] < -1e-6 * scale) {
+            const SymmetricSpectrum spectrum = symmetric_spectrum(*M);  // its rule: symmetric_spectrum's comment
+            if (!spectrum.nonnegative()) {
                 c.kind = name;
                 c.message = fmt::format("{} >= 0 fails at gamma = {:.8g}: smallest eigenvalue {:.3g} (largest |lambda| {:.3g})",
-                                        name[0] == 'x' ? "X_inf" : "Y_inf", gamma, ev[0], scale);
+                                        name[0] == 'x' ? "X_inf" : "Y_inf", gamma, spectrum.smallest, spectrum.scale);
                 return c;
             }
         }

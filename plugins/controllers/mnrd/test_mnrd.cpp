@@ -284,7 +284,9 @@ TEST(Mnrd, PeakIsTheReferenceMaximumLocatedFromTheFastSamples) {
                 if (w >= 0.1) inside = std::max(inside, s);
             }
             EXPECT_GE(v.value, inside * (1.0 - 1e-12)) << "part " << static_cast<int>(part);
-            EXPECT_LE(v.value, best * (1.0 + 5e-3)) << "part " << static_cast<int>(part);  // a scan point within 1/16 half-width: 0.2 %
+            // The scan has a point within 1/16 half-width of the peak, which lies at most ~0.2 % below it;
+            // 5e-3 is that bound with a margin of 2.5x.
+            EXPECT_LE(v.value, best * (1.0 + 5e-3)) << "part " << static_cast<int>(part);
         }
     }
 }
