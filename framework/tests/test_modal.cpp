@@ -44,6 +44,26 @@ SignalWeights thesis_weights(int nd, int nu, int ne, const TransferFunction& dis
     return w;
 }
 
+// b = block_diagonalize(g): A exactly block diagonal in the listed blocks, and the same input/output
+// behaviour from [w; u] to [z; y] (a state transformation) at frequencies around the modes.
+void expect_block_diagonal_with_the_same_transfer_function(const GeneralizedPlant& g, const GeneralizedPlant& b) {
+    Mat off = b.A.value;
+    for (const ModalBlock& blk : b.blocks) off.block(blk.offset, blk.offset, blk.size, blk.size).setZero();
+    EXPECT_EQ(off.norm(), 0.0);
+    Mat Bg(g.states(), g.B1.value.cols() + g.B2.value.cols()), Bb = Bg;
+    Bg << g.B1.value, g.B2.value;
+    Bb << b.B1.value, b.B2.value;
+    Mat Cg(g.C1.value.rows() + g.C2.value.rows(), g.states()), Cb = Cg;
+    Cg << g.C1.value, g.C2.value;
+    Cb << b.C1.value, b.C2.value;
+    const Mat D = Mat::Zero(Cg.rows(), Bg.cols());
+    for (double om : {0.1, 0.5, 1.0, 4.0, 9.0, 39.5, 100.0}) {
+        const CMat Gg = frequency_response(g.A.value, Bg, Cg, D, cd(0, om));
+        const CMat Gb = frequency_response(b.A.value, Bb, Cb, D, cd(0, om));
+        EXPECT_LT((Gg - Gb).norm(), 1e-9 * Gg.norm()) << "omega = " << om;
+    }
+}
+
 }  // namespace
 
 TEST(RealizeModal, MatchesTransferFunction) {
@@ -124,23 +144,7 @@ TEST_P(BlockDiagonalization, KeepsTransferFunctionsAndDiagonalizes) {
     const GeneralizedPlant g = TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(x, true));
     const GeneralizedPlant b = block_diagonalize(g);
     ASSERT_TRUE(b.block_diagonal);
-    // A is exactly blockdiag of the listed blocks.
-    Mat off = b.A.value;
-    for (const ModalBlock& blk : b.blocks) off.block(blk.offset, blk.offset, blk.size, blk.size).setZero();
-    EXPECT_EQ(off.norm(), 0.0);
-    // Same input/output behaviour (state transformation).
-    Mat Bg(g.states(), g.B1.value.cols() + g.B2.value.cols()), Bb = Bg;
-    Bg << g.B1.value, g.B2.value;
-    Bb << b.B1.value, b.B2.value;
-    Mat Cg(g.C1.value.rows() + g.C2.value.rows(), g.states()), Cb = Cg;
-    Cg << g.C1.value, g.C2.value;
-    Cb << b.C1.value, b.C2.value;
-    const Mat D = Mat::Zero(Cg.rows(), Bg.cols());
-    for (double om : {0.1, 1.0, 4.0, 9.0, 39.5, 100.0}) {
-        const CMat Gg = frequency_response(g.A.value, Bg, Cg, D, cd(0, om));
-        const CMat Gb = frequency_response(b.A.value, Bb, Cb, D, cd(0, om));
-        EXPECT_LT((Gg - Gb).norm(), 1e-9 * Gg.norm()) << "omega = " << om;
-    }
+    expect_block_diagonal_with_the_same_transfer_function(g, b);
     // Derivatives against central differences. 1e-6: the bandpass' coefficients span 1 to 2.4e6,
     // so the differences lose about 7 digits to cancellation.
     auto at = [&](const Vec& y) { return block_diagonalize(TransferFunctionWeighting(w).generalized_plant(test_support::synthetic_modal_plant(y, false))); };
@@ -289,21 +293,7 @@ TEST(BlockDiagonalization, InPlaceIsASimilarityWithExactDerivativesOnTheWeightCh
     const GeneralizedPlant g = chain(x, true);
     const GeneralizedPlant b = block_diagonalize(GeneralizedPlant(g));
     ASSERT_TRUE(b.block_diagonal);
-    Mat off = b.A.value;
-    for (const ModalBlock& blk : b.blocks) off.block(blk.offset, blk.offset, blk.size, blk.size).setZero();
-    EXPECT_EQ(off.norm(), 0.0);
-    Mat Bg(g.states(), g.B1.value.cols() + g.B2.value.cols()), Bb = Bg;
-    Bg << g.B1.value, g.B2.value;
-    Bb << b.B1.value, b.B2.value;
-    Mat Cg(g.C1.value.rows() + g.C2.value.rows(), g.states()), Cb = Cg;
-    Cg << g.C1.value, g.C2.value;
-    Cb << b.C1.value, b.C2.value;
-    const Mat D = Mat::Zero(Cg.rows(), Bg.cols());
-    for (double om : {0.1, 0.5, 1.0, 4.0, 9.0, 39.5, 100.0}) {
-        const CMat Gg = frequency_response(g.A.value, Bg, Cg, D, cd(0, om));
-        const CMat Gb = frequency_response(b.A.value, Bb, Cb, D, cd(0, om));
-        EXPECT_LT((Gg - Gb).norm(), 1e-9 * Gg.norm()) << "omega = " << om;
-    }
+    expect_block_diagonal_with_the_same_transfer_function(g, b);
     // 1e-6: as in KeepsTransferFunctionsAndDiagonalizes, the bandpass' coefficients span 1 to
     // 2.4e6, so the central differences lose about 7 digits to cancellation.
     auto at = [&](const Vec& y) { return block_diagonalize(chain(y, false)); };
