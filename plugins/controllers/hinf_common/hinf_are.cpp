@@ -114,17 +114,21 @@ Mat mirrored_start(const Mat& A, const Mat& P, const Mat& N, const Mat& X) {
     return (x + 0.5L * (D + D.transpose())).cast<double>();
 }
 
-bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
-    constexpr double converged_residual = 1e-12;  // the floor below which refine_care's residuals wander
-    const Mat& A = s.A.value;
-    Mat start;
+bool x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
     try {
         const Mat G = s.B2.value * s.B2.value.transpose() - s.B1.value * s.B1.value.transpose() / (gamma * gamma);
-        start = control::care(A, Mat(0.5 * (G + G.transpose())), s.C1.value.transpose() * s.C1.value);
+        X = control::care(s.A.value, Mat(0.5 * (G + G.transpose())), s.C1.value.transpose() * s.C1.value);
     } catch (const NumericalError&) {
         return false;  // no stabilizing solution found by SB02MD: SB02OD decides
     }
-    const control::CareRefinement x = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start);
+    return true;
+}
+
+bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
+    constexpr double converged_residual = 1e-12;  // the floor below which refine_care's residuals wander
+    Mat start;
+    if (!x_from_hamiltonian(s, gamma, start)) return false;
+    const control::CareRefinement x = control::refine_care(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start);
     if (!x.start_stabilizing || !(x.residual < converged_residual) || !symmetric_spectrum(x.X).nonnegative()) return false;
     X = x.X;
     return true;
@@ -134,6 +138,7 @@ bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
 
 using detail::mirrored_start;
 using detail::refined_x_from_hamiltonian;
+using detail::x_from_hamiltonian;
 using detail::spectral_radius;
 
 namespace {
@@ -276,10 +281,14 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         Mat Bx(n, s.B2_unscaled.cols() + nw);
         Bx << s.B2_unscaled, s.B1.value;
         const Mat Rx = block_diag(s.R1, -g2 * Mat::Identity(nw, nw));
-        // The final design's X (accuracy `refined`): Newton from SB02MD's solution when that
-        // converges (detail::refined_x_from_hamiltonian), else SB02OD's as for every verdict.
+        // X from SB02MD (the Hamiltonian of order 2n; R = diag(I, -gamma^2 I) is well conditioned
+        // here): the final design's (accuracy `refined`) by Newton from it when that converges
+        // (detail::refined_x_from_hamiltonian), a verdict's as SB02MD returns it
+        // (detail::x_from_hamiltonian); where SB02MD finds none (or Newton does not converge),
+        // SB02OD's, which names the failure.
         const bool x_refined = accuracy == Accuracy::refined && refined_x_from_hamiltonian(s, gamma, out.X);
-        if (!x_refined) try {
+        const bool x_solved = x_refined || (accuracy == Accuracy::verdict && x_from_hamiltonian(s, gamma, out.X));
+        if (!x_solved) try {
             out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
         } catch (const NumericalError& e) {
             c.kind = "x_are";

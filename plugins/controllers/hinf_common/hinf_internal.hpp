@@ -25,6 +25,11 @@ double d_spectral_radius(const SpectralRadius& r, const Mat& X, const Mat& Y, co
 /// eigenvalues are not one real eigenvalue or one pair.
 Mat mirrored_start(const Mat& A, const Mat& P, const Mat& N, const Mat& X);
 
+/// SB02MD's stabilizing X of (4.23) at gamma, unrefined (a verdict's X): the Hamiltonian of order
+/// 2n with G = B2~B2~' - B1 B1'/gamma^2 formed; false when SB02MD finds none or control::care's
+/// checks refuse it (solve then asks SB02OD, which names the failure).
+bool x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
+
 /// The final design's refined X of (4.23) at gamma without SB02OD's extended pencil (the QZ of
 /// order 2n + m): SB02MD on the Hamiltonian of order 2n with G = B2~B2~' - B1 B1'/gamma^2 formed
 /// (harmless for the X-ARE: D12~'D12~ = I and gamma is not small; the filter ARE's R = D21 D21',

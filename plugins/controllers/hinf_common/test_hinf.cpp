@@ -468,6 +468,42 @@ TEST(HinfExact, FinalXAreFromSb02mdEqualsSb02odsAndFallsBack) {
     EXPECT_NE(failed.message.find("X-ARE (4.23)"), std::string::npos) << failed.message;
 }
 
+TEST(HinfExact, VerdictXAreFromSb02mdAgreesWithSb02odAndFallsBack) {
+    // A verdict's X-ARE (4.23) on the Sec. 6.1 beam (sensor noise 1e-5) just above gamma_min, where
+    // gamma_min's confirming verdict is asked (the X-ARE's bound (1 + 1e-6): the Hamiltonian's
+    // eigenvalue pair closest to the imaginary axis): SB02MD's X against SB02OD's; below the bound
+    // SB02MD finds none and the verdict is SB02OD's, which names the X-ARE.
+    const engine::PipelineResult base = beam_hinf_at_start();
+    const double gamma_min = base.evaluation.scalars.at("gamma_min"), gamma = gamma_min * (1.0 + 1e-6);
+    const hinf::ScaledPlant s = hinf::scale(base.plant);
+    const Mat& A = s.A.value;
+    Mat X;
+    ASSERT_TRUE(hinf::detail::x_from_hamiltonian(s, gamma, X));
+    const int nw = static_cast<int>(s.B1.value.cols());
+    Mat Bx(A.rows(), s.B2_unscaled.cols() + nw);
+    Bx << s.B2_unscaled, s.B1.value;
+    Mat Rx = Mat::Zero(Bx.cols(), Bx.cols());
+    Rx.topLeftCorner(s.R1.rows(), s.R1.cols()) = s.R1;
+    Rx.bottomRightCorner(nw, nw) = -gamma * gamma * Mat::Identity(nw, nw);
+    const Mat sb02od = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+    // Near the bound X is ill conditioned: both are as far from the Newton-refined solution
+    // (measured 1.12e-9 and 1.09e-9 relative), SB02MD not worse than SB02OD.
+    const Mat reference = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), sb02od).X;
+    const double sb02md_error = (X - reference).norm() / reference.norm(), sb02od_error = (sb02od - reference).norm() / reference.norm();
+    EXPECT_LT(sb02md_error, 1e-8);
+    EXPECT_LT(sb02md_error, 1.5 * sb02od_error);
+    hinf::Riccati r;
+    const hinf::Check verdict = hinf::solve(base.plant, s, hinf::Method::exact, gamma, r, hinf::Accuracy::verdict);
+    ASSERT_TRUE(verdict.ok()) << verdict.message;
+    EXPECT_TRUE((r.X.array() == X.array()).all());
+    const double below = 0.9 * gamma_min;
+    Mat none;
+    EXPECT_FALSE(hinf::detail::x_from_hamiltonian(s, below, none));
+    const hinf::Check failed = hinf::solve(base.plant, s, hinf::Method::exact, below, r, hinf::Accuracy::verdict);
+    EXPECT_EQ(failed.kind, "x_are") << failed.message;
+    EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
+}
+
 TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {
     // A'X + XA - X P P' X = 0 (Q = 0): X = 0 solves it with A_c = A; A has one wrong-side real
     // eigenvalue (0.5) or one pair (0.2 +- 3i). The mirrored start must solve the same equation
