@@ -385,6 +385,24 @@ engine::PipelineResult beam_hinf_at_start() {
     return engine::evaluate(c, c.x0, value_only);
 }
 
+// SB02OD's X of (4.23) at gamma (control::care on B = [B2 B1], R = diag(D12'D12, -gamma^2 I)), as
+// every verdict solved it before branch hinf6, and that X refined by Newton.
+struct Sb02odX {
+    Mat X, refined;
+};
+Sb02odX sb02od_x(const hinf::ScaledPlant& s, double gamma) {
+    const int nw = static_cast<int>(s.B1.value.cols());
+    Mat Bx(s.A.value.rows(), s.B2_unscaled.cols() + nw);
+    Bx << s.B2_unscaled, s.B1.value;
+    Mat Rx = Mat::Zero(Bx.cols(), Bx.cols());
+    Rx.topLeftCorner(s.R1.rows(), s.R1.cols()) = s.R1;
+    Rx.bottomRightCorner(nw, nw) = -gamma * gamma * Mat::Identity(nw, nw);
+    Sb02odX out;
+    out.X = control::care(s.A.value, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+    out.refined = control::refine_care(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), out.X).X;
+    return out;
+}
+
 }  // namespace
 
 TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
@@ -444,17 +462,9 @@ TEST(HinfExact, FinalXAreFromSb02mdEqualsSb02odsAndFallsBack) {
     const engine::PipelineResult base = beam_hinf_at_start();
     const double gamma = base.evaluation.scalars.at("gamma"), gamma_min = base.evaluation.scalars.at("gamma_min");
     const hinf::ScaledPlant s = hinf::scale(base.plant);
-    const Mat& A = s.A.value;
     Mat X;
     ASSERT_TRUE(hinf::detail::refined_x_from_hamiltonian(s, gamma, X));
-    const int nw = static_cast<int>(s.B1.value.cols());
-    Mat Bx(A.rows(), s.B2_unscaled.cols() + nw);
-    Bx << s.B2_unscaled, s.B1.value;
-    Mat Rx = Mat::Zero(Bx.cols(), Bx.cols());
-    Rx.topLeftCorner(s.R1.rows(), s.R1.cols()) = s.R1;
-    Rx.bottomRightCorner(nw, nw) = -gamma * gamma * Mat::Identity(nw, nw);
-    const Mat sb02od = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
-    const Mat reference = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), sb02od).X;
+    const Mat reference = sb02od_x(s, gamma).refined;
     EXPECT_LT((X - reference).norm(), 1e-13 * reference.norm());
     hinf::Riccati r;
     ASSERT_TRUE(hinf::solve(base.plant, s, hinf::Method::exact, gamma, r).ok());
@@ -476,19 +486,12 @@ TEST(HinfExact, VerdictXAreFromSb02mdAgreesWithSb02odAndFallsBack) {
     const engine::PipelineResult base = beam_hinf_at_start();
     const double gamma_min = base.evaluation.scalars.at("gamma_min"), gamma = gamma_min * (1.0 + 1e-6);
     const hinf::ScaledPlant s = hinf::scale(base.plant);
-    const Mat& A = s.A.value;
     Mat X;
     ASSERT_TRUE(hinf::detail::x_from_hamiltonian(s, gamma, X));
-    const int nw = static_cast<int>(s.B1.value.cols());
-    Mat Bx(A.rows(), s.B2_unscaled.cols() + nw);
-    Bx << s.B2_unscaled, s.B1.value;
-    Mat Rx = Mat::Zero(Bx.cols(), Bx.cols());
-    Rx.topLeftCorner(s.R1.rows(), s.R1.cols()) = s.R1;
-    Rx.bottomRightCorner(nw, nw) = -gamma * gamma * Mat::Identity(nw, nw);
-    const Mat sb02od = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+    const Sb02odX od = sb02od_x(s, gamma);
+    const Mat &sb02od = od.X, &reference = od.refined;
     // Near the bound X is ill conditioned: both are as far from the Newton-refined solution
     // (measured 1.12e-9 and 1.09e-9 relative), SB02MD not worse than SB02OD.
-    const Mat reference = control::refine_care(A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), sb02od).X;
     const double sb02md_error = (X - reference).norm() / reference.norm(), sb02od_error = (sb02od - reference).norm() / reference.norm();
     EXPECT_LT(sb02md_error, 1e-8);
     EXPECT_LT(sb02md_error, 1.5 * sb02od_error);
