@@ -2,6 +2,7 @@
 // loop (10 lightly damped beam modes + 1 disturbance-weight state, and an observer-based
 // controller of the same order), as in the thesis' Sec. 6.1 runs.
 #include "core/schur_solvers.hpp"
+#include "core/small_real_schur.hpp"
 #include "engine/process.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/double_double.hpp"
@@ -147,33 +148,35 @@ struct ModalSchurProblem {
     Mat lyapunov_rhs, sylvester_rhs;
 };
 
+Mat gaussian_matrix(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols) {
+    std::normal_distribution<double> normal;
+    Mat M(rows, cols);
+    for (Eigen::Index k = 0; k < M.size(); ++k) M.data()[k] = normal(rng);
+    return M;
+}
+
+Mat modal_closed_loop(std::mt19937& rng, Eigen::Index n) {
+    constexpr double zeta = 0.005, pi = 3.14159265358979323846;
+    Mat A = Mat::Zero(n, n);
+    for (Eigen::Index i = 0; 2 * i + 1 < n; ++i) {
+        const double w = std::pow(static_cast<double>(i + 1) * pi, 2.0);
+        A.block(2 * i, 2 * i, 2, 2) << 0.0, w, -w, -2.0 * zeta * w;
+    }
+    if (n % 2 == 1) A(n - 1, n - 1) = -1.0 / 0.03;
+    const Mat G = gaussian_matrix(rng, n, 2);
+    return A - 5.0 * G * G.transpose();
+}
+
 const ModalSchurProblem& modal_schur_problem(Eigen::Index n) {
     thread_local std::map<Eigen::Index, ModalSchurProblem> problems;
     auto [it, inserted] = problems.try_emplace(n);
     if (!inserted) return it->second;
     engine::tune_process();
     std::mt19937 rng(static_cast<unsigned>(n));
-    std::normal_distribution<double> normal;
-    const auto random = [&](Eigen::Index r, Eigen::Index c) {
-        Mat M(r, c);
-        for (Eigen::Index k = 0; k < M.size(); ++k) M.data()[k] = normal(rng);
-        return M;
-    };
-    const auto modal_closed_loop = [&] {
-        constexpr double zeta = 0.005, pi = 3.14159265358979323846;
-        Mat A = Mat::Zero(n, n);
-        for (Eigen::Index i = 0; 2 * i + 1 < n; ++i) {
-            const double w = std::pow(static_cast<double>(i + 1) * pi, 2.0);
-            A.block(2 * i, 2 * i, 2, 2) << 0.0, w, -w, -2.0 * zeta * w;
-        }
-        if (n % 2 == 1) A(n - 1, n - 1) = -1.0 / 0.03;
-        const Mat G = random(n, 2);
-        return Mat(A - 5.0 * G * G.transpose());
-    };
     ModalSchurProblem& s = it->second;
-    s.p.factor(modal_closed_loop(), "bench");
-    s.q.factor(modal_closed_loop(), "bench");
-    const Mat R = random(n, n);
+    s.p.factor(modal_closed_loop(rng, n), "bench");
+    s.q.factor(modal_closed_loop(rng, n), "bench");
+    const Mat R = gaussian_matrix(rng, n, n);
     s.lyapunov_rhs = R * R.transpose();
     s.sylvester_rhs = R;
     return s;
@@ -253,6 +256,48 @@ BENCHMARK(BM_QuasiTriangularSylvester)->Apply(schur_sizes);
 BENCHMARK(BM_QuasiTriangularSylvesterDtrsyl3)->Apply(schur_sizes);
 BENCHMARK(BM_QuasiTriangularSylvesterDtrsyl)->Apply(schur_sizes);
 BENCHMARK(BM_SolveSylvester)->ArgsProduct({{42, 149, 150, 201}, {0, 1}})->Unit(benchmark::kMicrosecond);
+
+// ---- The Schur form itself (branch `qr`) ----------------------------------------------------
+// SchurFactor::factor on the modal closed loop of n states (the hand-written small_real_schur
+// below SchurFactor::lapack_schur_from, DGEES from there), against the hand-written form and
+// Eigen's RealSchur (the form before branch `qr`) at every size: where lapack_schur_from belongs.
+Mat modal_closed_loop_of(Eigen::Index n) {
+    engine::tune_process();
+    std::mt19937 rng(static_cast<unsigned>(n));
+    return modal_closed_loop(rng, n);
+}
+void BM_SchurFactor(benchmark::State& state) {
+    const Mat A = modal_closed_loop_of(state.range(0));
+    control::detail::SchurFactor f;
+    for (auto _ : state) {
+        f.factor(A, "bench");
+        benchmark::DoNotOptimize(f.schur.data());
+    }
+}
+void BM_SmallRealSchur(benchmark::State& state) {
+    const Mat A = modal_closed_loop_of(state.range(0));
+    Mat S, U;
+    control::detail::SmallSchurWork work;
+    for (auto _ : state) {
+        S = A;
+        benchmark::DoNotOptimize(control::detail::small_real_schur(S, U, work));
+    }
+}
+void BM_EigenRealSchur(benchmark::State& state) {
+    const Mat A = modal_closed_loop_of(state.range(0));
+    Eigen::RealSchur<Mat> schur(A.rows());
+    for (auto _ : state) {
+        schur.compute(A, /*computeU=*/true);
+        benchmark::DoNotOptimize(schur.matrixT().data());
+    }
+}
+void schur_form_sizes(benchmark::internal::Benchmark* b) {
+    for (const int n : {21, 40, 74, 75, 100, 150}) b->Arg(n);
+    b->Unit(benchmark::kMicrosecond);
+}
+BENCHMARK(BM_SchurFactor)->Apply(schur_form_sizes);
+BENCHMARK(BM_SmallRealSchur)->Apply(schur_form_sizes);
+BENCHMARK(BM_EigenRealSchur)->Apply(schur_form_sizes);
 
 // Reference point for the Schur step: Eigen's real Schur form with vectors (not used by flexloc).
 void BM_EigenRealSchurReference42(benchmark::State& state) {

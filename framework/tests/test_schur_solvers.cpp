@@ -1,15 +1,24 @@
 // The LAPACK DTRSYL3 path of the quasi-triangular solvers (core/schur_solvers.hpp) against the
 // hand-written Bartels-Stewart solvers, around SchurFactor::lapack_sylvester_from.
 #include "core/schur_solvers.hpp"
+#include "core/small_real_schur.hpp"
 
 #include "control_reference.hpp"
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <random>
 #include <stdexcept>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -23,7 +32,7 @@ using flexloc::control::detail::solve_sylvester;
 
 // The structure of the closed loops: lightly damped modes (zeta = 0.01, w_i = i^2) and, for odd
 // n, one real pole, minus a rank-2 collocated feedback G G'.
-SchurFactor modal_schur(std::mt19937& rng, Eigen::Index n) {
+Mat modal_closed_loop(std::mt19937& rng, Eigen::Index n) {
     Mat A = Mat::Zero(n, n);
     for (Eigen::Index i = 0; 2 * i + 1 < n; ++i) {
         const double w = static_cast<double>((i + 1) * (i + 1));
@@ -31,8 +40,12 @@ SchurFactor modal_schur(std::mt19937& rng, Eigen::Index n) {
     }
     if (n % 2 == 1) A(n - 1, n - 1) = -3.0;
     const Mat G = random_matrix(rng, n, 2);
+    return A - G * G.transpose();
+}
+
+SchurFactor modal_schur(std::mt19937& rng, Eigen::Index n) {
     SchurFactor f;
-    f.factor(A - G * G.transpose(), "test");
+    f.factor(modal_closed_loop(rng, n), "test");
     return f;
 }
 
@@ -232,6 +245,164 @@ TEST(BlasProduct, ComplexMatchesEigenProducts) {
     EXPECT_LE((C - A * real.cast<Complex>()).norm(), 1e-14 * C.norm());
     CMat wrong(5, 5);
     EXPECT_THROW(blas_product(A, 'N', B, 'N', wrong), std::invalid_argument);
+}
+
+}  // namespace
+
+// The hand-written real Schur form (core/small_real_schur.hpp) behind SchurFactor::factor below
+// SchurFactor::lapack_schur_from states.
+namespace {
+
+using flexloc::control::detail::small_real_schur;
+using flexloc::control::detail::SmallSchurWork;
+
+constexpr double eps = std::numeric_limits<double>::epsilon();
+
+// What the quasi-triangular solvers and the eigenvalue read-off need of A = U S U': a small
+// backward error, an orthogonal U, exact zeros below the subdiagonal, no two consecutive nonzero
+// subdiagonal entries, and 2x2 blocks only for complex pairs, in standard form (equal diagonal,
+// off-diagonal entries of opposite sign). Eigenvalues against Eigen's EigenSolver to within
+// `eigenvalue_tolerance` ||A|| (each matched to the nearest unused one).
+void expect_schur_form(const Mat& A, const SchurFactor& f, double eigenvalue_tolerance, const std::string& name) {
+    SCOPED_TRACE(name);
+    const Eigen::Index n = A.rows();
+    const Mat& S = f.schur;
+    const Mat& U = f.vectors;
+    ASSERT_EQ(S.rows(), n);
+    ASSERT_EQ(U.rows(), n);
+    // stableNorm: the squares of the "tiny" and "huge" test matrices under- and overflow.
+    const double scale = std::max(A.stableNorm(), std::numeric_limits<double>::min());
+    const double bound = 10.0 * static_cast<double>(std::max<Eigen::Index>(n, 1)) * eps;
+    EXPECT_LE(Mat(A - U * S * U.transpose()).stableNorm() / scale, bound);
+    EXPECT_LE((U.transpose() * U - Mat::Identity(n, n)).norm(), bound);
+    for (Eigen::Index j = 0; j < n; ++j)
+        for (Eigen::Index i = j + 2; i < n; ++i) ASSERT_EQ(S(i, j), 0.0) << i << ", " << j;
+    for (Eigen::Index i = 0; i + 1 < n; ++i) {
+        if (S(i + 1, i) == 0.0) continue;
+        EXPECT_TRUE(i + 2 >= n || S(i + 2, i + 1) == 0.0) << "consecutive subdiagonal entries at " << i;
+        EXPECT_EQ(S(i, i), S(i + 1, i + 1)) << "block at " << i;
+        EXPECT_NE(S(i, i + 1), 0.0) << "block at " << i;
+        EXPECT_NE(std::signbit(S(i, i + 1)), std::signbit(S(i + 1, i))) << "block at " << i;
+        ++i;
+    }
+    if (n == 0) return;
+    const Eigen::VectorXcd reference = Eigen::EigenSolver<Mat>(A, false).eigenvalues();
+    std::vector<bool> used(static_cast<std::size_t>(n), false);
+    for (Eigen::Index i = 0; i < n; ++i) {
+        const std::complex<double> lambda(f.wr[i], f.wi[i]);
+        Eigen::Index nearest = -1;
+        for (Eigen::Index j = 0; j < n; ++j)
+            if (!used[static_cast<std::size_t>(j)] &&
+                (nearest < 0 || std::abs(reference[j] - lambda) < std::abs(reference[nearest] - lambda)))
+                nearest = j;
+        used[static_cast<std::size_t>(nearest)] = true;
+        EXPECT_LE(std::abs(reference[nearest] - lambda), eigenvalue_tolerance * scale) << "eigenvalue " << i;
+    }
+}
+
+void expect_factors(const Mat& A, double eigenvalue_tolerance, const std::string& name) {
+    SchurFactor f;
+    f.factor(A, "test");
+    expect_schur_form(A, f, eigenvalue_tolerance, name);
+}
+
+Mat random_orthogonal(std::mt19937& rng, Eigen::Index n) {
+    return Eigen::HouseholderQR<Mat>(random_matrix(rng, n, n)).householderQ();
+}
+
+TEST(SmallRealSchur, RandomAndModalMatrices) {
+    std::mt19937 rng(1311);
+    for (const Eigen::Index n : {1, 2, 3, 4, 5, 7, 10, 21, 40, 41, 74}) {
+        for (int trial = 0; trial < 3; ++trial) expect_factors(random_matrix(rng, n, n), 1e-9, "random " + std::to_string(n));
+        expect_factors(modal_closed_loop(rng, n), 1e-10, "modal " + std::to_string(n));
+    }
+}
+
+TEST(SmallRealSchur, RepeatedAndClusteredEigenvalues) {
+    std::mt19937 rng(1312);
+    for (const Eigen::Index n : {6, 21, 40}) {
+        const Mat Q = random_orthogonal(rng, n);
+        Vec repeated(n), clustered(n);
+        for (Eigen::Index i = 0; i < n; ++i) {
+            repeated[i] = i < n / 2 ? 1.0 : -2.0;
+            clustered[i] = 1.0 + 1e-10 * static_cast<double>(i);
+        }
+        expect_factors(Q * repeated.asDiagonal() * Q.transpose(), 1e-12, "repeated " + std::to_string(n));
+        expect_factors(Q * clustered.asDiagonal() * Q.transpose(), 1e-12, "clustered " + std::to_string(n));
+        // Repeated complex pairs: n / 2 copies of [0 1; -1 0] (and a real 0.5), rotated.
+        Mat rotations = Mat::Zero(n, n);
+        for (Eigen::Index i = 0; 2 * i + 1 < n; ++i) rotations.block(2 * i, 2 * i, 2, 2) << 0.0, 1.0, -1.0, 0.0;
+        if (n % 2 == 1) rotations(n - 1, n - 1) = 0.5;
+        expect_factors(Q * rotations * Q.transpose(), 1e-12, "repeated pairs " + std::to_string(n));
+        // A Jordan block: eigenvalues only to ~eps^(1/n), the backward error still to ~eps.
+        Mat jordan = 2.0 * Mat::Identity(n, n);
+        for (Eigen::Index i = 0; i + 1 < n; ++i) jordan(i, i + 1) = 1.0;
+        expect_factors(Q * jordan * Q.transpose(), 0.5, "Jordan " + std::to_string(n));
+    }
+}
+
+TEST(SmallRealSchur, SpecialStructures) {
+    std::mt19937 rng(1313);
+    expect_factors(Mat(0, 0), 0.0, "empty");
+    expect_factors(Mat::Constant(1, 1, -4.5), 0.0, "1x1");
+    expect_factors(Mat::Zero(5, 5), 0.0, "zero");
+    const Mat upper = random_matrix(rng, 12, 12).triangularView<Eigen::Upper>();
+    expect_factors(upper, 1e-9, "upper triangular");
+    Mat block(2, 2);
+    for (const auto& [entries, name] : std::vector<std::pair<std::array<double, 4>, std::string>>{
+             {{1.0, 2.0, -3.0, 4.0}, "complex pair"},
+             {{1.0, 2.0, 3.0, 4.0}, "real pair"},
+             {{0.0, 1.0, -1.0, 0.0}, "standard already"},
+             {{0.0, 0.0, 1.0, 0.0}, "nilpotent"},
+             {{1.0, 0.0, 2.0, 3.0}, "lower triangular"},
+             {{2.0, 1.0, 1e-17, 2.0}, "nearly defective"},
+             {{1.0, 1e-300, -1e-300, 1.0}, "tiny pair"}}) {
+        block << entries[0], entries[1], entries[2], entries[3];
+        expect_factors(block, 1e-7, name);
+    }
+    // The cyclic shift: the standard shifts (the trailing 2x2 block's eigenvalues, zero) make no
+    // progress, the exceptional shifts must.
+    for (const Eigen::Index n : {4, 8, 21}) {
+        Mat cyclic = Mat::Zero(n, n);
+        for (Eigen::Index i = 0; i + 1 < n; ++i) cyclic(i + 1, i) = 1.0;
+        cyclic(0, n - 1) = 1.0;
+        expect_factors(cyclic, 1e-12, "cyclic " + std::to_string(n));
+    }
+    // Block triangular with 2x2 blocks on the diagonal, and badly scaled matrices.
+    Mat blocks = random_matrix(rng, 10, 10).triangularView<Eigen::Upper>();
+    for (Eigen::Index i = 0; i + 1 < 10; i += 2) blocks(i + 1, i) = -blocks(i, i + 1);
+    expect_factors(blocks, 1e-9, "2x2 blocks on the diagonal");
+    const Mat random = random_matrix(rng, 21, 21);
+    expect_factors(1e-200 * random, 1e-9, "tiny");
+    expect_factors(1e200 * random, 1e-9, "huge");
+    Vec grading(21);
+    for (Eigen::Index i = 0; i < 21; ++i) grading[i] = std::pow(10.0, -static_cast<double>(i) / 2.0);
+    expect_factors(grading.asDiagonal() * random * grading.asDiagonal(), 1e-9, "graded");
+}
+
+// Factorizations of different sizes through one SchurFactor reuse its storage correctly.
+TEST(SmallRealSchur, ReusedFactorAcrossSizes) {
+    std::mt19937 rng(1314);
+    SchurFactor f;
+    for (const Eigen::Index n : {21, 5, 40, 21, 2}) {
+        const Mat A = modal_closed_loop(rng, n);
+        f.factor(A, "test");
+        expect_schur_form(A, f, 1e-10, "reused " + std::to_string(n));
+    }
+}
+
+TEST(SmallRealSchur, ReportsFailureToConverge) {
+    std::mt19937 rng(1315);
+    Mat A = random_matrix(rng, 10, 10), U;
+    SmallSchurWork work;
+    Mat S = A;
+    EXPECT_FALSE(small_real_schur(S, U, work, /*iteration_cap=*/0));
+    S = A;
+    EXPECT_TRUE(small_real_schur(S, U, work));
+    // A NaN never deflates: SchurFactor reports it instead of returning a garbage form.
+    A(3, 4) = std::numeric_limits<double>::quiet_NaN();
+    SchurFactor f;
+    expect_numerical_error([&] { f.factor(A, "test"); }, "lyapunov_schur_failed", "did not converge");
 }
 
 }  // namespace

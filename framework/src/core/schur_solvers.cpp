@@ -314,12 +314,8 @@ void SchurFactor::factor(const Mat& A, const char* function) {
                lapack_work.data(), &lwork, nullptr, &info, 1, 1);
         converged = info == 0;
     } else {
-        real_schur.compute(A, /*computeU=*/true);
-        converged = real_schur.info() == Eigen::Success;
-        if (converged) {
-            schur = real_schur.matrixT();
-            vectors = real_schur.matrixU();
-        }
+        schur = A;
+        converged = small_real_schur(schur, vectors, small_schur_work);
     }
     if (!converged)
         throw NumericalError("lyapunov_schur_failed",
@@ -348,6 +344,14 @@ void quasi_triangular_eigenvalues(const Matrix& S, const std::vector<Eigen::Inde
         if (starts[b + 1] - i == 1) {
             wr[i] = S(i, i);
             wi[i] = Scalar(0);
+            continue;
+        }
+        if (S(i, i) == S(i + 1, i + 1) && std::signbit(S(i, i + 1)) != std::signbit(S(i + 1, i))) {
+            // Standard form (DLANV2, small_real_schur): lambda = p +- i sqrt(|q|) sqrt(|r|), which
+            // neither under- nor overflows where q r would.
+            wr[i] = wr[i + 1] = S(i, i);
+            wi[i] = std::sqrt(std::abs(S(i, i + 1))) * std::sqrt(std::abs(S(i + 1, i)));
+            wi[i + 1] = -wi[i];
             continue;
         }
         // [p q; r t]: lambda = (p + t)/2 +- sqrt(((p - t)/2)^2 + q r).

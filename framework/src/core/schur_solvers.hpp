@@ -2,6 +2,7 @@
 // matrices, shared by h2_squared, LyapunovSolver and h2_squared_block_triangular.
 #pragma once
 
+#include "core/small_real_schur.hpp"
 #include "flexloc/types.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -82,7 +83,7 @@ struct SchurFactor {
     /// docs/performance.md, branch `trsyl3`). Lyapunov equations stay hand-written: DTRSYL3 does not
     /// use their symmetry and took 1.7x the time at 201 states, 1.2x at 402.
     static constexpr Eigen::Index lapack_sylvester_from = 150;
-    Eigen::RealSchur<Mat> real_schur;  // reused: keeps its storage between factorizations
+    SmallSchurWork small_schur_work;  // reused: keeps its storage between factorizations
     std::vector<double> lapack_work;
     Mat schur, vectors, reversed_schur;
     Vec wr, wi;  // eigenvalues, read off the diagonal blocks
