@@ -292,7 +292,7 @@ void BM_EigenRealSchur(benchmark::State& state) {
     }
 }
 void schur_form_sizes(benchmark::internal::Benchmark* b) {
-    for (const int n : {21, 40, 74, 75, 100, 150}) b->Arg(n);
+    for (const int n : {21, 40, 74, 75, 100, 150, 200}) b->Arg(n);
     b->Unit(benchmark::kMicrosecond);
 }
 BENCHMARK(BM_SchurFactor)->Apply(schur_form_sizes);

@@ -72,10 +72,12 @@ struct SchurFactor;
 /// solve_quasi_triangular_sylvester (transposed: on the reversed forms). `row`, `scratch`: work.
 void solve_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& X, bool transposed, Mat& row, Mat& scratch);
 
-/// A = U S U' with what the quasi-triangular solvers need: Eigen's real Schur form below
-/// `lapack_schur_from` states (in bench_control at n = 42 it took about 0.8x the CPU time of
-/// LAPACK DGEES with Schur vectors), LAPACK DGEES from there (about half of Eigen's time at
-/// n = 200, a third at n = 400; docs/performance.md).
+/// A = U S U' with what the quasi-triangular solvers need: below `lapack_schur_from` states the
+/// hand-written small_real_schur (core/small_real_schur.hpp: DLAHQR's double-shift QR with its
+/// reflectors applied inline; 0.55-0.6x the instructions of Eigen's RealSchur at 21-74 states,
+/// which it replaced in branch `qr`), LAPACK DGEES from there (blocked Hessenberg reduction,
+/// multishift QR with aggressive early deflation; docs/performance.md, "Issue 13, session 11").
+/// Both give complex pairs as 2x2 blocks in the standard form of DLANV2.
 struct SchurFactor {
     static constexpr Eigen::Index lapack_schur_from = 75;
     /// DTRSYL3 instead of solve_quasi_triangular_sylvester for m, n >= this (bench_control
