@@ -79,7 +79,7 @@ void solve_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& X, bool tr
 /// multishift QR with aggressive early deflation; docs/performance.md, "Issue 13, session 11").
 /// Both give complex pairs as 2x2 blocks in the standard form of DLANV2.
 struct SchurFactor {
-    static constexpr Eigen::Index lapack_schur_from = 75;
+    static constexpr Eigen::Index lapack_schur_from = 150;
     /// DTRSYL3 instead of solve_quasi_triangular_sylvester for m, n >= this (bench_control
     /// BM_QuasiTriangularSylvester: equal at 126 and 150 states, 0.85x the time at 201, 0.6x at 402;
     /// docs/performance.md, branch `trsyl3`). Lyapunov equations stay hand-written: DTRSYL3 does not

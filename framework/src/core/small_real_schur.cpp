@@ -186,6 +186,15 @@ void reflect_columns2(double* __restrict c0, double* __restrict c1, Index count,
     }
 }
 
+// block <- (I - tau v v') block; `row` is scratch of at least block.cols() entries.
+template <class Block, class Vector>
+void reflect_from_left(Block&& block, const Vector& v, double tau, Vec& row) {
+    auto r = row.head(block.cols());
+    r.noalias() = block.transpose() * v;
+    r *= tau;
+    block.noalias() -= v * r.transpose();
+}
+
 // H = Q' A Q upper Hessenberg by Householder reflectors (LAPACK DGEHD2), U = Q (formed backward,
 // as DORGHR does: each reflector then acts on the trailing block only).
 void reduce_to_hessenberg(Mat& H, Mat& U, SmallSchurWork& work) {
@@ -206,11 +215,7 @@ void reduce_to_hessenberg(Mat& H, Mat& U, SmallSchurWork& work) {
             w.noalias() = right * v;
             w *= tau;
             right.noalias() -= w * v.transpose();
-            auto left = H.bottomRightCorner(m, m);
-            auto r = work.row.head(m);
-            r.noalias() = left.transpose() * v;
-            r *= tau;
-            left.noalias() -= v * r.transpose();
+            reflect_from_left(H.bottomRightCorner(m, m), v, tau, work.row);
         }
         H(k + 1, k) = beta;
     }
@@ -222,11 +227,7 @@ void reduce_to_hessenberg(Mat& H, Mat& U, SmallSchurWork& work) {
         const double beta = H(k + 1, k);
         H(k + 1, k) = 1.0;
         const auto v = H.col(k).segment(k + 1, m);
-        auto block = U.bottomRightCorner(m, m);
-        auto r = work.row.head(m);
-        r.noalias() = block.transpose() * v;
-        r *= tau;
-        block.noalias() -= v * r.transpose();
+        reflect_from_left(U.bottomRightCorner(m, m), v, tau, work.row);
         H(k + 1, k) = beta;
     }
     for (Index j = 0; j + 2 < n; ++j) H.col(j).tail(n - j - 2).setZero();
