@@ -380,6 +380,17 @@ TEST(SmallRealSchur, SpecialStructures) {
     expect_factors(grading.asDiagonal() * random * grading.asDiagonal(), 1e-9, "graded");
 }
 
+// Both sides of SchurFactor::lapack_schur_from (the hand-written form below, DGEES from there):
+// the same structure, standard 2x2 blocks and accuracy.
+TEST(SmallRealSchur, BothSidesOfTheLapackThreshold) {
+    std::mt19937 rng(1316);
+    constexpr Eigen::Index from = SchurFactor::lapack_schur_from;
+    for (const Eigen::Index n : {from - 1, from}) {
+        expect_factors(random_matrix(rng, n, n), 1e-9, "random " + std::to_string(n));
+        expect_factors(modal_closed_loop(rng, n), 1e-10, "modal " + std::to_string(n));
+    }
+}
+
 // Factorizations of different sizes through one SchurFactor reuse its storage correctly.
 TEST(SmallRealSchur, ReusedFactorAcrossSizes) {
     std::mt19937 rng(1314);

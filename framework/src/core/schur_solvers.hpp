@@ -79,7 +79,11 @@ void solve_sylvester(const SchurFactor& p, const SchurFactor& q, Mat& X, bool tr
 /// multishift QR with aggressive early deflation; docs/performance.md, "Issue 13, session 11").
 /// Both give complex pairs as 2x2 blocks in the standard form of DLANV2.
 struct SchurFactor {
-    static constexpr Eigen::Index lapack_schur_from = 150;
+    /// DGEES from here. On the modal closed loops of bench_control the hand-written form takes
+    /// less CPU time up to ~150 states (BM_SmallRealSchur against DGEES: 620 / 966 us at 75,
+    /// 1.35 / 2.16 ms at 100, 4.1 / 4.6 ms at 150, 9.3 / 8.3 ms at 200), but with the switch at
+    /// 150 plate_6_2 hinf_exact took 1.06x the time (branch `qr`, docs/performance.md): kept at 75.
+    static constexpr Eigen::Index lapack_schur_from = 75;
     /// DTRSYL3 instead of solve_quasi_triangular_sylvester for m, n >= this (bench_control
     /// BM_QuasiTriangularSylvester: equal at 126 and 150 states, 0.85x the time at 201, 0.6x at 402;
     /// docs/performance.md, branch `trsyl3`). Lyapunov equations stay hand-written: DTRSYL3 does not
