@@ -65,6 +65,59 @@ TEST(Care, RandomProblemResidualSymmetryStabilityAndBothMethodsAgree) {
     EXPECT_EQ((X_pencil - X_pencil.transpose()).norm(), 0.0);
 }
 
+// A lightly damped modal plant with collocated inputs: the ARE's solution is nearly diagonal, the
+// situation of the coprime designs' diagonal starts (4.71)-(4.72).
+struct LightlyDampedAre {
+    Mat A, B, Q;
+};
+LightlyDampedAre lightly_damped_are(std::mt19937& rng, int modes, double zeta, double input_scale) {
+    const Eigen::Index n = 2 * modes;
+    LightlyDampedAre p;
+    p.A = Mat::Zero(n, n);
+    for (int i = 0; i < modes; ++i) {
+        const double w = 1.0 + 1.3 * i;
+        p.A.block(2 * i, 2 * i, 2, 2) << -zeta * w, w, -w, -zeta * w;
+    }
+    p.B = input_scale * random_matrix(rng, n, 2);
+    const Mat C = random_matrix(rng, 2, n);
+    p.Q = C.transpose() * C;
+    return p;
+}
+
+TEST(CareSimplifiedNewton, ConvergesFromANearbyStartToTheSchurSolution) {
+    std::mt19937 rng(31);
+    const LightlyDampedAre p = lightly_damped_are(rng, 8, 0.01, 0.3);
+    const Mat G = p.B * p.B.transpose();
+    const Mat reference = control::care(p.A, G, p.Q);
+    // A start 2 % off, as the diagonal AREs are on lightly damped plants.
+    Mat X = reference + 0.02 * reference.norm() / std::sqrt(static_cast<double>(p.A.rows())) *
+                            random_symmetric(rng, p.A.rows()) / 4.0;
+    ASSERT_LT(max_real_eigenvalue(p.A - G * X), 0.0);
+    ASSERT_TRUE(control::care_simplified_newton(p.A, p.B, p.Q, X));
+    EXPECT_EQ((X - X.transpose()).norm(), 0.0);
+    EXPECT_LT((X - reference).norm() / reference.norm(), 1e-12);
+    const Mat residual = p.A.transpose() * X + X * p.A - X * G * X + p.Q;
+    EXPECT_LT(residual.norm() / p.Q.norm(), 1e-13);
+    EXPECT_LT(max_real_eigenvalue(p.A - G * X), 0.0);
+}
+
+TEST(CareSimplifiedNewton, RefusesAStartWhoseStepsDoNotContract) {
+    // From X0 = 0 with strong inputs the chord operator A is far from A - G X: a step does not
+    // halve the previous one, and the caller must take full Newton steps.
+    std::mt19937 rng(32);
+    const LightlyDampedAre p = lightly_damped_are(rng, 6, 0.01, 3.0);
+    Mat X = Mat::Zero(p.A.rows(), p.A.rows());
+    EXPECT_FALSE(control::care_simplified_newton(p.A, p.B, p.Q, X));
+}
+
+TEST(CareSimplifiedNewton, RefusesANonStabilizingStart) {
+    std::mt19937 rng(33);
+    LightlyDampedAre p = lightly_damped_are(rng, 4, 0.01, 0.3);
+    p.A += 0.5 * Mat::Identity(p.A.rows(), p.A.rows());  // unstable, and X0 = 0 does not stabilize it
+    Mat X = Mat::Zero(p.A.rows(), p.A.rows());
+    EXPECT_FALSE(control::care_simplified_newton(p.A, p.B, p.Q, X));
+}
+
 TEST(Care, CrossTermMatchesTheEquivalentProblemWithoutIt) {
     // (A, B, Q, R, L) has the same X as (A - B R^-1 L', G = B R^-1 B', Q - L R^-1 L').
     std::mt19937 rng(4242);

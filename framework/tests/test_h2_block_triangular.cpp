@@ -1,4 +1,5 @@
 // h2_squared_block_triangular against the general h2_squared on the same block-triangular system.
+#include "core/h2_block_triangular.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 
@@ -6,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 using namespace flexloc;
@@ -62,6 +64,36 @@ TEST(H2BlockTriangular, MatchesTheGeneralSolver) {
     EXPECT_LT((blocks.Lc - full.Lc).norm(), 1e-10 * full.Lc.norm());
     EXPECT_LT((blocks.Lo - full.Lo).norm(), 1e-10 * full.Lo.norm());
     EXPECT_NEAR(blocks.spectral_abscissa, full.spectral_abscissa, 1e-10);
+}
+
+TEST(H2BlockTriangular, TakesTheCallersFactorOfExactlyItsFirstBlock) {
+    // solve_low_rank with a LyapunovSolver factor of A11 (diagonal balancing): the same J and
+    // sensitivities bit for bit as factoring A11 itself; a factor of any other matrix (here A11
+    // rounded differently in one entry) or an unbalanced one is ignored.
+    auto c = triangular_case(9, 9, 2, 3, 0, 11);
+    const int r = 2;
+    const Mat F = c.A12.leftCols(r), Gc = Mat::Random(r, 9);
+    c.A11.row(0) *= 1e3;  // badly scaled, so DGEBAL's D is not the identity
+    control::detail::BlockTriangularH2 fresh, shared;
+    const double J = fresh.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C);
+    EXPECT_FALSE(fresh.reused_A11_factor());
+    const auto factor = std::make_shared<const control::LyapunovSolver>(c.A11, control::Balancing::diagonal);
+    EXPECT_EQ(shared.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C, factor.get()), J);
+    EXPECT_TRUE(shared.reused_A11_factor());
+    const Mat W = Mat::Random(18, 3), V = Mat::Random(18, 2);
+    Mat JW_fresh, JV_fresh, JW_shared, JV_shared;
+    fresh.sensitivity_products(W, V, JW_fresh, JV_fresh);
+    shared.sensitivity_products(W, V, JW_shared, JV_shared);
+    EXPECT_EQ(JW_shared, JW_fresh);
+    EXPECT_EQ(JV_shared, JV_fresh);
+    Mat other = c.A11;
+    other(3, 4) = std::nextafter(other(3, 4), 1e300);
+    const control::LyapunovSolver other_factor(other, control::Balancing::diagonal);
+    EXPECT_EQ(shared.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C, &other_factor), J);
+    EXPECT_FALSE(shared.reused_A11_factor());
+    const control::LyapunovSolver unbalanced(c.A11);
+    EXPECT_EQ(shared.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C, &unbalanced), J);
+    EXPECT_FALSE(shared.reused_A11_factor());
 }
 
 TEST(H2BlockTriangular, RefusesAnUnstableBlock) {

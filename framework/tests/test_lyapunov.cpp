@@ -102,6 +102,31 @@ TEST(LyapunovSolver, ReusedFactorizationMatchesKroneckerSolves) {
     }
 }
 
+TEST(LyapunovSolver, DiagonalBalancingSolvesTheUnbalancedEquations) {
+    // States scaled 1e-2 .. 1e2 apart: DGEBAL finds a non-trivial D, and the solutions must be those
+    // of A itself (X = D Z D, resp. D^-1 Z D^-1, from the balanced form's Z).
+    std::mt19937 rng(4242);
+    const Eigen::Index n = 12;
+    Vec scaling(n);
+    for (Eigen::Index i = 0; i < n; ++i) scaling[i] = std::pow(10.0, -2.0 + 4.0 * static_cast<double>(i) / (n - 1));
+    const Mat A = scaling.asDiagonal() * random_stable(rng, n) * scaling.cwiseInverse().asDiagonal();
+    const control::LyapunovSolver balanced(A, control::Balancing::diagonal), plain(A);
+    EXPECT_EQ(balanced.balancing(), control::Balancing::diagonal);
+    EXPECT_EQ(plain.balancing(), control::Balancing::none);
+    EXPECT_EQ(balanced.matrix(), A);  // the unbalanced A, entry by entry
+    EXPECT_NEAR(balanced.spectral_abscissa(), max_real_eigenvalue(A), 1e-10 * A.norm());
+    const Mat Q = random_symmetric(rng, n);
+    const Mat X = balanced.solve(Q), Xt = balanced.solve_transposed(Q);
+    const Mat reference = kronecker_lyapunov(A, Q), reference_t = kronecker_lyapunov(A.transpose(), Q);
+    EXPECT_LT((X - reference).norm() / reference.norm(), 1e-9);
+    EXPECT_LT((Xt - reference_t).norm() / reference_t.norm(), 1e-9);
+    EXPECT_LT(lyapunov_relative_residual(A, X, Q), 1e-13);
+    EXPECT_LT(lyapunov_relative_residual(A.transpose(), Xt, Q), 1e-13);
+    EXPECT_EQ((X - X.transpose()).norm(), 0.0);
+    // Without balancing the same equations, to the same standard: the two agree.
+    EXPECT_LT((plain.solve(Q) - X).norm() / X.norm(), 1e-9);
+}
+
 TEST(LyapunovSolver, LapackSchurFormAboveItsThresholdMatchesSb03md) {
     // From 75 states SchurFactor takes LAPACK DGEES instead of Eigen's RealSchur: both sides of
     // the switch and a larger size against SB03MD (control::lyapunov, its own Schur form), for

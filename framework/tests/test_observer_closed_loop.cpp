@@ -166,7 +166,7 @@ TEST(ObserverClosedLoop, IgnoresNoPlantDerivative) {
         EXPECT_NEAR(ev.gradient[0], general.gradient[0], 1e-10 * std::abs(general.gradient[0])) << "piece " << piece;
         EXPECT_NE(general.gradient[0], 0.0) << "piece " << piece;
         // The same piece reaches the gradient of the gains (ObserverGains, dA_K implied).
-        const Evaluation gains = evaluate_observer_closed_loop(c.plant, ObserverGains{c.K.BK, c.K.CK}, request);
+        const Evaluation gains = evaluate_observer_closed_loop(c.plant, ObserverGains{c.K.BK, c.K.CK, nullptr}, request);
         EXPECT_NEAR(gains.gradient[0], general.gradient[0], 1e-10 * std::abs(general.gradient[0])) << "piece " << piece;
     }
 }

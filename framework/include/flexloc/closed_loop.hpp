@@ -4,9 +4,14 @@
 #include "flexloc/controller.hpp"
 #include "flexloc/plant.hpp"
 
+#include <memory>
 #include <optional>
 
 namespace flexloc {
+
+namespace control {
+class LyapunovSolver;  // flexloc/control.hpp
+}
 
 /// A dynamic output-feedback controller x_K' = A_K x_K + B_K y, u = C_K x_K (D_K = 0),
 /// with exactly plant.design_size() derivatives each (zeros where K ignores x; plugin.hpp, "Contract").
@@ -44,6 +49,11 @@ Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const Co
 /// ControllerMatrices does.
 struct ObserverGains {
     DMat BK, CK;
+    /// Optional: A - B2 C_K factored by the caller (LyapunovSolver with Balancing::diagonal, e.g.
+    /// coprime_exact's solve of (5.28) at the final S). The block-triangular solve takes its Schur
+    /// form instead of factoring the block again when matrix() is, entry by entry, the
+    /// A - B2 C_K formed here as B2_CK = B2 * C_K, A - B2_CK; any other factor is ignored.
+    std::shared_ptr<const control::LyapunovSolver> A11_factor;
 };
 
 /// evaluate_observer_closed_loop for a controller whose A_K is the observer form of its gains

@@ -20,6 +20,10 @@
 
 namespace flexloc::control {
 
+namespace detail {
+struct LyapunovSolverAccess;  // core/schur_solvers.hpp: the Schur form behind a LyapunovSolver
+}
+
 /// X = X' with A X + X A' + Q = 0 (SLICOT SB03MD, Bartels-Stewart on the real Schur form);
 /// Q symmetric. For stable A and Q >= 0, X is the Gramian; A need not be stable, the solution is
 /// unique whenever no lambda_i + lambda_j = 0. For A' X + X A + Q = 0 pass A.transpose().
@@ -31,9 +35,13 @@ Mat lyapunov(const Mat& A, const Mat& Q);
 /// with the same A, e.g. one per design variable in the ARE derivatives (5.28)-(5.29). Each
 /// solve costs two n^3 transforms and a Bartels-Stewart sweep on S; no new factorization.
 /// Conditions as for lyapunov().
+/// With Balancing::diagonal the form is of D^-1 A D (LAPACK DGEBAL, power-of-two D: exact), as
+/// the closed-loop H2 solvers factor their blocks; the solutions are those of A. Such a factor of
+/// A - B2 C_K can be handed to evaluate_observer_closed_loop (ObserverGains::A11_factor).
+enum class Balancing { none, diagonal };
 class LyapunovSolver {
 public:
-    explicit LyapunovSolver(const Mat& A);
+    explicit LyapunovSolver(const Mat& A, Balancing balancing = Balancing::none);
     ~LyapunovSolver();
     LyapunovSolver(LyapunovSolver&&) noexcept;
     LyapunovSolver& operator=(LyapunovSolver&&) noexcept;
@@ -45,8 +53,12 @@ public:
     /// max Re(lambda(A)), from the factorization.
     double spectral_abscissa() const;
     Eigen::Index size() const;
+    /// The A given to the constructor (unbalanced).
+    const Mat& matrix() const;
+    Balancing balancing() const;
 
 private:
+    friend struct detail::LyapunovSolverAccess;
     struct Factor;
     Mat solve_impl(const Mat& Q, bool transposed) const;
     std::unique_ptr<Factor> factor_;
@@ -59,6 +71,19 @@ private:
 /// the message names the check and the value), "care_schur_failed" when the Schur reduction or
 /// reordering fails.
 Mat care(const Mat& A, const Mat& G, const Mat& Q);
+
+/// Stabilizing X of A'X + XA - X B B' X + Q = 0 by simplified (chord) Newton-Kleinman steps from
+/// a stabilizing start: every step solves (A - B B' X0)' E + E (A - B B' X0) + Res(X) = 0 on the
+/// one real Schur form of the start's closed loop, in its Schur coordinates (the residual after a
+/// step is -(D G E + E G D + E G E) with D = X - X0, G = B B': rank 2 m, updated there in
+/// O(n^2 m)), then once more from the residual formed anew at the result. For a start within a
+/// few per cent of X (the diagonal AREs (4.71)-(4.72) on lightly damped plants) each step
+/// contracts the error ~25x, where a Newton step costs one more Schur form. `X`: the start on
+/// entry, the solution on success (symmetric, ||E|| <= 1e-13 ||X|| at the last step). Returns
+/// false (X unspecified) when A - B B' X0 is not stable, a step does not halve the previous one
+/// or an iterate is not finite: the caller then takes full Newton steps or SB02MD. The result's
+/// own closed loop is not checked here (the caller factors A - B B' X anyway).
+bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X);
 
 /// Stabilizing X of A'X + XA - (XB + L) R^-1 (B'X + L') + Q = 0 without forming R^-1
 /// (SLICOT SB02OD, generalized Schur method on the extended pencil): use it when R is badly

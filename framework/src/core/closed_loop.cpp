@@ -349,7 +349,7 @@ ControllerMatrices observer_controller(const GeneralizedPlant& plant, const DMat
 // Both evaluate_observer_closed_loop: `K_AK` is the controller's A_K (checked against the observer
 // form), or null for ObserverGains (A_K formed here).
 Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK, const DMat& K_BK, const DMat& K_CK,
-                                const EvaluationRequest& request) {
+                                const control::LyapunovSolver* A11_factor, const EvaluationRequest& request) {
     check_controller_matrices(plant, K_AK, K_BK, K_CK, "evaluate_observer_closed_loop");
     const long n = plant.states();
     if (K_BK.value.rows() != n)
@@ -401,7 +401,7 @@ Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK,
     const Mat A22 = A + BK_C2;
     double J = 0.0;
     try {
-        J = h2.solve_low_rank(A11, B2, CK, A22, Bt, Ct);  // A~12 = B2 C_K, rank m
+        J = h2.solve_low_rank(A11, B2, CK, A22, Bt, Ct, A11_factor);  // A~12 = B2 C_K, rank m
     } catch (const NumericalError& e) {
         if (e.condition() != "closed_loop_unstable") throw;
         // The general path words the instability.
@@ -419,12 +419,12 @@ Evaluation observer_closed_loop(const GeneralizedPlant& plant, const DMat* K_AK,
 
 Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ControllerMatrices& K,
                                          const EvaluationRequest& request) {
-    return observer_closed_loop(plant, &K.AK, K.BK, K.CK, request);
+    return observer_closed_loop(plant, &K.AK, K.BK, K.CK, nullptr, request);
 }
 
 Evaluation evaluate_observer_closed_loop(const GeneralizedPlant& plant, const ObserverGains& K,
                                          const EvaluationRequest& request) {
-    return observer_closed_loop(plant, nullptr, K.BK, K.CK, request);
+    return observer_closed_loop(plant, nullptr, K.BK, K.CK, K.A11_factor.get(), request);
 }
 
 }  // namespace flexloc

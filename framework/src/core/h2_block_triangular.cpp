@@ -81,7 +81,7 @@ void thin_from_schur(const Work& w, const Mat& Z, bool inverse, Mat& out) {
 }  // namespace
 
 void BlockTriangularH2::factor_blocks(const Mat& A11, const Mat& A22, const Mat& B, const Mat& C, long coupling_rows,
-                                      long coupling_cols) {
+                                      long coupling_cols, const LyapunovSolver* A11_factor) {
     Work& w = w_;
     have_YX_ = false;
     const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2, m = B.cols(), p = C.rows();
@@ -90,12 +90,21 @@ void BlockTriangularH2::factor_blocks(const Mat& A11, const Mat& A22, const Mat&
         throw Error("h2_squared_block_triangular: inconsistent block sizes");
     if (!A11.allFinite() || !A22.allFinite() || !B.allFinite() || !C.allFinite())
         throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
-    w.a11 = A11;
-    w.a22 = A22;
+    // A factor of exactly this A11, balanced as here: the same D, form and vectors as factoring it
+    // again (DGEBAL and the Schur form are deterministic), at the cost of a copy.
+    reused_A11_factor_ = A11_factor && A11_factor->balancing() == Balancing::diagonal && A11_factor->matrix() == A11;
     w.balance.resize(n);
-    w.balance.head(n1) = balance_diagonally(w.a11);
+    if (reused_A11_factor_) {
+        w.a11 = LyapunovSolverAccess::balanced(*A11_factor);
+        w.balance.head(n1) = LyapunovSolverAccess::balance(*A11_factor);
+        w.f1 = LyapunovSolverAccess::schur(*A11_factor);
+    } else {
+        w.a11 = A11;
+        w.balance.head(n1) = balance_diagonally(w.a11);
+        w.f1.factor(w.a11, "h2_squared_block_triangular");
+    }
+    w.a22 = A22;
     w.balance.tail(n2) = balance_diagonally(w.a22);
-    w.f1.factor(w.a11, "h2_squared_block_triangular");
     w.f2.factor(w.a22, "h2_squared_block_triangular");
     abscissa_ = std::max(w.f1.spectral_abscissa(), w.f2.spectral_abscissa());
     const double size = std::max({1.0, w.a11.norm(), w.a22.norm()});
@@ -129,11 +138,11 @@ double BlockTriangularH2::solve(const Mat& A11, const Mat& A12, const Mat& A22, 
 }
 
 double BlockTriangularH2::solve_low_rank(const Mat& A11, const Mat& F, const Mat& G, const Mat& A22, const Mat& B,
-                                         const Mat& C) {
+                                         const Mat& C, const LyapunovSolver* A11_factor) {
     if (F.cols() != G.rows()) throw Error("h2_squared_block_triangular: inconsistent coupling factors");
     if (!F.allFinite() || !G.allFinite())
         throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
-    factor_blocks(A11, A22, B, C, F.rows(), G.cols());
+    factor_blocks(A11, A22, B, C, F.rows(), G.cols(), A11_factor);
     Work& w = w_;
     const long n1 = A11.rows(), n2 = A22.rows();
     const auto d1 = w.balance.head(n1), d2 = w.balance.tail(n2);

@@ -20,7 +20,13 @@ public:
     /// The same with a low-rank coupling A12 = F G (F n1 x r, G r x n2), e.g. B2 C_K of an observer
     /// loop: the coupling's basis change and its four products in the block equations are thin
     /// (O(n^2 r) instead of O(n^3)) when 2 r < n1.
-    double solve_low_rank(const Mat& A11, const Mat& F, const Mat& G, const Mat& A22, const Mat& B, const Mat& C);
+    /// `A11_factor`: a balanced factorization of A11 made by the caller (LyapunovSolver with
+    /// Balancing::diagonal), used instead of factoring A11 when its matrix() equals A11 entry by
+    /// entry (then J and the sensitivities are bit-identical to factoring here); else ignored.
+    double solve_low_rank(const Mat& A11, const Mat& F, const Mat& G, const Mat& A22, const Mat& B, const Mat& C,
+                          const LyapunovSolver* A11_factor = nullptr);
+    /// Whether the last solve_low_rank took its A11_factor.
+    bool reused_A11_factor() const { return reused_A11_factor_; }
     double spectral_abscissa() const { return abscissa_; }
 
     /// J_A W and J_A' V for thin W, V (n x k): O(n^2 (kW + kV)) without J_A, or through the product
@@ -43,12 +49,13 @@ public:
 
 private:
     void factor_blocks(const Mat& A11, const Mat& A22, const Mat& B, const Mat& C, long coupling_rows,
-                       long coupling_cols);
+                       long coupling_cols, const LyapunovSolver* A11_factor = nullptr);
     double solve_gramians(bool low_rank);
     void form_YX();
     Work w_;
     double abscissa_ = 0.0;
     bool have_YX_ = false;
+    bool reused_A11_factor_ = false;
 };
 
 }  // namespace flexloc::control::detail

@@ -89,19 +89,28 @@ Mat lyapunov(const Mat& A, const Mat& Q) {
 
 struct LyapunovSolver::Factor {
     SchurFactor schur;
+    Mat matrix;    // A as given
+    Mat balanced;  // D^-1 A D (A without balancing)
+    Vec balance;   // D
+    Balancing balancing = Balancing::none;
     // min |lambda_i + lambda_j| against roundoff: the equations are singular when it is ~ 0.
     double closest_pair_sum = 0.0;
     double singular_below = 0.0;
 };
 
-LyapunovSolver::LyapunovSolver(const Mat& A) : factor_(std::make_unique<Factor>()) {
+LyapunovSolver::LyapunovSolver(const Mat& A, Balancing balancing) : factor_(std::make_unique<Factor>()) {
     constexpr const char* function = "LyapunovSolver";
     require_square(function, "A", A);
     require_finite(function, "A", A);
+    Factor& f = *factor_;
+    f.matrix = A;
+    f.balanced = A;
+    f.balancing = balancing;
+    f.balance = balancing == Balancing::diagonal ? balance_diagonally(f.balanced) : Vec::Ones(A.rows());
     if (A.rows() == 0) return;
-    factor_->schur.factor(A, function);
-    factor_->closest_pair_sum = min_eigenvalue_pair_sum(factor_->schur.wr, factor_->schur.wi);
-    factor_->singular_below = stability_margin(A);
+    f.schur.factor(f.balanced, function);
+    f.closest_pair_sum = min_eigenvalue_pair_sum(f.schur.wr, f.schur.wi);
+    f.singular_below = stability_margin(A);
 }
 
 LyapunovSolver::~LyapunovSolver() = default;
@@ -109,6 +118,8 @@ LyapunovSolver::LyapunovSolver(LyapunovSolver&&) noexcept = default;
 LyapunovSolver& LyapunovSolver::operator=(LyapunovSolver&&) noexcept = default;
 
 Eigen::Index LyapunovSolver::size() const { return factor_->schur.schur.rows(); }
+const Mat& LyapunovSolver::matrix() const { return factor_->matrix; }
+Balancing LyapunovSolver::balancing() const { return factor_->balancing; }
 
 double LyapunovSolver::spectral_abscissa() const {
     if (size() == 0) return -std::numeric_limits<double>::infinity();
@@ -129,11 +140,18 @@ Mat LyapunovSolver::solve_impl(const Mat& Q, bool transposed) const {
                                          function, factor_->closest_pair_sum));
     const SchurFactor& f = factor_->schur;
     // A X + X A' + Q = 0 is S Y + Y S' = -U'QU with X = U Y U'; the transposed equation is
-    // S' Y + Y S = -U'QU, solved on the reversed Schur form.
-    Mat Y = -(f.vectors.transpose() * (0.5 * (Q + Q.transpose())) * f.vectors);
+    // S' Y + Y S = -U'QU, solved on the reversed Schur form. With A = D B D^-1 (B balanced):
+    // A X + X A' + Q = 0 is B Z + Z B' + D^-1 Q D^-1 = 0 for Z = D^-1 X D^-1, and
+    // A' X + X A + Q = 0 is B' Z + Z B + D Q D = 0 for Z = D X D.
+    const bool balanced = factor_->balancing == Balancing::diagonal;
+    const Vec scale = !balanced ? Vec() : transposed ? factor_->balance : Vec(factor_->balance.cwiseInverse());
+    Mat Y = 0.5 * (Q + Q.transpose());
+    if (balanced) Y = (scale.asDiagonal() * Y * scale.asDiagonal()).eval();
+    Y = -(f.vectors.transpose() * Y * f.vectors);
     Mat row;
     f.solve_lyapunov(Y, transposed, row);
     Mat X = f.vectors * Y * f.vectors.transpose();
+    if (balanced) X = (scale.cwiseInverse().asDiagonal() * X * scale.cwiseInverse().asDiagonal()).eval();
     symmetrize(X);
     if (!X.allFinite())
         throw NumericalError("lyapunov_singular",
@@ -143,5 +161,11 @@ Mat LyapunovSolver::solve_impl(const Mat& Q, bool transposed) const {
 
 Mat LyapunovSolver::solve(const Mat& Q) const { return solve_impl(Q, false); }
 Mat LyapunovSolver::solve_transposed(const Mat& Q) const { return solve_impl(Q, true); }
+
+namespace detail {
+const SchurFactor& LyapunovSolverAccess::schur(const LyapunovSolver& s) { return s.factor_->schur; }
+const Vec& LyapunovSolverAccess::balance(const LyapunovSolver& s) { return s.factor_->balance; }
+const Mat& LyapunovSolverAccess::balanced(const LyapunovSolver& s) { return s.factor_->balanced; }
+}  // namespace detail
 
 }  // namespace flexloc::control

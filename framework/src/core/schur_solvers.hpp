@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/small_real_schur.hpp"
+#include "flexloc/control.hpp"
 #include "flexloc/types.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -104,6 +105,15 @@ struct SchurFactor {
     /// In Schur coordinates: S Y + Y S' = C (`transposed`: S' Y + Y S = C, on the reversed form),
     /// C symmetric on entry, Y on exit. `row` is scratch.
     void solve_lyapunov(Mat& Y, bool transposed, Mat& row) const;
+};
+
+/// The factorization behind a LyapunovSolver: for Balancing::diagonal, `balance` is D and
+/// `schur` the form of `balanced` = D^-1 A D (D = ones otherwise, `balanced` = A). What
+/// BlockTriangularH2 takes instead of factoring the same block again.
+struct LyapunovSolverAccess {
+    static const SchurFactor& schur(const LyapunovSolver& s);
+    static const Vec& balance(const LyapunovSolver& s);
+    static const Mat& balanced(const LyapunovSolver& s);
 };
 
 }  // namespace flexloc::control::detail

@@ -85,29 +85,26 @@ Mat newton_refined_care(const Mat& A, const Mat& G, const Mat& Q, Mat X) {
 }
 
 // Newton-Kleinman iteration on A'X + XA - X G X + Q = 0 from a stabilizing X: each step solves
-// (A - G X)' E + E (A - G X) + Res(X) = 0 on one real Schur form and sets X <- X + E. Started
-// from the diagonal solutions (4.71)-(4.72), which differ from the exact ones by O(zeta), it
-// converges quadratically in a few steps of n-size Schur forms, where SB02MD needs a 2n-size
-// Hamiltonian Schur form plus the refinement step above. Returns false (X unspecified) when an
-// iterate is not stabilizing or it has not converged after `max_steps`: the caller then takes
-// SB02MD. On success `closed_loop` holds the factored A - G X of the last step (its X differs
-// from the returned one by the last correction, below 1e-12 relative), which the derivative
-// equations (5.28)-(5.29) reuse.
-bool newton_kleinman(const Mat& A, const Mat& G, const Mat& Q, Mat& X, std::optional<control::LyapunovSolver>& closed_loop) {
+// (A - G X)' E + E (A - G X) + Res(X) = 0 on its own real Schur form and sets X <- X + E;
+// quadratic convergence in about four n-size Schur forms from the diagonal solutions. The
+// fallback of control::care_simplified_newton (one Schur form for all steps) where its steps do
+// not contract. Returns false (X unspecified) when an iterate is not stabilizing or it has not
+// converged after `max_steps`: the caller then takes SB02MD.
+bool newton_kleinman(const Mat& A, const Mat& G, const Mat& Q, Mat& X) {
     constexpr int max_steps = 12;
     try {
         for (int step = 0; step < max_steps; ++step) {
             const Mat GX = G * X;
             const Mat Acl = A - GX;
-            closed_loop.emplace(Acl);
-            if (!(closed_loop->spectral_abscissa() < -100.0 * std::numeric_limits<double>::epsilon() * Acl.norm()))
+            const control::LyapunovSolver closed_loop(Acl);
+            if (!(closed_loop.spectral_abscissa() < -100.0 * std::numeric_limits<double>::epsilon() * Acl.norm()))
                 return false;
             Mat residual = A.transpose() * X;
             residual += residual.transpose().eval();
             residual.noalias() -= X * GX;
             residual += Q;
             residual = (0.5 * (residual + residual.transpose())).eval();
-            const Mat E = closed_loop->solve_transposed(residual);
+            const Mat E = closed_loop.solve_transposed(residual);
             X += E;
             X = (0.5 * (X + X.transpose())).eval();
             if (!X.allFinite()) return false;
@@ -119,57 +116,86 @@ bool newton_kleinman(const Mat& A, const Mat& G, const Mat& Q, Mat& X, std::opti
     return false;
 }
 
+// The stabilizing solution of A'X + XA - X B B' X + Q = 0 (G = B B') from the diagonal start X
+// (empty: none): simplified Newton steps on one Schur form, else full Newton steps, else SB02MD
+// with one Newton step. `closed_loop` factors the closed loop at the result; the result counts
+// only if that is stable (a simplified-Newton result that is not goes to the next method).
+// Throws NumericalError naming `which` when SB02MD fails.
+template <class FactorClosedLoop>
+Mat stabilizing_care(const Mat& A, const Mat& B, const Mat& Q, Mat X, const FactorClosedLoop& closed_loop,
+                     std::shared_ptr<const control::LyapunovSolver>& factor, const char* which) {
+    auto stable = [&](const Mat& solution) {
+        try {
+            factor = closed_loop(solution);
+        } catch (const NumericalError&) {
+            return false;
+        }
+        return factor->spectral_abscissa() < -100.0 * std::numeric_limits<double>::epsilon() * factor->matrix().norm();
+    };
+    if (X.size()) {
+        Mat start = X;
+        try {
+            if (control::care_simplified_newton(A, B, Q, X) && stable(X)) return X;
+        } catch (const NumericalError&) {
+        }
+        const Mat G = B * B.transpose();
+        if (newton_kleinman(A, G, Q, start) && stable(start)) return start;
+    }
+    try {
+        const Mat G = B * B.transpose();
+        X = newton_refined_care(A, G, Q, control::care(A, G, Q));
+    } catch (const NumericalError& e) {
+        throw NumericalError(e.condition(), std::string(which) + e.what());
+    }
+    factor = closed_loop(X);
+    return X;
+}
+
 }  // namespace
+
+Mat control_gain(const Mat& B2, const Mat& S, double alpha_squared) { return alpha_squared * B2.transpose() * S; }
 
 AreSolutions exact_ares(const GeneralizedPlant& plant, double alpha) {
     const Mat& A = plant.A.value;
     const Mat& B2 = plant.B2.value;
     const Mat& C2 = plant.C2.value;
     const double a2 = alpha * alpha;
-    const Mat G = a2 * B2 * B2.transpose();  // control ARE (4.9): A'S + SA - S G S + C2'C2 = 0
-    const Mat Q = C2.transpose() * C2;       // filter ARE (4.10): AT + TA' - T Q T + G = 0
+    // control ARE (4.9): A'S + SA - S G S + C2'C2 = 0, G = a2 B2 B2' = (alpha B2)(alpha B2)';
+    // filter ARE (4.10): AT + TA' - T Q T + G = 0, Q = C2'C2, solved transposed.
+    const Mat G = a2 * B2 * B2.transpose();
+    const Mat Q = C2.transpose() * C2;
     AreSolutions are;
-    // The stable closed loops of (4.9) and (4.10), factored once for all design variables:
-    // A - G S, and (A - T Q)' for the filter ARE (solved transposed).
-    std::optional<control::LyapunovSolver> lyapS, lyapT_transposed;
     GeneralizedPlant value_only;
     value_only.A.value = A;
     value_only.B2.value = B2;
     value_only.C2.value = C2;
     value_only.blocks = plant.blocks;
     Mat S0, T0;
-    bool started = true;
     try {
         const AreSolutions start = diagonal_ares(value_only, alpha);
         S0 = start.S.value;
         T0 = start.T.value;
     } catch (const NumericalError&) {
-        started = false;  // e.g. an undamped mode has no diagonal solution: SB02MD only
+        // e.g. an undamped mode has no diagonal solution: SB02MD only
     }
-    if (!started || !newton_kleinman(A, G, Q, S0, lyapS)) {
-        lyapS.reset();
-        try {
-            S0 = newton_refined_care(A, G, Q, control::care(A, G, Q));
-        } catch (const NumericalError& e) {
-            throw NumericalError(e.condition(), std::string("control ARE (4.9): ") + e.what());
-        }
-    }
-    if (!started || !newton_kleinman(A.transpose(), Q, G, T0, lyapT_transposed)) {
-        lyapT_transposed.reset();
-        try {
-            T0 = newton_refined_care(A.transpose(), Q, G, control::care(A.transpose(), Q, G));
-        } catch (const NumericalError& e) {
-            throw NumericalError(e.condition(), std::string("filter ARE (4.10): ") + e.what());
-        }
-    }
-    are.S.value = std::move(S0);
-    are.T.value = std::move(T0);
+    // The stable closed loops at the final S and T, factored once for (5.28)-(5.29) and all
+    // design variables: A - G S as the observer closed loop forms it (A - B2 C_K, balanced as
+    // there, so evaluate hands it on), and (A - T Q)' for the filter ARE (solved transposed).
+    std::shared_ptr<const control::LyapunovSolver> lyapS, lyapT_transposed;
+    const auto control_closed_loop = [&](const Mat& S) {
+        const Mat B2_CK = B2 * control_gain(B2, S, a2);
+        return std::make_shared<const control::LyapunovSolver>(A - B2_CK, control::Balancing::diagonal);
+    };
+    const auto filter_closed_loop = [&](const Mat& T) {
+        return std::make_shared<const control::LyapunovSolver>((A - T * Q).transpose());
+    };
+    are.S.value = stabilizing_care(A, alpha * B2, Q, std::move(S0), control_closed_loop, lyapS, "control ARE (4.9): ");
+    are.T.value =
+        stabilizing_care(A.transpose(), C2.transpose(), G, std::move(T0), filter_closed_loop, lyapT_transposed,
+                         "filter ARE (4.10): ");
+    are.control_closed_loop = lyapS;
     const Mat& S = are.S.value;
     const Mat& T = are.T.value;
-    if (plant.design_size() > 0) {
-        if (!lyapS) lyapS.emplace(A - G * S);
-        if (!lyapT_transposed) lyapT_transposed.emplace((A - T * Q).transpose());
-    }
     // The right-hand sides of (5.28)-(5.29) are small sums of large, nearly cancelling terms on
     // lightly damped plants (A'S + SA is O(zeta), so S dG S ~ dQ): they are formed in
     // double-double (flexloc/double_double.hpp), which keeps dS and dT accurate to ~1e-9 instead
@@ -369,7 +395,7 @@ Design design_controller(const GeneralizedPlant& plant, const AreSolutions& are,
     const Mat& A = plant.A.value;
     const Mat& B2 = plant.B2.value;
     const Mat& C2 = plant.C2.value;
-    d.K.CK.value = a2 * B2.transpose() * S;
+    d.K.CK.value = control_gain(B2, S, a2);
     d.K.BK.value = g2 * M * C2.transpose();
     if (full) d.K.AK.value = A - B2 * d.K.CK.value + d.K.BK.value * C2;
     d.d_gamma_min.resize(nd);
@@ -433,14 +459,17 @@ Evaluation evaluate(const GeneralizedPlant& plant, const Parameters& p, AreSolut
         throw Error("coprime controller: the generalized plant must be block-diagonalized (Thm 2.6.1) first");
     // The diagonal AREs go to the diagonal design as vectors (what design_controller would find
     // in their dense diagonal matrices).
+    AreSolutions exact;
+    if (kind == AreSolution::exact) exact = exact_ares(plant, p.alpha);
     Design design = kind == AreSolution::diagonal
                         ? diagonal_design(plant, diagonal_are_solutions(plant, p.alpha), p, ControllerForm::gains)
-                        : design_controller(plant, exact_ares(plant, p.alpha), p, DesignPath::automatic,
-                                            ControllerForm::gains);
+                        : design_controller(plant, exact, p, DesignPath::automatic, ControllerForm::gains);
     // (4.77) is observer-based: the closed loop is block triangular in (x, x + x_K), half-size Schur
     // forms; A_K = A - B2 C_K + B_K C2 is implied by the gains, so its derivatives are never formed.
-    Evaluation ev =
-        evaluate_observer_closed_loop(plant, ObserverGains{std::move(design.K.BK), std::move(design.K.CK)}, request);
+    // The exact AREs' factored A - B2 C_K is that closed loop's first block.
+    Evaluation ev = evaluate_observer_closed_loop(
+        plant, ObserverGains{std::move(design.K.BK), std::move(design.K.CK), std::move(exact.control_closed_loop)},
+        request);
     ev.scalars["gamma_min"] = design.gamma_min;
     // Only a crossing within reach of a finite-difference step matters to the user (issue 16: a
     // warning on a mere small gap appeared on almost every evaluation).

@@ -6,9 +6,11 @@
 #include <limits>
 
 #include "flexloc/closed_loop.hpp"
+#include "flexloc/control.hpp"
 #include "flexloc/controller.hpp"
 #include "flexloc/options.hpp"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,7 +41,14 @@ enum class AreSolution { diagonal, exact };
 /// S, T: solutions of (4.9) and (4.10) with derivatives.
 struct AreSolutions {
     DMat S, T;
+    /// exact_ares: A - B2 C_K at the returned S (C_K = control_gain(B2, S, alpha^2), formed as the
+    /// observer closed loop forms it), factored with diagonal balancing for (5.28); evaluate hands
+    /// it to the closed loop (ObserverGains::A11_factor), which then needs no Schur form of its own.
+    std::shared_ptr<const control::LyapunovSolver> control_closed_loop;
 };
+
+/// C_K = alpha^2 B2' S of (4.77), as design_controller forms it.
+Mat control_gain(const Mat& B2, const Mat& S, double alpha_squared);
 
 /// Diagonal solutions (4.71)-(4.72) from the diagonal Gramians of (A, B2) and (C2, A).
 /// Where l_c = 0 (a state u cannot reach) s_i does not enter the controller and is set to 0.

@@ -82,6 +82,48 @@ TEST(ExactAre, SolvesBothRiccatiEquations) {
     EXPECT_LT((A * T + T * A.transpose() - T * Q * T + G).norm(), 1e-8 * G.norm());  // (4.10)
 }
 
+TEST(ExactAre, ControlClosedLoopIsTheFactorOfTheObserversFirstBlockAtTheFinalS) {
+    // exact_ares hands evaluate_observer_closed_loop its factor of A - B2 C_K: it must be of that
+    // matrix as the closed loop forms it (B2_CK = B2 * C_K, A - B2_CK with design_controller's C_K),
+    // entry by entry, else the closed loop factors again; and of the returned S, so that (5.28) and
+    // the closed loop see the final design.
+    for (const Vec& x : {x0, Vec((Vec(2) << 0.55, 0.2).finished())}) {
+        const GeneralizedPlant g = plant_at(x, true);
+        const coprime::AreSolutions are = coprime::exact_ares(g, params.alpha);
+        ASSERT_TRUE(are.control_closed_loop);
+        EXPECT_EQ(are.control_closed_loop->balancing(), control::Balancing::diagonal);
+        const coprime::Design d = coprime::design_controller(g, are, params, coprime::DesignPath::automatic,
+                                                             coprime::ControllerForm::gains);
+        const Mat B2_CK = g.B2.value * d.K.CK.value;
+        const Mat A11 = g.A.value - B2_CK;
+        EXPECT_EQ(are.control_closed_loop->matrix(), A11);
+        const Mat G = params.alpha * params.alpha * g.B2.value * g.B2.value.transpose();
+        EXPECT_LT((A11 - (g.A.value - G * are.S.value)).norm(), 1e-13 * A11.norm());
+        EXPECT_LT(are.control_closed_loop->spectral_abscissa(), 0.0);
+        // And the same J with the factor as without it.
+        EvaluationRequest req;
+        const Evaluation with = evaluate_observer_closed_loop(g, ObserverGains{d.K.BK, d.K.CK, are.control_closed_loop}, req);
+        const Evaluation without = evaluate_observer_closed_loop(g, ObserverGains{d.K.BK, d.K.CK, nullptr}, req);
+        EXPECT_EQ(with.J, without.J);
+        EXPECT_EQ(with.gradient, without.gradient);
+    }
+}
+
+TEST(ExactAre, SimplifiedNewtonMatchesTheSchurMethod) {
+    // The exact AREs from the diagonal start by simplified Newton steps: the stabilizing solutions
+    // of SB02MD (plus one Newton step) to rounding level.
+    const GeneralizedPlant g = plant_at(x0, false, 0.001);
+    const coprime::AreSolutions are = coprime::exact_ares(g, params.alpha);
+    const Mat& A = g.A.value;
+    const Mat G = params.alpha * params.alpha * g.B2.value * g.B2.value.transpose();
+    const Mat Q = g.C2.value.transpose() * g.C2.value;
+    const Mat S = control::care(A, G, Q), T = control::care(A.transpose(), Q, G);
+    EXPECT_LT((are.S.value - S).norm(), 1e-10 * S.norm());
+    EXPECT_LT((are.T.value - T).norm(), 1e-10 * T.norm());
+    EXPECT_LT((A.transpose() * are.S.value + are.S.value * A - are.S.value * G * are.S.value + Q).norm(), 1e-13 * Q.norm());
+    EXPECT_LT((A * are.T.value + are.T.value * A.transpose() - are.T.value * Q * are.T.value + G).norm(), 1e-13 * G.norm());
+}
+
 class CoprimeDerivatives : public ::testing::TestWithParam<coprime::AreSolution> {};
 
 TEST_P(CoprimeDerivatives, AreAndControllerAndObjective) {
@@ -264,7 +306,7 @@ TEST(CoprimeFastPaths, GainsFormGivesTheFullControllersObjective) {
                 EXPECT_EQ(gains.d_gamma_min, full.d_gamma_min);
                 EvaluationRequest req;
                 const Evaluation with_AK = evaluate_observer_closed_loop(g, full.K, req);
-                const Evaluation implied = evaluate_observer_closed_loop(g, ObserverGains{gains.K.BK, gains.K.CK}, req);
+                const Evaluation implied = evaluate_observer_closed_loop(g, ObserverGains{gains.K.BK, gains.K.CK, nullptr}, req);
                 EXPECT_NEAR(implied.J, with_AK.J, 1e-12 * with_AK.J);
                 EXPECT_LT((implied.gradient - with_AK.gradient).norm(), 1e-12 * with_AK.gradient.norm());
             }
