@@ -172,7 +172,7 @@ TEST(ObserverClosedLoop, IgnoresNoPlantDerivative) {
 }
 
 namespace {
-ObserverGains gains_of(const ControllerMatrices& K) { return {K.BK, K.CK}; }
+ObserverGains gains_of(const ControllerMatrices& K) { return {K.BK, K.CK, nullptr}; }
 }  // namespace
 
 TEST(ObserverClosedLoop, GainsGiveTheControllerMatricesResult) {
