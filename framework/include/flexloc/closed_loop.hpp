@@ -53,7 +53,7 @@ struct ObserverGains {
     /// coprime_exact's solve of (5.28) at the final S). The block-triangular solve takes its Schur
     /// form instead of factoring the block again when matrix() is, entry by entry, the
     /// A - B2 C_K formed here as B2_CK = B2 * C_K, A - B2_CK; any other factor is ignored.
-    std::shared_ptr<const control::LyapunovSolver> A11_factor;
+    std::shared_ptr<const control::LyapunovSolver> A11_factor = nullptr;  // = nullptr: ObserverGains{BK, CK} stays warning-free under -Wextra
 };
 
 /// evaluate_observer_closed_loop for a controller whose A_K is the observer form of its gains
