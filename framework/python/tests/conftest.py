@@ -52,10 +52,23 @@ def load_mat(path):
     return {k: _from_mat(v) for k, v in raw.items() if not k.startswith("__")}
 
 
-def h2_squared(A, B, C):
-    """||C (sI - A)^-1 B||_2^2 = trace(C L C') with A L + L A' + B B' = 0 (3.21), by SciPy."""
+def h2_squared(A, B, C, refinements=2):
+    """||C (sI - A)^-1 B||_2^2 = trace(C L C') with A L + L A' + B B' = 0 (3.21), by SciPy.
+
+    SciPy's Bartels-Stewart solve alone is accurate only to ~cond * eps: on the H-inf loop closed
+    from the exported plant and controller (|A_K| ~ 3.5e9 next to slow modes) that was 2.5e-8 ..
+    8.4e-8 relative, and it moved by ~3e-7 when x moved by one ulp. Each refinement step forms the
+    residual A L + L A' + B B' in long double and solves for its correction with the same solver,
+    which brings such a loop to ~1e-9 (measured: 1e-10 .. 2e-9 on beam_6_1_hinf)."""
     L = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
-    return float(np.trace(C @ L @ C.T))
+    A_ld, C_ld, L_ld = A.astype(np.longdouble), C.astype(np.longdouble), L.astype(np.longdouble)
+    BB_ld = B.astype(np.longdouble) @ B.T.astype(np.longdouble)
+    for _ in range(refinements):
+        residual = A_ld @ L_ld + L_ld @ A_ld.T + BB_ld
+        correction = scipy.linalg.solve_continuous_lyapunov(A, -np.array(residual, dtype=float))
+        L_ld = L_ld + correction.astype(np.longdouble)
+        L_ld = (L_ld + L_ld.T) / 2
+    return float(np.trace(C_ld @ L_ld @ C_ld.T))
 
 
 @pytest.fixture

@@ -123,9 +123,10 @@ def test_hinf_controller_closes_the_same_loop(export_mat):
     Ac = np.block([[p["A"] + p["B2"] @ K["D"] @ p["C2"], p["B2"] @ K["C"]], [K["B"] @ p["C2"], K["A"]]])
     Bc = np.vstack([p["B1"], K["B"] @ p["D21"]])
     Cc = np.hstack([p["C1"], p["D12"] @ K["C"]])
-    # Tolerance: the two realizations are related by a similarity, and the Lyapunov solve of
-    # these lightly damped loops is accurate to about 1e-9 relative.
-    assert abs(h2_squared(Ac, Bc, Cc) - m["J"]) <= 1e-7 * m["J"]
+    # Tolerance: the two realizations are related by a similarity; this loop is badly scaled
+    # (|A_K| ~ 3.5e9), and even the refined reference (conftest.h2_squared) is good only to
+    # ~2e-9 relative here, so 1e-8 (it was 1e-7 with SciPy's unrefined solve, which gave 8.4e-8).
+    assert abs(h2_squared(Ac, Bc, Cc) - m["J"]) <= 1e-8 * m["J"]
 
 
 def test_json_export_has_the_mat_numbers(tmp_path, export_mat):
