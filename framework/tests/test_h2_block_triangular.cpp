@@ -94,6 +94,11 @@ TEST(H2BlockTriangular, TakesTheCallersFactorOfExactlyItsFirstBlock) {
     const control::LyapunovSolver unbalanced(c.A11);
     EXPECT_EQ(shared.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C, &unbalanced), J);
     EXPECT_FALSE(shared.reused_A11_factor());
+    // A factor of another size is ignored too (compared before the entries, which Eigen's ==
+    // would read out of bounds in a Release build).
+    const control::LyapunovSolver smaller(c.A11.topLeftCorner(8, 8), control::Balancing::diagonal);
+    EXPECT_EQ(shared.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C, &smaller), J);
+    EXPECT_FALSE(shared.reused_A11_factor());
 }
 
 TEST(H2BlockTriangular, RefusesAnUnstableBlock) {

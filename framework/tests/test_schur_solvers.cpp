@@ -410,10 +410,23 @@ TEST(SmallRealSchur, ReportsFailureToConverge) {
     EXPECT_FALSE(small_real_schur(S, U, work, /*iteration_cap=*/0));
     S = A;
     EXPECT_TRUE(small_real_schur(S, U, work));
-    // A NaN never deflates: SchurFactor reports it instead of returning a garbage form.
+    // A NaN is reported, never turned into the Schur form of another matrix: in a dense matrix,
+    // below the subdiagonal of a block-diagonal one (a Householder tail of NaN and zeros, whose
+    // norm std::max would take as 0) and in already triangular structure (deflated at once).
     A(3, 4) = std::numeric_limits<double>::quiet_NaN();
     SchurFactor f;
-    expect_numerical_error([&] { f.factor(A, "test"); }, "lyapunov_schur_failed", "did not converge");
+    expect_numerical_error([&] { f.factor(A, "test"); }, "lyapunov_schur_failed", "NaN or infinite entry");
+    Mat modal = Mat::Zero(8, 8);
+    for (int k = 0; k < 8; k += 2) modal.block(k, k, 2, 2) << -0.01, 1.0 + k, -(1.0 + k), -0.01;
+    for (const auto& [row, col] : {std::pair{5, 0}, std::pair{4, 4}, std::pair{0, 7}}) {
+        Mat bad = modal;
+        bad(row, col) = std::numeric_limits<double>::quiet_NaN();
+        S = bad;
+        EXPECT_FALSE(small_real_schur(S, U, work)) << "NaN at (" << row << ", " << col << ")";
+        bad(row, col) = std::numeric_limits<double>::infinity();
+        S = bad;
+        EXPECT_FALSE(small_real_schur(S, U, work)) << "Inf at (" << row << ", " << col << ")";
+    }
 }
 
 }  // namespace

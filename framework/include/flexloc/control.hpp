@@ -76,12 +76,13 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q);
 /// a stabilizing start: every step solves (A - B B' X0)' E + E (A - B B' X0) + Res(X) = 0 on the
 /// one real Schur form of the start's closed loop, in its Schur coordinates (the residual after a
 /// step is -(D G E + E G D + E G E) with D = X - X0, G = B B': rank 2 m, updated there in
-/// O(n^2 m)), then once more from the residual formed anew at the result. For a start within a
+/// O(n^2 m)), then again from the residual formed anew at the result (at most three such
+/// rounds; the last one's first step must be below 1e-13 ||X||). For a start within a
 /// few per cent of X (the diagonal AREs (4.71)-(4.72) on lightly damped plants) each step
 /// contracts the error ~25x, where a Newton step costs one more Schur form. `X`: the start on
-/// entry, the solution on success (symmetric, ||E|| <= 1e-13 ||X|| at the last step). Returns
-/// false (X unspecified) when A - B B' X0 is not stable, a step does not halve the previous one
-/// or an iterate is not finite: the caller then takes full Newton steps or SB02MD. The result's
+/// entry, the solution on success (symmetric). Returns
+/// false (X unspecified) when A - B B' X0 is not stable, a step does not halve the previous one,
+/// a round takes 200 steps, the rounds do not converge or an iterate is not finite: the caller then takes full Newton steps or SB02MD. The result's
 /// own closed loop is not checked here (the caller factors A - B B' X anyway).
 bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X);
 

@@ -5,6 +5,7 @@
 #include "core/control_checks.hpp"
 #include "core/schur_solvers.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace flexloc::control {
@@ -22,7 +23,11 @@ bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X) {
     if (!(f.spectral_abscissa() < -stability_margin(closed_loop))) return false;
     const Mat& U = f.vectors;
     const Mat Bs = U.transpose() * B;  // G = B B' in Schur coordinates: Bs Bs'
-    const double scale = X0.norm();    // ||X|| to within the start's few per cent
+    // ||X|| to within the start's few per cent; from a zero (or tiny) start the first step is ~X.
+    double scale = X0.norm();
+    // A cap on the steps of one round: contracting steps halve at least, so 200 reach any
+    // tolerance from any finite first step; without it a start X0 = 0 would step until E underflows.
+    constexpr int max_steps_per_round = 200;
     // In Schur coordinates (M~ = U' M U) a step solves S' E~ + E~ S = -R~ (R the residual).
     Mat total = Mat::Zero(n, n);  // (X - X0)~ of the current iterate
     Mat round_steps(n, n), R, Rs, E, P, W, row;
@@ -42,8 +47,10 @@ bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X) {
         Rs.noalias() = U.transpose() * R * U;
         double size = solve_step();
         const double first = size;
+        if (round == 0) scale = std::max(scale, first);
         round_steps.setZero();
-        for (;;) {
+        for (int step = 0;; ++step) {
+            if (step == max_steps_per_round) return false;
             // Res(X + E) = Res(X) + (A - G X)'E + E(A - G X) - E G E = -(D G E + E G D + E G E) with
             // D = X - X0: -(P W' + W P') for P = (D + E/2) B~, W = E B~ (rank 2 m, O(n^2 m)).
             P.noalias() = total * Bs;

@@ -92,7 +92,9 @@ void BlockTriangularH2::factor_blocks(const Mat& A11, const Mat& A22, const Mat&
         throw NumericalError("non_finite_input", "h2_squared_block_triangular: non-finite input");
     // A factor of exactly this A11, balanced as here: the same D, form and vectors as factoring it
     // again (DGEBAL and the Schur form are deterministic), at the cost of a copy.
-    reused_A11_factor_ = A11_factor && A11_factor->balancing() == Balancing::diagonal && A11_factor->matrix() == A11;
+    reused_A11_factor_ = A11_factor && A11_factor->balancing() == Balancing::diagonal &&
+                         A11_factor->matrix().rows() == A11.rows() && A11_factor->matrix().cols() == A11.cols() &&
+                         A11_factor->matrix() == A11;  // sizes first: Eigen's == asserts them only in Debug
     w.balance.resize(n);
     if (reused_A11_factor_) {
         w.a11 = LyapunovSolverAccess::balanced(*A11_factor);

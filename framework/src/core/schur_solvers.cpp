@@ -319,9 +319,9 @@ void SchurFactor::factor(const Mat& A, const char* function) {
     }
     if (!converged)
         throw NumericalError("lyapunov_schur_failed",
-                             fmt::format("flexloc::control::{}: the QR algorithm did not converge; no real Schur "
-                                         "form of A",
-                                         function));
+                             fmt::format("flexloc::control::{}: {}; no real Schur form of A", function,
+                                         A.allFinite() ? "the QR algorithm did not converge"
+                                                       : "A has a NaN or infinite entry"));
     // Only the quasi-triangle is meaningful; make the rest exactly zero for the solver.
     for (Eigen::Index j = 0; j < n; ++j)
         for (Eigen::Index i = j + 2; i < n; ++i) schur(i, j) = 0.0;

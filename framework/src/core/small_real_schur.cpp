@@ -403,6 +403,10 @@ bool small_real_schur(Mat& A, Mat& U, SmallSchurWork& work, Eigen::Index iterati
         U.resize(0, 0);
         return true;
     }
+    // A NaN or infinity is refused up front: a Householder tail of NaNs and zeros has a zero
+    // norm under std::max (NaN comparisons are false), so the reduction would zero the NaN away
+    // and return the Schur form of another matrix; one in deflated structure would pass as is.
+    if (!A.allFinite()) return false;
     reduce_to_hessenberg(A, U, work);
     return francis_qr(A, U, iteration_cap >= 0 ? iteration_cap : 30 * std::max<Index>(10, n));
 }

@@ -19,7 +19,8 @@ struct SmallSchurWork {
 /// implicit double-shift QR of LAPACK DLAHQR (Ahues-Tisseur deflation, exceptional shifts every
 /// 10 iterations without deflation) with its 3-element reflectors applied inline.
 /// `iteration_cap`: QR iterations allowed per deflation (< 0: DLAHQR's 30 max(10, n)).
-/// Returns false when the iteration did not converge within it (A, U then hold no Schur form).
+/// Returns false when A is not finite or the iteration did not converge within it (A, U then
+/// hold no Schur form).
 bool small_real_schur(Mat& A, Mat& U, SmallSchurWork& work, Eigen::Index iteration_cap = -1);
 
 }  // namespace flexloc::control::detail

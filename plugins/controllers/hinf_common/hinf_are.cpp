@@ -308,12 +308,13 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
             return c;
         }
-        // X, Y >= 0 is judged on SB02OD's solutions (U2 U1^-1 of the stable deflating subspace),
-        // like every verdict of the gamma bisection (the final design's X from SB02MD: on the
-        // refined X, with the same rule, in refined_x_from_hamiltonian). The refined solutions below are the same
-        // matrices to their conditioning, but Y's near-null direction (smallest eigenvalue ~1e-14
-        // of the largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement
-        // at sensor noise 1e-5, which would contradict the bisection's verdict at the same gamma.
+        // X, Y >= 0 is judged on the unrefined solutions: X from SB02MD (SB02OD where SB02MD has
+        // none), Y from SB02OD (U2 U1^-1 of the stable deflating subspace), as in every verdict of
+        // the gamma bisection; the final design's X is judged on the refined SB02MD X by the same
+        // rule (refined_x_from_hamiltonian). The refined solutions below are the same matrices to
+        // their conditioning, but Y's near-null direction (smallest eigenvalue ~1e-14 of the
+        // largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement at sensor
+        // noise 1e-5, which would contradict the bisection's verdict at the same gamma.
         for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
             const SymmetricSpectrum spectrum = symmetric_spectrum(*M);  // its rule: symmetric_spectrum's comment
             if (!spectrum.nonnegative()) {
