@@ -209,16 +209,17 @@ SignalWeights mixed_error_weights() {
     return w;
 }
 
-// Every derivative of `plant` (at x) against central differences of at(y).
+// Every derivative of `plant` (at x) against central differences of at(y), to `tolerance` relative.
 template <class At>
-void expect_derivatives_match_finite_differences(const At& at, const Vec& x, const GeneralizedPlant& plant) {
+void expect_derivatives_match_finite_differences(const At& at, const Vec& x, const GeneralizedPlant& plant,
+                                                 double tolerance = 1e-8) {
     for (int k = 0; k < plant.design_size(); ++k) {
         SCOPED_TRACE(::testing::Message() << "k " << k);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, plant.A.d[k]), 1e-8);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, plant.B1.d[k]), 1e-8);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, plant.B2.d[k]), 1e-8);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, plant.C1.d[k]), 1e-8);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, plant.C2.d[k]), 1e-8);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, plant.A.d[k]), tolerance);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, plant.B1.d[k]), tolerance);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, plant.B2.d[k]), tolerance);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, plant.C1.d[k]), tolerance);
+        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, plant.C2.d[k]), tolerance);
     }
 }
 
@@ -296,15 +297,8 @@ TEST(BlockDiagonalization, InPlaceIsASimilarityWithExactDerivativesOnTheWeightCh
     expect_block_diagonal_with_the_same_transfer_function(g, b);
     // 1e-6: as in KeepsTransferFunctionsAndDiagonalizes, the bandpass' coefficients span 1 to
     // 2.4e6, so the central differences lose about 7 digits to cancellation.
-    auto at = [&](const Vec& y) { return block_diagonalize(chain(y, false)); };
-    for (int k = 0; k < 2; ++k) {
-        SCOPED_TRACE(::testing::Message() << "k " << k);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).A.value; }, x, k, b.A.d[k]), 1e-6);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B1.value; }, x, k, b.B1.d[k]), 1e-6);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).B2.value; }, x, k, b.B2.d[k]), 1e-6);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C1.value; }, x, k, b.C1.d[k]), 1e-6);
-        EXPECT_LT(test_support::fd_relative_error([&](const Vec& y) { return at(y).C2.value; }, x, k, b.C2.d[k]), 1e-6);
-    }
+    expect_derivatives_match_finite_differences([&](const Vec& y) { return block_diagonalize(chain(y, false)); }, x, b,
+                                                1e-6);
 }
 
 TEST(BlockDiagonalization, RefusesWeightPoleOnStructuralMode) {

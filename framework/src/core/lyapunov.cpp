@@ -90,8 +90,8 @@ Mat lyapunov(const Mat& A, const Mat& Q) {
 struct LyapunovSolver::Factor {
     SchurFactor schur;
     Mat matrix;    // A as given
-    Mat balanced;  // D^-1 A D (A without balancing)
-    Vec balance;   // D
+    Mat balanced;  // D^-1 A D (Balancing::diagonal only; the Schur form is of A otherwise)
+    Vec balance;   // D (Balancing::diagonal only)
     Balancing balancing = Balancing::none;
     // min |lambda_i + lambda_j| against roundoff: the equations are singular when it is ~ 0.
     double closest_pair_sum = 0.0;
@@ -104,11 +104,13 @@ LyapunovSolver::LyapunovSolver(const Mat& A, Balancing balancing) : factor_(std:
     require_finite(function, "A", A);
     Factor& f = *factor_;
     f.matrix = A;
-    f.balanced = A;
     f.balancing = balancing;
-    f.balance = balancing == Balancing::diagonal ? balance_diagonally(f.balanced) : Vec::Ones(A.rows());
+    if (balancing == Balancing::diagonal) {
+        f.balanced = A;
+        f.balance = balance_diagonally(f.balanced);
+    }
     if (A.rows() == 0) return;
-    f.schur.factor(f.balanced, function);
+    f.schur.factor(balancing == Balancing::diagonal ? f.balanced : A, function);
     f.closest_pair_sum = min_eigenvalue_pair_sum(f.schur.wr, f.schur.wi);
     f.singular_below = stability_margin(A);
 }
