@@ -430,3 +430,96 @@ TEST(SmallRealSchur, ReportsFailureToConverge) {
 }
 
 }  // namespace
+
+namespace {
+
+using flexloc::control::detail::balance_diagonally;
+using flexloc::control::detail::lapack_balance_diagonally;
+
+// The hand-written balancing against DGEBAL 'S' itself: the same D and the same balanced matrix,
+// bit for bit (both scale by powers of two, so any difference would be a different decision).
+void expect_balancing_matches_lapack(const Mat& A, const std::string& what) {
+    Mat ours = A, lapack = A;
+    const Vec d_ours = balance_diagonally(ours), d_lapack = lapack_balance_diagonally(lapack);
+    ASSERT_EQ(d_ours.size(), d_lapack.size()) << what;
+    for (Eigen::Index k = 0; k < d_ours.size(); ++k) EXPECT_EQ(d_ours(k), d_lapack(k)) << what << ", d(" << k << ")";
+    for (Eigen::Index j = 0; j < A.cols(); ++j)
+        for (Eigen::Index i = 0; i < A.rows(); ++i)
+            if (!(std::isnan(ours(i, j)) && std::isnan(lapack(i, j)))) {
+                EXPECT_EQ(ours(i, j), lapack(i, j)) << what << ", entry (" << i << ", " << j << ")";
+            }
+}
+
+}  // namespace
+
+TEST(BalanceDiagonally, MatchesLapackDgebalOnGradedModalAndStructuredMatrices) {
+    std::mt19937 rng(20261225);
+    std::normal_distribution<double> normal;
+    std::uniform_int_distribution<int> exponent(-60, 60);
+    for (const Eigen::Index n : {1, 2, 3, 7, 21, 40, 75, 101}) {
+        for (int trial = 0; trial < 6; ++trial) {
+            Mat R(n, n);
+            for (Eigen::Index j = 0; j < n; ++j)
+                for (Eigen::Index i = 0; i < n; ++i) R(i, j) = normal(rng);
+            // A graded similarity by non-powers of two (10^k): the balancing has to undo it.
+            Vec g(n);
+            for (Eigen::Index k = 0; k < n; ++k) g(k) = std::pow(10.0, exponent(rng) / 6.0);
+            const Mat graded = g.asDiagonal().inverse() * R * g.asDiagonal();
+            expect_balancing_matches_lapack(graded, "graded n = " + std::to_string(n));
+            // Sparse: rows and columns with zeros, a zero row and a zero column.
+            Mat sparse = graded;
+            for (Eigen::Index j = 0; j < n; ++j)
+                for (Eigen::Index i = 0; i < n; ++i)
+                    if ((i * 7 + j * 3 + trial) % 4 != 0) sparse(i, j) = 0.0;
+            if (n > 2) {
+                sparse.row(1).setZero();
+                sparse.col(n - 1).setZero();
+            }
+            expect_balancing_matches_lapack(sparse, "sparse n = " + std::to_string(n));
+        }
+        // A modal closed loop: 2x2 blocks [0 1; -w^2 -2 zeta w] over 1e0..1e3 rad/s, a rank-2 update.
+        Mat modal = Mat::Zero(n, n);
+        for (Eigen::Index k = 0; k + 1 < n; k += 2) {
+            const double w = std::pow(10.0, 3.0 * static_cast<double>(k) / static_cast<double>(n));
+            modal(k, k + 1) = 1.0;
+            modal(k + 1, k) = -w * w;
+            modal(k + 1, k + 1) = -2e-3 * w;
+        }
+        if (n % 2 == 1) modal(n - 1, n - 1) = -50.0;
+        Mat U(n, 2), V(n, 2);
+        for (Eigen::Index i = 0; i < n; ++i)
+            for (int c = 0; c < 2; ++c) {
+                U(i, c) = normal(rng);
+                V(i, c) = 1e3 * normal(rng);
+            }
+        expect_balancing_matches_lapack(modal - U * V.transpose(), "modal n = " + std::to_string(n));
+    }
+    // Entries near the ends of the range, where DGEBAL's underflow and overflow guards decide.
+    Mat extreme(3, 3);
+    extreme << 1.0, 1e-300, 1e300, 1e300, 1.0, 1e-300, 1e-300, 1e300, 1.0;
+    expect_balancing_matches_lapack(extreme, "extreme");
+    Mat tiny = 1e-310 * Mat::Ones(4, 4);
+    tiny(0, 3) = 1e-200;
+    expect_balancing_matches_lapack(tiny, "subnormal");
+    Mat with_inf = Mat::Identity(3, 3);
+    with_inf(0, 2) = std::numeric_limits<double>::infinity();
+    with_inf(2, 1) = 3.0;
+    expect_balancing_matches_lapack(with_inf, "infinite entry");
+}
+
+TEST(BalanceDiagonally, LeavesAMatrixWithANanUnchanged) {
+    Mat A(3, 3);
+    A << 1.0, 1e8, 0.0, 1e-8, 2.0, 1e6, 0.0, std::numeric_limits<double>::quiet_NaN(), 3.0;
+    Mat ours = A;
+    const Vec d = balance_diagonally(ours);
+    EXPECT_EQ(d, Vec::Ones(3));
+    for (Eigen::Index j = 0; j < 3; ++j)
+        for (Eigen::Index i = 0; i < 3; ++i)
+            if (!std::isnan(A(i, j))) {
+                EXPECT_EQ(ours(i, j), A(i, j));
+            }
+    EXPECT_TRUE(std::isnan(ours(2, 1)));
+    expect_balancing_matches_lapack(A, "NaN");  // DGEBAL refuses it as well (INFO = -3)
+    Mat empty(0, 0);
+    EXPECT_EQ(balance_diagonally(empty).size(), 0);
+}

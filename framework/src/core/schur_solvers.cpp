@@ -86,7 +86,107 @@ void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B
            C.data(), &ldc, 1, 1);
 }
 
+namespace {
+
+// sqrt(sum x_k^2) of n entries `stride` apart: in double with four partial sums (the balancing
+// below calls it O(n) times per sweep), in x87 extended precision where a square could overflow or
+// lose digits to underflow. Either is within a few ulps of DNRM2, whose values DGEBAL only compares
+// with powers of two of each other, so the decisions are DGEBAL's (test_schur_solvers compares
+// the scalings bit for bit).
+double norm2(const double* x, Eigen::Index n, Eigen::Index stride) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    Eigen::Index k = 0;
+    for (; k + 4 <= n; k += 4) {
+        const double* p = x + k * stride;
+        s0 += p[0] * p[0];
+        s1 += p[stride] * p[stride];
+        s2 += p[2 * stride] * p[2 * stride];
+        s3 += p[3 * stride] * p[3 * stride];
+    }
+    for (; k < n; ++k) s0 += x[k * stride] * x[k * stride];
+    const double sum = (s0 + s1) + (s2 + s3);
+    if (sum >= 1e-280 && sum <= 1e280) return std::sqrt(sum);
+    long double wide = 0.0L;
+    for (k = 0; k < n; ++k) {
+        const long double v = x[k * stride];
+        wide += v * v;
+    }
+    return static_cast<double>(std::sqrt(wide));
+}
+
+double max_abs(const double* x, Eigen::Index n, Eigen::Index stride) {
+    double m = 0.0;
+    for (Eigen::Index k = 0; k < n; ++k) m = std::max(m, std::abs(x[k * stride]));
+    return m;
+}
+
+}  // namespace
+
+// The scaling loop of LAPACK DGEBAL with JOB = 'S' (Parlett-Reinsch by 2-norms, LAPACK 3.5 to
+// 3.11), written here because at the sizes of our loops (20-200 states) the library's per-row
+// DNRM2/IDAMAX/DSCAL calls cost several times the arithmetic: row i and column i are scaled by a
+// power of two f until neither the row nor the column norm can be brought closer to the other,
+// sweeps repeat until no row is changed by at least 5 % of its norm sum. The same decisions as
+// DGEBAL (test_schur_solvers compares the scalings), so the same D.
 Vec balance_diagonally(Mat& A) {
+    const Eigen::Index n = A.rows();
+    Vec d = Vec::Ones(n);
+    // DGEBAL refuses a NaN (INFO = -3) when a norm it forms is NaN: the same outcome, A unchanged.
+    if (n == 0 || A.hasNaN()) return d;
+    constexpr double radix = 2.0, factor = 0.95;
+    // DLAMCH: safe minimum over precision (the machine epsilon times the radix).
+    const double sfmin1 = std::numeric_limits<double>::min() / std::numeric_limits<double>::epsilon();
+    const double sfmax1 = 1.0 / sfmin1, sfmin2 = sfmin1 * radix, sfmax2 = 1.0 / sfmin2;
+    double* a = A.data();
+    const Eigen::Index lda = A.outerStride();
+    for (bool changed = true; changed;) {
+        changed = false;
+        for (Eigen::Index i = 0; i < n; ++i) {
+            double* column = a + i * lda;
+            double* row = a + i;
+            double c = norm2(column, n, 1), r = norm2(row, n, lda);
+            if (c == 0.0 || r == 0.0) continue;
+            // The largest entries ca <= c, ra <= r only enter DGEBAL's guards against over- and
+            // underflow, which with c, r in [1e-100, 1e100] cannot trigger (f stays within
+            // sqrt(r / c), ra >= r / sqrt(n)): their defaults there take the same decisions.
+            double ca = c, ra = r;
+            if (!(c >= 1e-100 && c <= 1e100 && r >= 1e-100 && r <= 1e100)) {
+                ca = max_abs(column, n, 1);
+                ra = max_abs(row, n, lda);
+            }
+            double g = r / radix, f = 1.0;
+            const double s = c + r;
+            while (c < g && std::max({f, c, ca}) < sfmax2 && std::min({r, g, ra}) > sfmin2) {
+                f *= radix;
+                c *= radix;
+                ca *= radix;
+                r /= radix;
+                g /= radix;
+                ra /= radix;
+            }
+            g = c / radix;
+            while (g >= r && std::max(r, ra) < sfmax2 && std::min({f, c, g, ca}) > sfmin2) {
+                f /= radix;
+                c /= radix;
+                g /= radix;
+                ca /= radix;
+                r *= radix;
+                ra *= radix;
+            }
+            if (c + r >= factor * s) continue;
+            if (f < 1.0 && d(i) < 1.0 && f * d(i) <= sfmin1) continue;
+            if (f > 1.0 && d(i) > 1.0 && d(i) >= sfmax1 / f) continue;
+            d(i) *= f;
+            changed = true;
+            const double inverse = 1.0 / f;
+            for (Eigen::Index k = 0; k < n; ++k) row[k * lda] *= inverse;
+            for (Eigen::Index k = 0; k < n; ++k) column[k] *= f;
+        }
+    }
+    return d;
+}
+
+Vec lapack_balance_diagonally(Mat& A) {
     const Eigen::Index n = A.rows();
     Vec d = Vec::Ones(n);
     if (n == 0) return d;

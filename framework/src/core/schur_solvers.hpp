@@ -12,11 +12,13 @@
 
 namespace flexloc::control::detail {
 
-/// In place A <- D^-1 A D by LAPACK DGEBAL (JOB = 'S': power-of-two diagonal D, so exact, no
-/// permutation; a block-triangular A stays block triangular); returns D (ones if DGEBAL refuses).
-/// Eigenvalues (and Schur vectors) of the result are resolved to ~eps ||D^-1 A D|| instead of
-/// ~eps ||A||.
+/// In place A <- D^-1 A D by the scaling of LAPACK DGEBAL (JOB = 'S': power-of-two diagonal D, so
+/// exact, no permutation; a block-triangular A stays block triangular); returns D (ones, A
+/// unchanged, if A has a NaN, where DGEBAL refuses). Eigenvalues (and Schur vectors) of the result
+/// are resolved to ~eps ||D^-1 A D|| instead of ~eps ||A||.
 Vec balance_diagonally(Mat& A);
+/// The same by calling DGEBAL itself (tests compare both).
+Vec lapack_balance_diagonally(Mat& A);
 
 /// Extended precision (x87 80-bit long double on x86-64): residuals and refinement steps of
 /// badly conditioned equations (control::refine_care, h2_squared's Gramian refinement).
