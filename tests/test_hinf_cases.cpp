@@ -221,18 +221,27 @@ TEST(HinfCases, GammaMinOnTheThesisCasesTakesTwoRiccatiVerdicts) {
     }
 }
 
-TEST(HinfCases, BeamWithManyModesEndsInANamedErrorAfterBoundedWork) {
-    // Issue 14 item 6: 90 modes ran 300 s with no output, 40 modes 62 s and then failed: the
-    // filter ARE (sensor noise 1e-5) cannot be solved from its bound up to ~1e4 (SB02OD INFO = 5,
-    // then the long-double Hamiltonian's residual above 1e-10), every failure with all of care's
-    // retries, and the bracket searched up to gamma_max and probed below. Now four successive
-    // unexplained failures end the search (about 1.5 s CPU for 40 modes, 14 s for 90). Not timed:
-    // the condition and the number of verdicts are asserted.
-    const auto r = run_cli("eval configs/thesis/beam_6_1_hinf.toml --set structure.modes=40");
-    EXPECT_EQ(r.exit_code, 3) << r.err;
-    EXPECT_NE(r.err.find("[gamma_min_unresolved]"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("the Y-ARE (4.24) failed at 4 successive gammas"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("SB02OD"), std::string::npos) << r.err;  // the solver's own reason at the last gamma
+TEST(HinfCases, BeamWithManyModesIsSolvedAfterBoundedWork) {
+    // Issue 14 item 6: 90 modes ran 300 s with no output, 40 modes 62 s and then failed: SB02OD
+    // could not solve the filter ARE (sensor noise 1e-5) from its bound up to ~1e4 (INFO = 5, then
+    // the long-double Hamiltonian's residual above 1e-10), and from session 11 four successive
+    // unexplained failures ended the search in a named error (gamma_min_unresolved; that rule is
+    // still tested on a synthetic plant in hinf_common_test). Since session 12 the filter ARE
+    // comes from the diagonally balanced Hamiltonian (verdicts) and Newton from it (the design),
+    // which solve it: gamma_min is the X-ARE's bound after the two verdicts of the 10-mode case,
+    // and J is the closed-loop H2^2 of scripts/hinf-exact-reference-j.py (X, Y and the Gramian
+    // by Newton with 30-digit residuals on the exported plant at the same gamma): 21.287168292768,
+    // the code's 1.35e-10 relative above it (docs/performance.md, "Issue 13, session 12"); the
+    // bound is 7x that. Not timed: the verdict count is asserted.
+    const auto r = run_cli("eval configs/thesis/beam_6_1_hinf.toml --set structure.modes=40 --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = r.json();
+    EXPECT_EQ(j["gamma_min_verdicts"].get<double>(), 2.0);
+    EXPECT_TRUE(j["closed_loop_stable"].get<bool>());
+    // The central controller meets the bound it was designed for (AB13DD, independent of the AREs).
+    EXPECT_LT(j["closed_loop_hinf"].get<double>(), j["gamma"].get<double>());
+    EXPECT_GE(j["closed_loop_hinf"].get<double>(), j["gamma_min"].get<double>() * (1 - 1e-6));
+    EXPECT_NEAR(j["J"].get<double>(), 21.287168292768, 2e-8);
 }
 
 TEST(HinfCases, EvalReportsTheDesignAndTablesShowDiagonalNextToExact) {

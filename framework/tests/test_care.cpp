@@ -191,6 +191,30 @@ TEST(Care, SingularRIsRefused) {
 
 // ---- spectral abscissa, H-infinity norm ----------------------------------------------------
 
+// The H-infinity filter ARE's data of a 10-mode beam (zeta = 0.001) with two rate sensors at noise
+// eps = 1e-5 and one disturbance.
+struct RateSensorFilter {
+    static constexpr int modes = 10, n = 2 * modes;
+    static constexpr double eps = 1e-5;
+    Mat A = Mat::Zero(n, n), B1 = Mat::Zero(n, 1), C2 = Mat::Zero(2, n), C1 = Mat::Zero(2, n);
+    RateSensorFilter() {
+        const double pi = 3.14159265358979323846;
+        for (int k = 1; k <= modes; ++k) {
+            const double w = k * k * pi * pi;
+            const int i = 2 * (k - 1);
+            A(i, i + 1) = 1.0;
+            A(i + 1, i) = -w * w;
+            A(i + 1, i + 1) = -2e-3 * w;
+            const auto phi = [&](double x) { return std::sqrt(2.0) * std::sin(k * pi * x); };
+            B1(i + 1, 0) = 10.0 * phi(0.35);
+            C2(0, i + 1) = phi(0.33);
+            C2(1, i + 1) = phi(0.6);
+            C1(0, i) = phi(0.33);
+            C1(1, i) = phi(0.6);
+        }
+    }
+};
+
 TEST(Care, RateSensorFilterAreWithTinyNoiseIsSolvedAtEveryGamma) {
     // The H-infinity filter ARE of a 10-mode beam (zeta = 0.001) with two rate sensors at noise
     // 1e-5: A Y + Y A' - Y (C2'C2 / eps^2 - C1'C1 / g^2) Y + B1 B1' = 0 in care's form. The rate
@@ -198,22 +222,10 @@ TEST(Care, RateSensorFilterAreWithTinyNoiseIsSolvedAtEveryGamma) {
     // which QZ on the plain pencil turns into a complex pair on the wrong side: measured, SB02OD
     // alone failed (INFO = 4 / 5) at 7 of these 9 gammas, the symplectic retry at the same 7; the
     // long-double Hamiltonian retry solves them (relative residual 5e-19 .. 2e-18 there).
-    const int modes = 10, n = 2 * modes;
-    const double eps = 1e-5, pi = 3.14159265358979323846;
-    Mat A = Mat::Zero(n, n), B1 = Mat::Zero(n, 1), C2 = Mat::Zero(2, n), C1 = Mat::Zero(2, n);
-    for (int k = 1; k <= modes; ++k) {
-        const double w = k * k * pi * pi;
-        const int i = 2 * (k - 1);
-        A(i, i + 1) = 1.0;
-        A(i + 1, i) = -w * w;
-        A(i + 1, i + 1) = -2e-3 * w;
-        const auto phi = [&](double x) { return std::sqrt(2.0) * std::sin(k * pi * x); };
-        B1(i + 1, 0) = 10.0 * phi(0.35);
-        C2(0, i + 1) = phi(0.33);
-        C2(1, i + 1) = phi(0.6);
-        C1(0, i) = phi(0.33);
-        C1(1, i) = phi(0.6);
-    }
+    const RateSensorFilter f;
+    const Mat &A = f.A, &B1 = f.B1, &C2 = f.C2, &C1 = f.C1;
+    const int n = static_cast<int>(A.rows());
+    const double eps = RateSensorFilter::eps;
     Mat By(n, 4);
     By << C2.transpose(), C1.transpose();
     using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
@@ -231,6 +243,36 @@ TEST(Care, RateSensorFilterAreWithTinyNoiseIsSolvedAtEveryGamma) {
         // first-attempt Y at gamma 4 and 64 have -1.2e-8 and residual 3e-8 (open, see
         // hinf_exact/README.md), hence the loose bound.
         EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat>(Y).eigenvalues()[0], -2e-4 * Y.norm()) << "gamma " << g;
+    }
+}
+
+TEST(Care, BalancedHamiltonianSolvesTheRateSensorFilterAre) {
+    // The filter ARE above with G = C2'C2 / eps^2 - C1'C1 / g^2 formed (||G|| ~ 1e11):
+    // care_balanced_hamiltonian's solution against Newton in extended precision from it (on the
+    // Sec. 6.1 beam SB02MD fails on this kind of ARE; test_hinf.cpp).
+    const RateSensorFilter f;
+    const Mat At = f.A.transpose(), Q = f.B1 * f.B1.transpose();
+    for (double g : {0.5, 1.0, 4.0, 64.0, 1024.0}) {
+        const Mat G = f.C2.transpose() * f.C2 / (RateSensorFilter::eps * RateSensorFilter::eps) -
+                      f.C1.transpose() * f.C1 / (g * g);
+        Mat Y;
+        ASSERT_NO_THROW(Y = control::care_balanced_hamiltonian(At, G, Q, 1.0)) << "gamma " << g;
+        const control::CareRefinement reference =
+            control::refine_care(At, f.C2.transpose() / RateSensorFilter::eps, f.C1.transpose() / g, f.B1, Y);
+        ASSERT_TRUE(reference.start_stabilizing) << "gamma " << g;
+        // Measured: residual 4e-16 .. 6e-16 relative, Newton's correction 3e-11 .. 8e-11 of ||Y||.
+        EXPECT_LT(reference.initial_residual, 1e-14) << "gamma " << g;
+        EXPECT_LT((Y - reference.X).norm(), 1e-9 * reference.X.norm()) << "gamma " << g;
+    }
+    // No stabilizing solution: an undamped mode that neither G nor Q reaches (imaginary-axis
+    // eigenvalues of the Hamiltonian): named, not returned.
+    Mat A = Mat::Zero(2, 2);
+    A << 0.0, 1.0, -4.0, 0.0;
+    try {
+        control::care_balanced_hamiltonian(A, Mat::Zero(2, 2), Mat::Zero(2, 2));
+        ADD_FAILURE() << "no stabilizing solution exists";
+    } catch (const NumericalError& e) {
+        EXPECT_EQ(e.condition(), "care_no_stabilizing_solution");
     }
 }
 

@@ -101,6 +101,19 @@ bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X);
 /// at s = 0; its eigenvalues are accurate to about eps ||A_cl||, so such callers may pass ~1.
 Mat care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& L, double margin_factor = 100.0);
 
+/// A'X + XA - X G X + Q = 0 (G, Q symmetric) from the stable invariant subspace of the Hamiltonian
+/// [A, -G; -Q, -A'] balanced by a diagonal similarity (LAPACK DGEBAL JOB = 'S', then DGEES with
+/// the eigenvalues Re < 0 ordered first), X = U2 U1^-1. For a G many orders of magnitude above A
+/// and Q in a few directions (a filter ARE with tiny sensor noise, G = C2'C2 / noise^2: ||G|| ~
+/// 5e16 on the Sec. 6.1 beam at noise 1e-5), where SB02MD, which scales G and Q by one scalar,
+/// puts the Hamiltonian's eigenvalue pair nearest 0 on the wrong side; the balanced form resolves
+/// it (residual 1e-13 .. 1e-10 there). "Stabilizing" is judged on the Hamiltonian's own stable
+/// eigenvalues, max Re < -margin_factor eps ||D^-1 H D||_F (the closed loop A - G X has
+/// ||.|| ~ 1e9 there, its eigenvalues are not resolved), like care(A, B, Q, R, L) on its pencil.
+/// Throws NumericalError("care_no_stabilizing_solution") when the balanced Hamiltonian does not
+/// split into n stable and n unstable eigenvalues, U1 is singular or a check fails.
+Mat care_balanced_hamiltonian(const Mat& A, const Mat& G, const Mat& Q, double margin_factor = 100.0);
+
 /// The equation of care(A, B, Q, R, L) from the stable invariant subspace of its Hamiltonian in
 /// long double (care's last retry when SB02OD fails; R is inverted, in long double). For a
 /// solution that SB02OD returns but that is not stabilizing in extended precision (see

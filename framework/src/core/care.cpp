@@ -18,8 +18,10 @@ namespace flexloc::control {
 
 using namespace detail;
 
-Mat care(const Mat& A, const Mat& G, const Mat& Q) {
-    constexpr const char* function = "care";
+namespace {
+
+// A'X + XA - X G X + Q = 0's inputs: A square, G and Q of its size, all finite, G and Q symmetric.
+void require_riccati_inputs(const char* function, const Mat& A, const Mat& G, const Mat& Q) {
     require_square(function, "A", A);
     const Eigen::Index n = A.rows();
     require_shape(function, "G", G, n, n);
@@ -29,6 +31,14 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q) {
     require_finite(function, "Q", Q);
     require_symmetric(function, "G", G);
     require_symmetric(function, "Q", Q);
+}
+
+}  // namespace
+
+Mat care(const Mat& A, const Mat& G, const Mat& Q) {
+    constexpr const char* function = "care";
+    require_riccati_inputs(function, A, G, Q);
+    const Eigen::Index n = A.rows();
     if (n == 0) return Mat(0, 0);
 
     Mat a = A;
@@ -74,6 +84,31 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q) {
     }
     const Mat closed_loop_A = A - G * x;
     check_care_solution(x, closed_loop_A, function);
+    return x;
+}
+
+Mat care_balanced_hamiltonian(const Mat& A, const Mat& G, const Mat& Q, double margin_factor) {
+    constexpr const char* function = "care_balanced_hamiltonian";
+    require_riccati_inputs(function, A, G, Q);
+    const Eigen::Index n = A.rows();
+    if (n == 0) return Mat(0, 0);
+    const Mat g = 0.5 * (G + G.transpose());
+    Mat H(2 * n, 2 * n);
+    H << A, -g, -0.5 * (Q + Q.transpose()), -A.transpose();
+    Mat U;
+    double abscissa = 0.0, size = 0.0;
+    if (!balanced_stable_subspace(H, n, U, abscissa, size))
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: the balanced Hamiltonian has no {}-dimensional stable "
+                                         "invariant subspace (DGEES)", function, n));
+    // X = U2 U1^-1, i.e. U1' X = U2' (X symmetric).
+    const Eigen::PartialPivLU<Mat> u1(U.topRows(n).transpose());
+    if (!(u1.matrixLU().diagonal().cwiseAbs().minCoeff() > 0.0))
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: U1 of the stable invariant subspace is singular", function));
+    Mat x = u1.solve(Mat(U.bottomRows(n).transpose()));
+    const Mat closed_loop_A = A - g * x;
+    check_care_solution(x, closed_loop_A, function, margin_factor, abscissa, size);
     return x;
 }
 

@@ -15,7 +15,7 @@
 // LAPACK: balance a general matrix (JOB = 'S': diagonal similarity only).
 extern "C" void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi, double* scale,
                         int* info, std::size_t job_len);
-// LAPACK: real Schur form with Schur vectors (JOBVS = 'V', SORT = 'N').
+// LAPACK: real Schur form with Schur vectors (JOBVS = 'V'; SORT = 'N', or 'S' with SELECT).
 extern "C" void dgees_(const char* jobvs, const char* sort, int (*select)(const double*, const double*), const int* n,
                        double* a, const int* lda, int* sdim, double* wr, double* wi, double* vs, const int* ldvs,
                        double* work, const int* lwork, int* bwork, int* info, std::size_t jobvs_len,
@@ -489,6 +489,37 @@ double SchurFactor::spectral_abscissa() const {
     double largest = -std::numeric_limits<double>::infinity();
     for (Eigen::Index i = 0; i < wr.size(); ++i) largest = std::max(largest, wr[i]);
     return largest;
+}
+
+namespace {
+
+// DGEES's SELECT for the stable half: Re(lambda) < 0.
+int open_left_half_plane(const double* real_part, const double*) { return *real_part < 0.0 ? 1 : 0; }
+
+}  // namespace
+
+bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, double& abscissa, double& balanced_norm) {
+    const Eigen::Index order = H.rows();
+    Mat schur = H;
+    const Vec d = balance_diagonally(schur);
+    balanced_norm = schur.norm();
+    const int size = static_cast<int>(order), ld = std::max(1, size);
+    Mat vectors(order, order);
+    Vec wr(order), wi(order);
+    std::vector<int> bwork(static_cast<std::size_t>(order));
+    int sdim = 0, info = 0, query = -1;
+    double optimal = 0.0;
+    dgees_("V", "S", open_left_half_plane, &size, schur.data(), &ld, &sdim, wr.data(), wi.data(), vectors.data(), &ld,
+           &optimal, &query, bwork.data(), &info, 1, 1);
+    const int lwork = std::max(3 * size, static_cast<int>(optimal));
+    std::vector<double> work(static_cast<std::size_t>(lwork));
+    dgees_("V", "S", open_left_half_plane, &size, schur.data(), &ld, &sdim, wr.data(), wi.data(), vectors.data(), &ld,
+           work.data(), &lwork, bwork.data(), &info, 1, 1);
+    // INFO = N + 2: after the reordering roundoff moved an eigenvalue across (no clean split).
+    if (info != 0 || sdim != dimension) return false;
+    abscissa = wr.head(dimension).maxCoeff();
+    U = d.asDiagonal() * vectors.leftCols(dimension);  // H = D Hb D^-1: Hb's subspace Z is D Z of H
+    return true;
 }
 
 }  // namespace flexloc::control::detail

@@ -20,6 +20,13 @@ Vec balance_diagonally(Mat& A);
 /// The same by calling DGEBAL itself (tests compare both).
 Vec lapack_balance_diagonally(Mat& A);
 
+/// Basis U (order x dimension, not orthonormal) of the stable invariant subspace of H: DGEES with
+/// the eigenvalues Re < 0 ordered first, on H balanced by balance_diagonally (the subspace Z of
+/// D^-1 H D is D Z of H); `abscissa` is the largest real part among them, `balanced_norm`
+/// ||D^-1 H D||_F (the scale they are resolved at). False when DGEES fails or does not find
+/// exactly `dimension` of them.
+bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, double& abscissa, double& balanced_norm);
+
 /// Extended precision (x87 80-bit long double on x86-64): residuals and refinement steps of
 /// badly conditioned equations (control::refine_care, h2_squared's Gramian refinement).
 using LongMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;

@@ -124,14 +124,44 @@ bool x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
     return true;
 }
 
-bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
+namespace {
+
+// Newton (control::refine_care) on A'X + XA - X (P P' - N N') X + M M' = 0 from `start`, kept (X
+// set, true) when it starts stabilizing, reaches a relative residual below 1e-12 and X >= 0 (the
+// rule of symmetric_spectrum).
+bool refined_from(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& start, Mat& X) {
     constexpr double converged_residual = 1e-12;  // the floor below which refine_care's residuals wander
-    Mat start;
-    if (!x_from_hamiltonian(s, gamma, start)) return false;
-    const control::CareRefinement x = control::refine_care(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start);
-    if (!x.start_stabilizing || !(x.residual < converged_residual) || !symmetric_spectrum(x.X).nonnegative()) return false;
-    X = x.X;
+    const control::CareRefinement r = control::refine_care(A, P, N, M, start);
+    if (!r.start_stabilizing || !(r.residual < converged_residual) || !symmetric_spectrum(r.X).nonnegative()) return false;
+    X = r.X;
     return true;
+}
+
+}  // namespace
+
+bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
+    Mat start;
+    return x_from_hamiltonian(s, gamma, start) &&
+           refined_from(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start, X);
+}
+
+bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
+    const Mat &B1 = s.B1.value, &C1 = s.C1.value, &C2 = s.C2.value;
+    try {
+        const Mat G = C2.transpose() * C2 - C1.transpose() * C1 / (gamma * gamma);
+        // margin_factor 1 as SB02OD's filter verdict (the slow pole near the rate sensors' zero).
+        Y = control::care_balanced_hamiltonian(s.A.value.transpose(), Mat(0.5 * (G + G.transpose())),
+                                               B1 * B1.transpose(), 1.0);
+    } catch (const NumericalError&) {
+        return false;  // no stabilizing solution found: SB02OD decides
+    }
+    return true;
+}
+
+bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
+    Mat start;
+    return y_from_balanced_hamiltonian(s, gamma, start) &&
+           refined_from(s.A.value.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, start, Y);
 }
 
 }  // namespace detail
@@ -139,6 +169,8 @@ bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
 using detail::mirrored_start;
 using detail::refined_x_from_hamiltonian;
 using detail::x_from_hamiltonian;
+using detail::y_from_balanced_hamiltonian;
+using detail::refined_y_from_balanced_hamiltonian;
 using detail::spectral_radius;
 
 namespace {
@@ -298,7 +330,13 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         Mat By(n, s.C2_unscaled.rows() + nz);
         By << s.C2_unscaled.transpose(), s.C1.value.transpose();
         const Mat Ry = block_diag(s.R2, -g2 * Mat::Identity(nz, nz));
-        try {
+        // Y from the diagonally balanced Hamiltonian (control::care_balanced_hamiltonian): the final
+        // design's by Newton from it (detail::refined_y_from_balanced_hamiltonian), a verdict's as
+        // it is (detail::y_from_balanced_hamiltonian); SB02OD's where it finds none (or Newton does
+        // not converge), which names the failure.
+        const bool y_refined = accuracy == Accuracy::refined && refined_y_from_balanced_hamiltonian(s, gamma, out.Y);
+        const bool y_solved = y_refined || (accuracy == Accuracy::verdict && y_from_balanced_hamiltonian(s, gamma, out.Y));
+        if (!y_solved) try {
             // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
             // pole near the rate sensors' zero at s = 0 (about -5e-6 on the Sec. 6.1 beam); care
             // judges it on SB02OD's pencil spectrum, at eps times the pencil's size.
@@ -308,13 +346,13 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
             return c;
         }
-        // X, Y >= 0 is judged on the unrefined solutions: X from SB02MD (SB02OD where SB02MD has
-        // none), Y from SB02OD (U2 U1^-1 of the stable deflating subspace), as in every verdict of
-        // the gamma bisection; the final design's X is judged on the refined SB02MD X by the same
-        // rule (refined_x_from_hamiltonian). The refined solutions below are the same matrices to
-        // their conditioning, but Y's near-null direction (smallest eigenvalue ~1e-14 of the
-        // largest on the Sec. 6.1 beam) can come out at -7e-6 relative after refinement at sensor
-        // noise 1e-5, which would contradict the bisection's verdict at the same gamma.
+        // X, Y >= 0: a verdict's on the unrefined solutions (X from SB02MD, Y from the balanced
+        // Hamiltonian, SB02OD's where those have none); the final design's on the refined X and Y
+        // where they came from SB02MD / the balanced Hamiltonian (the same rule, applied in
+        // refined_from), else on SB02OD's unrefined solution: after SB02OD's start the refined Y's
+        // near-null direction (smallest eigenvalue ~1e-14 of the largest on the Sec. 6.1 beam)
+        // could come out at -7e-6 relative at sensor noise 1e-5, contradicting the bisection's
+        // verdict at the same gamma.
         for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
             const SymmetricSpectrum spectrum = symmetric_spectrum(*M);  // its rule: symmetric_spectrum's comment
             if (!spectrum.nonnegative()) {
@@ -370,7 +408,7 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             if (!x_refined && !refined("x_are", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), Bx,
                                        s.C1.value.transpose() * s.C1.value, Rx, out.X, out.X))
                 return c;
-            if (!refined("y_are", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, By,
+            if (!y_refined && !refined("y_are", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, By,
                          s.B1.value * s.B1.value.transpose(), Ry, out.Y, out.Y))
                 return c;
         }

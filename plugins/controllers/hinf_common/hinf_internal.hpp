@@ -39,4 +39,15 @@ bool x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
 /// which names any failure).
 bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
 
+/// The filter ARE (4.24) at gamma from control::care_balanced_hamiltonian on (A', C2~'C2~ -
+/// C1'C1/gamma^2, B1 B1'), margin factor 1 (a verdict's Y, unrefined); false when it finds none
+/// (solve then asks SB02OD, which names the failure). The balancing resolves the huge low-rank G
+/// of a tiny sensor noise (D21 D21' = 1e-10 at noise 1e-5) that SB02MD's scalar scaling cannot.
+bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y);
+
+/// The final design's refined Y of (4.24): control::refine_care from y_from_balanced_hamiltonian's
+/// Y, under the acceptance rule of refined_x_from_hamiltonian; false otherwise (solve then uses
+/// SB02OD and its refinement, which name any failure).
+bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y);
+
 }  // namespace flexloc::hinf::detail

@@ -403,6 +403,43 @@ Sb02odX sb02od_x(const hinf::ScaledPlant& s, double gamma) {
     return out;
 }
 
+// SB02OD's solution of the filter ARE (4.24) at gamma as hinf::solve asks for it (margin factor
+// 1), and Newton from it (main's final-design path before session 12).
+struct Sb02odY {
+    Mat Y;
+    control::CareRefinement refined;
+};
+Sb02odY sb02od_y(const hinf::ScaledPlant& s, double gamma) {
+    const Mat At = s.A.value.transpose();
+    const int nz = static_cast<int>(s.C1.value.rows());
+    Mat By(At.rows(), s.C2_unscaled.rows() + nz);
+    By << s.C2_unscaled.transpose(), s.C1.value.transpose();
+    Mat Ry = Mat::Zero(By.cols(), By.cols());
+    Ry.topLeftCorner(s.R2.rows(), s.R2.cols()) = s.R2;
+    Ry.bottomRightCorner(nz, nz) = -gamma * gamma * Mat::Identity(nz, nz);
+    Sb02odY out;
+    out.Y = control::care(At, By, s.B1.value * s.B1.value.transpose(), Ry, Mat(), 1.0);
+    out.refined = control::refine_care(At, s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, out.Y);
+    return out;
+}
+
+// A synthetic plant whose filter ARE sets gamma_min (noise 1e-3), and a gamma 1 % below it where
+// no stabilizing Y exists.
+struct BelowTheYBound {
+    GeneralizedPlant plant;
+    hinf::ScaledPlant s;
+    double gamma = 0.0;
+    std::string active;
+};
+BelowTheYBound below_the_y_bound() {
+    BelowTheYBound out{plant_at(x0, false, 0.01, synthetic_weights(0.4, 1e-3)), {}, 0.0, {}};
+    out.s = hinf::scale(out.plant);
+    const hinf::GammaMin gm = hinf::gamma_min(out.plant, out.s, hinf::Method::exact, hinf::Parameters{}, false);
+    out.active = gm.active;
+    out.gamma = 0.99 * gm.value;
+    return out;
+}
+
 }  // namespace
 
 TEST(HinfExact, RefinedBeamAresMatchTheLongDoubleReference) {
@@ -504,6 +541,77 @@ TEST(HinfExact, VerdictXAreFromSb02mdAgreesWithSb02odAndFallsBack) {
     EXPECT_FALSE(hinf::detail::x_from_hamiltonian(s, below, none));
     const hinf::Check failed = hinf::solve(base.plant, s, hinf::Method::exact, below, r, hinf::Accuracy::verdict);
     EXPECT_EQ(failed.kind, "x_are") << failed.message;
+    EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
+}
+
+TEST(HinfExact, VerdictFilterAreFromTheBalancedHamiltonianAndFallsBack) {
+    // A verdict's filter ARE (4.24) on the Sec. 6.1 beam (sensor noise 1e-5: R = D21 D21' = 1e-10)
+    // just above gamma_min: the balanced Hamiltonian's Y against SB02OD's, both against the
+    // Newton-refined solution; then a plant whose Y-ARE sets gamma_min (synthetic, noise 1e-3):
+    // below it the balanced Hamiltonian finds none and the verdict is SB02OD's, which names it.
+    const engine::PipelineResult base = beam_hinf_at_start();
+    const double gamma = base.evaluation.scalars.at("gamma_min") * (1.0 + 1e-6);
+    const hinf::ScaledPlant s = hinf::scale(base.plant);
+    const Mat At = s.A.value.transpose();
+    const Mat &B1 = s.B1.value, &C1 = s.C1.value, &C2 = s.C2.value;
+    const Mat G = C2.transpose() * C2 - C1.transpose() * C1 / (gamma * gamma);
+    const Mat Y = control::care_balanced_hamiltonian(At, G, B1 * B1.transpose(), 1.0);
+    // SB02MD on the same Hamiltonian (one scalar scaling of G, ||G|| ~ 5e16) finds no solution.
+    EXPECT_THROW(control::care(At, G, B1 * B1.transpose()), NumericalError);
+    const Sb02odY from_sb02od = sb02od_y(s, gamma);
+    const Mat &sb02od = from_sb02od.Y, &reference = from_sb02od.refined.X;
+    const double balanced_error = (Y - reference).norm() / reference.norm(),
+                 sb02od_error = (sb02od - reference).norm() / reference.norm();
+    // Measured: 6.6e-9 and 1.7e-5 relative.
+    EXPECT_LT(balanced_error, 1e-7);
+    EXPECT_LT(balanced_error, sb02od_error);
+    hinf::Riccati r;
+    const hinf::Check verdict = hinf::solve(base.plant, s, hinf::Method::exact, gamma, r, hinf::Accuracy::verdict);
+    ASSERT_TRUE(verdict.ok()) << verdict.message;
+    EXPECT_TRUE((r.Y.array() == Y.array()).all());
+    // The fallback.
+    const BelowTheYBound b = below_the_y_bound();
+    ASSERT_EQ(b.active, "y_are");
+    const hinf::ScaledPlant& sg = b.s;
+    const double below = b.gamma;
+    const Mat Gg = sg.C2.value.transpose() * sg.C2.value - sg.C1.value.transpose() * sg.C1.value / (below * below);
+    EXPECT_THROW(control::care_balanced_hamiltonian(sg.A.value.transpose(), Gg, sg.B1.value * sg.B1.value.transpose(), 1.0),
+                 NumericalError);
+    const hinf::Check failed = hinf::solve(b.plant, sg, hinf::Method::exact, below, r, hinf::Accuracy::verdict);
+    EXPECT_EQ(failed.kind, "y_are") << failed.message;
+    EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
+}
+
+TEST(HinfExact, FinalFilterAreByNewtonFromTheBalancedHamiltonianAndFallsBack) {
+    // The final design's filter ARE (4.24) on the Sec. 6.1 beam (sensor noise 1e-5) at the design
+    // gamma: Newton from the balanced Hamiltonian's Y against Newton from SB02OD's (main's path).
+    // Both are refined to refine_care's floor; their difference is the start-dependent last bits
+    // of a Y whose near-null directions are conditioned ~1e9 (measured 2e-11 relative; J of either
+    // is ~1e-11 from an mpmath reference, docs/performance.md "Issue 13, session 12").
+    const engine::PipelineResult base = beam_hinf_at_start();
+    const double gamma = base.evaluation.scalars.at("gamma");
+    const hinf::ScaledPlant s = hinf::scale(base.plant);
+    const Mat At = s.A.value.transpose();
+    const Mat &B1 = s.B1.value, &C1 = s.C1.value, &C2 = s.C2.value;
+    Mat Y;
+    ASSERT_TRUE(hinf::detail::refined_y_from_balanced_hamiltonian(s, gamma, Y));
+    const control::CareRefinement from_sb02od = sb02od_y(s, gamma).refined;
+    ASSERT_TRUE(from_sb02od.start_stabilizing);
+    EXPECT_LT((Y - from_sb02od.X).norm() / from_sb02od.X.norm(), 1e-9);
+    const control::CareRefinement again = control::refine_care(At, C2.transpose(), C1.transpose() / gamma, B1, Y);
+    EXPECT_LT(again.residual, 1e-12);
+    hinf::Riccati r;
+    const hinf::Check design = hinf::solve(base.plant, s, hinf::Method::exact, gamma, r, hinf::Accuracy::refined);
+    ASSERT_TRUE(design.ok()) << design.message;
+    EXPECT_TRUE((r.Y.array() == Y.array()).all());
+    // The fallback: below the Y-ARE's bound of a plant where it sets gamma_min (noise 1e-3) the
+    // balanced Hamiltonian gives no start, and SB02OD names the failure.
+    const BelowTheYBound b = below_the_y_bound();
+    ASSERT_EQ(b.active, "y_are");
+    Mat none;
+    EXPECT_FALSE(hinf::detail::refined_y_from_balanced_hamiltonian(b.s, b.gamma, none));
+    const hinf::Check failed = hinf::solve(b.plant, b.s, hinf::Method::exact, b.gamma, r, hinf::Accuracy::refined);
+    EXPECT_EQ(failed.kind, "y_are") << failed.message;
     EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
 }
 
