@@ -101,6 +101,28 @@ TEST(CareSimplifiedNewton, ConvergesFromANearbyStartToTheSchurSolution) {
     EXPECT_LT(max_real_eigenvalue(p.A - G * X), 0.0);
 }
 
+TEST(CareSimplifiedNewton, ConvergesWithRealPolesAndOneInput) {
+    // The chord steps' solver meets 1x1 and 2x2 Schur blocks (two real states appended, as the
+    // coprime plants' weight states are) and a single input (m = 1 in the rank-2m updates).
+    std::mt19937 rng(34);
+    LightlyDampedAre p = lightly_damped_are(rng, 7, 0.01, 0.3);
+    const Eigen::Index modal = p.A.rows(), n = modal + 2;
+    Mat A = Mat::Zero(n, n);
+    A.topLeftCorner(modal, modal) = p.A;
+    A(modal, modal) = -0.7;
+    A(modal + 1, modal + 1) = -4.0;
+    const Mat B = 0.3 * random_matrix(rng, n, 1), C = random_matrix(rng, 2, n);
+    const Mat G = B * B.transpose(), Q = C.transpose() * C;
+    const Mat reference = control::care(A, G, Q);
+    Mat X = reference + 0.02 * reference.norm() / std::sqrt(static_cast<double>(n)) * random_symmetric(rng, n) / 4.0;
+    ASSERT_LT(max_real_eigenvalue(A - G * X), 0.0);
+    ASSERT_TRUE(control::care_simplified_newton(A, B, Q, X));
+    EXPECT_EQ((X - X.transpose()).norm(), 0.0);
+    EXPECT_LT((X - reference).norm() / reference.norm(), 1e-12);
+    const Mat residual = A.transpose() * X + X * A - X * G * X + Q;
+    EXPECT_LT(residual.norm() / Q.norm(), 1e-13);
+}
+
 TEST(CareSimplifiedNewton, RefusesAStartWhoseStepsDoNotContract) {
     // From X0 = 0 with strong inputs the chord operator A is far from A - G X: a step does not
     // halve the previous one, and the caller must take full Newton steps.

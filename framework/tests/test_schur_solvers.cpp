@@ -164,6 +164,35 @@ TEST(SchurSolvers, HandWrittenSolversHandleEveryPairOfBlockSizes) {
     }
 }
 
+TEST(SchurSolvers, FactoredLyapunovSolverMatchesTheEigenBlockVersion) {
+    // care_simplified_newton's solver: the same block equations in another order, with the
+    // Kronecker systems eliminated once. Odd n ends the Schur form with a real pole, so 1x1 and 2x2
+    // blocks meet in both positions (the reversed form has it first); two right-hand sides per
+    // factorization. Checked by the residual, against solve_quasi_triangular_lyapunov, and for
+    // exact symmetry.
+    using flexloc::control::detail::QuasiTriangularLyapunovSolver;
+    std::mt19937 rng(1507);
+    for (const Eigen::Index n : {1, 2, 3, 5, 8, 21, 40}) {
+        const SchurFactor f = modal_schur(rng, n);
+        for (const bool reversed : {false, true}) {
+            const Mat& schur = reversed ? f.reversed_schur : f.schur;
+            const std::vector<Eigen::Index>& blocks = reversed ? f.reversed_blocks : f.blocks;
+            QuasiTriangularLyapunovSolver solver;
+            solver.factor(schur, blocks);
+            for (int rhs = 0; rhs < 2; ++rhs) {
+                const Mat R = random_matrix(rng, n, n), C = R * R.transpose();
+                Mat X = C, work, reference = C, row;
+                solver.solve(X, work);
+                solve_quasi_triangular_lyapunov(schur, blocks, reference, row);
+                const Mat residual = schur * X + X * schur.transpose() - C;
+                EXPECT_LT(residual.norm() / (2.0 * schur.norm() * X.norm()), 1e-15) << "n = " << n;
+                EXPECT_LT(relative_difference(X, reference), 1e-13) << "n = " << n;
+                EXPECT_TRUE(X.isApprox(X.transpose(), 0.0)) << "n = " << n << ": exactly symmetric";
+            }
+        }
+    }
+}
+
 }  // namespace
 
 namespace {

@@ -21,21 +21,22 @@ bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X) {
     SchurFactor f;
     f.factor(closed_loop, "care_simplified_newton");
     if (!(f.spectral_abscissa() < -stability_margin(closed_loop))) return false;
-    const Mat& U = f.vectors;
-    const Mat Bs = U.transpose() * B;  // G = B B' in Schur coordinates: Bs Bs'
+    // All steps in the reversed Schur coordinates M^ = J U' M U J = V' M V (J the reversal,
+    // V = U J): there S' E~ + E~ S = -R~ is S~ E^ + E^ S~' = -R^ with the upper quasi-triangular
+    // S~ = J S' J (SchurFactor::factor), the solver's form, so no reversal per step.
+    const Mat V = f.vectors.rowwise().reverse();
+    QuasiTriangularLyapunovSolver lyapunov;  // the ~10 chord steps' Kronecker systems eliminated once
+    lyapunov.factor(f.reversed_schur, f.reversed_blocks);
+    const Mat Bs = V.transpose() * B;  // G = B B' in these coordinates: Bs Bs'
+    const Eigen::Index m = Bs.cols();
     // ||X|| to within the start's few per cent; from a zero (or tiny) start the first step is ~X.
     double scale = X0.norm();
     // A cap on the steps of one round: contracting steps halve at least, so 200 reach any
     // tolerance from any finite first step; without it a start X0 = 0 would step until E underflows.
     constexpr int max_steps_per_round = 200;
-    // In Schur coordinates (M~ = U' M U) a step solves S' E~ + E~ S = -R~ (R the residual).
-    Mat total = Mat::Zero(n, n);  // (X - X0)~ of the current iterate
-    Mat round_steps(n, n), R, Rs, E, P, W, row;
-    auto solve_step = [&]() {  // E~ from R~ = Rs
-        E = -0.5 * (Rs + Rs.transpose());
-        f.solve_lyapunov(E, true, row);
-        return E.norm();
-    };
+    // (X - X0)^ Bs of the current iterate, the sum of the steps' E^ Bs: all the steps need of X - X0.
+    Mat DB = Mat::Zero(n, m);
+    Mat round_steps(n, n), R, E, P, W(n, m), row;
     for (int round = 0; round < 3; ++round) {
         // The residual formed at X itself: the fixed point is that of the true residual, not of
         // the recursion below (whose rounding and the solver's accumulate).
@@ -44,28 +45,37 @@ bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X) {
         R += R.transpose().eval();
         R.noalias() -= XB * XB.transpose();
         R += Q;
-        Rs.noalias() = U.transpose() * R * U;
-        double size = solve_step();
+        E.noalias() = V.transpose() * R * V;
+        E = -0.5 * (E + E.transpose()).eval();
+        lyapunov.solve(E, row);
+        double size = E.norm();
         const double first = size;
         if (round == 0) scale = std::max(scale, first);
         round_steps.setZero();
         for (int step = 0;; ++step) {
             if (step == max_steps_per_round) return false;
             // Res(X + E) = Res(X) + (A - G X)'E + E(A - G X) - E G E = -(D G E + E G D + E G E) with
-            // D = X - X0: -(P W' + W P') for P = (D + E/2) B~, W = E B~ (rank 2 m, O(n^2 m)).
-            P.noalias() = total * Bs;
-            P.noalias() += 0.5 * (E * Bs);
-            W.noalias() = E * Bs;
-            total += E;
+            // D = X - X0: -(P W' + W P') for P = (D + E/2) Bs, W = E Bs (rank 2 m, O(n^2 m)).
+            W.setZero();
+            for (Eigen::Index k = 0; k < m; ++k)
+                for (Eigen::Index j = 0; j < n; ++j) W.col(k) += Bs(j, k) * E.col(j);
+            P = DB + 0.5 * W;
+            DB += W;
             round_steps += E;
             if (size <= 1e-14 * scale) break;
-            Rs.noalias() = -P * W.transpose();
-            Rs -= W * P.transpose();
-            const double next = solve_step();
+            // The next right-hand side -Res = P W' + W P', each entry once (exactly symmetric).
+            for (Eigen::Index j = 0; j < n; ++j)
+                for (Eigen::Index i = 0; i <= j; ++i) {
+                    double sum = 0.0;
+                    for (Eigen::Index k = 0; k < m; ++k) sum += P(i, k) * W(j, k) + W(i, k) * P(j, k);
+                    E(i, j) = E(j, i) = sum;
+                }
+            lyapunov.solve(E, row);
+            const double next = E.norm();
             if (!std::isfinite(next) || !(next <= 0.5 * size)) return false;
             size = next;
         }
-        X.noalias() += U * round_steps * U.transpose();
+        X.noalias() += V * round_steps * V.transpose();
         X = (0.5 * (X + X.transpose())).eval();
         if (!X.allFinite()) return false;
         if (round > 0 && first <= 1e-13 * scale) return true;

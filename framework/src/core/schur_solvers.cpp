@@ -323,6 +323,156 @@ void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::I
     }
 }
 
+namespace {
+
+// r0[j] -= x0 v[j] (and r1[j] -= x1 v[j]) for j in [from, to): one pass over v for both rows.
+void subtract_multiple(double* __restrict r0, double x0, const double* __restrict v, Eigen::Index from,
+                       Eigen::Index to) {
+    for (Eigen::Index j = from; j < to; ++j) r0[j] -= x0 * v[j];
+}
+void subtract_multiples(double* __restrict r0, double* __restrict r1, double x0, double x1,
+                        const double* __restrict v, Eigen::Index from, Eigen::Index to) {
+    for (Eigen::Index j = from; j < to; ++j) {
+        const double vj = v[j];
+        r0[j] -= x0 * vj;
+        r1[j] -= x1 * vj;
+    }
+}
+
+// solve_small_fixed's elimination split in two: factor_small_fixed does it on the Kronecker
+// matrix alone (multipliers kept below the diagonal, the pivot rows recorded), solve_factored
+// repeats the right-hand side's part of it. The operations on the right-hand side and their
+// order are solve_small_fixed's, so the result is bit-identical to it.
+template <int s, int q>
+void factor_small_fixed(const Mat& S, Eigen::Index k0, Eigen::Index l0, QuasiTriangularLyapunovSolver::Kronecker& K) {
+    constexpr int size = s * q;
+    K.size = size;
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) K.lu[r][c] = 0.0;
+    for (int b = 0; b < q; ++b)
+        for (int a = 0; a < s; ++a) {
+            for (int c = 0; c < s; ++c) K.lu[b * s + a][b * s + c] += S(k0 + a, k0 + c);
+            for (int d = 0; d < q; ++d) K.lu[b * s + a][d * s + a] += S(l0 + b, l0 + d);
+        }
+    for (int col = 0; col < size; ++col) {
+        int pivot = col;
+        for (int r = col + 1; r < size; ++r)
+            if (std::abs(K.lu[r][col]) > std::abs(K.lu[pivot][col])) pivot = r;
+        K.pivot[col] = pivot;
+        // Only the columns not yet eliminated: the multipliers of earlier columns stay in the rows
+        // they were computed for, as solve_factored_fixed applies them step by step.
+        if (pivot != col)
+            for (int c = col; c < size; ++c) std::swap(K.lu[pivot][c], K.lu[col][c]);
+        for (int r = col + 1; r < size; ++r) {
+            const double factor = K.lu[r][col] / K.lu[col][col];
+            for (int c = col + 1; c < size; ++c) K.lu[r][c] -= factor * K.lu[col][c];
+            K.lu[r][col] = factor;
+        }
+    }
+}
+
+template <int size>
+void solve_factored_fixed(const QuasiTriangularLyapunovSolver::Kronecker& K, double* y) {
+    for (int col = 0; col < size; ++col) {
+        if (K.pivot[col] != col) std::swap(y[K.pivot[col]], y[col]);
+        for (int r = col + 1; r < size; ++r) y[r] -= K.lu[r][col] * y[col];
+    }
+    for (int r = size - 1; r >= 0; --r) {
+        double value = y[r];
+        for (int c = r + 1; c < size; ++c) value -= K.lu[r][c] * y[c];
+        y[r] = value / K.lu[r][r];
+    }
+}
+
+// Y (s x q, s, q <= 2) from S_kk Y + Y S_ll' = R in place, y = vec R (column-major, s rows).
+void solve_factored(const QuasiTriangularLyapunovSolver::Kronecker& K, double* y) {
+    switch (K.size) {
+        case 4: solve_factored_fixed<4>(K, y); break;
+        case 2: solve_factored_fixed<2>(K, y); break;
+        default: solve_factored_fixed<1>(K, y); break;
+    }
+}
+
+}  // namespace
+
+void QuasiTriangularLyapunovSolver::factor(const Mat& S, const std::vector<Eigen::Index>& starts) {
+    S_ = &S;
+    starts_ = &starts;
+    const std::size_t blocks = starts.size() - 1;
+    kronecker_.resize(blocks * blocks);
+    for (std::size_t kb = 0; kb < blocks; ++kb)
+        for (std::size_t lb = kb; lb < blocks; ++lb) {
+            const Eigen::Index k0 = starts[kb], s = starts[kb + 1] - k0, l0 = starts[lb], q = starts[lb + 1] - l0;
+            Kronecker& K = kronecker_[kb * blocks + lb];
+            if (s == 2 && q == 2)
+                factor_small_fixed<2, 2>(S, k0, l0, K);
+            else if (s == 2)
+                factor_small_fixed<2, 1>(S, k0, l0, K);
+            else if (q == 2)
+                factor_small_fixed<1, 2>(S, k0, l0, K);
+            else
+                factor_small_fixed<1, 1>(S, k0, l0, K);
+        }
+}
+
+void QuasiTriangularLyapunovSolver::solve(Mat& X, Mat& work) const {
+    const Mat& S = *S_;
+    const std::vector<Eigen::Index>& starts = *starts_;
+    const Eigen::Index n = S.rows();
+    const std::size_t blocks = starts.size() - 1;
+    work.resize(n, 2);  // column a: the right-hand sides (then the solution) of row k0 + a
+    double* const r[2] = {work.col(0).data(), work.col(1).data()};
+    for (std::size_t kb = blocks; kb-- > 0;) {
+        const Eigen::Index k0 = starts[kb], s = starts[kb + 1] - k0, tail = k0 + s;
+        // C(k, >k) - S(k, >k) X(>k, >k), by columns i of the solved trailing block X(>k, >k).
+        for (Eigen::Index a = 0; a < s; ++a) {
+            const double* c = X.col(k0 + a).data();  // C is symmetric: C(k0 + a, j) = C(j, k0 + a)
+            for (Eigen::Index j = tail; j < n; ++j) r[a][j] = c[j];
+        }
+        for (Eigen::Index i = tail; i < n; ++i) {
+            if (s == 2)
+                subtract_multiples(r[0], r[1], S(k0, i), S(k0 + 1, i), X.col(i).data(), tail, n);
+            else
+                subtract_multiple(r[0], S(k0, i), X.col(i).data(), tail, n);
+        }
+        for (std::size_t lb = blocks; lb-- > kb + 1;) {
+            const Eigen::Index l0 = starts[lb], q = starts[lb + 1] - l0;
+            double y[4];
+            for (Eigen::Index b = 0; b < q; ++b)
+                for (Eigen::Index a = 0; a < s; ++a) y[b * s + a] = r[a][l0 + b];
+            solve_factored(kronecker_[kb * blocks + lb], y);  // S_kk X_kl + X_kl S_ll' = R_kl
+            for (Eigen::Index b = 0; b < q; ++b) {
+                for (Eigen::Index a = 0; a < s; ++a) r[a][l0 + b] = y[b * s + a];
+                // along column l0 + b of S: S(c, l0 + b), c < l0
+                if (s == 2)
+                    subtract_multiples(r[0], r[1], y[b * s], y[b * s + 1], S.col(l0 + b).data(), tail, l0);
+                else
+                    subtract_multiple(r[0], y[b], S.col(l0 + b).data(), tail, l0);
+            }
+        }
+        // The diagonal block: C_kk - P - P' with P = S(k, >k) X(>k, k), X(>k, k) = X(k, >k)'.
+        double P[2][2] = {}, y[4];
+        for (Eigen::Index a = 0; a < s; ++a)
+            for (Eigen::Index b = 0; b < s; ++b) {
+                double sum = 0.0;
+                for (Eigen::Index j = tail; j < n; ++j) sum += S(k0 + a, j) * r[b][j];
+                P[a][b] = sum;
+            }
+        for (Eigen::Index b = 0; b < s; ++b)
+            for (Eigen::Index a = 0; a < s; ++a) y[b * s + a] = X(k0 + a, k0 + b) - (P[a][b] + P[b][a]);
+        solve_factored(kronecker_[kb * blocks + kb], y);  // S_kk Y + Y S_kk' = R
+        for (Eigen::Index a = 0; a < s; ++a)
+            for (Eigen::Index b = 0; b < s; ++b) X(k0 + a, k0 + b) = 0.5 * (y[b * s + a] + y[a * s + b]);
+        for (Eigen::Index a = 0; a < s; ++a) {
+            double* column = X.col(k0 + a).data();
+            for (Eigen::Index j = tail; j < n; ++j) {
+                column[j] = r[a][j];
+                X(k0 + a, j) = r[a][j];
+            }
+        }
+    }
+}
+
 template void quasi_triangular_blocks<Mat>(const Mat&, std::vector<Eigen::Index>&);
 template void quasi_triangular_blocks<LongMat>(const LongMat&, std::vector<Eigen::Index>&);
 template void solve_quasi_triangular_lyapunov<Mat>(const Mat&, const std::vector<Eigen::Index>&, Mat&, Mat&);

@@ -42,6 +42,33 @@ void quasi_triangular_blocks(const Matrix& S, std::vector<Eigen::Index>& starts)
 template <class Matrix>
 void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::Index>& starts, Matrix& X, Matrix& row);
 
+/// S X + X S' = C as solve_quasi_triangular_lyapunov (double), for many C with one S: the 1x1..4x4
+/// Kronecker systems of all pairs of diagonal blocks are eliminated once in factor(), and solve()
+/// runs the block equations in loops over contiguous columns (X is symmetric: row k of the solved
+/// trailing block is its column k; the sum over the blocks right of l is applied right-looking,
+/// along column l of S) instead of Eigen's products of 1- and 2-row blocks. The same equations,
+/// rounded in another order (not bit-identical to solve_quasi_triangular_lyapunov); about a third
+/// of its instructions at 21 states. For care_simplified_newton's chord steps (~10 per Schur form).
+class QuasiTriangularLyapunovSolver {
+public:
+    /// One eliminated Kronecker system (I (x) S_kk + S_ll (x) I, size s q): multipliers below the
+    /// diagonal, U on and above it, pivot[c] the row swapped with c.
+    struct Kronecker {
+        double lu[4][4];
+        int pivot[4];
+        int size;
+    };
+    /// S upper quasi-triangular with diagonal blocks `starts`; both are referenced, not copied.
+    void factor(const Mat& S, const std::vector<Eigen::Index>& starts);
+    /// C symmetric on entry, the symmetric X on exit. `work` is scratch.
+    void solve(Mat& X, Mat& work) const;
+
+private:
+    const Mat* S_ = nullptr;
+    const std::vector<Eigen::Index>* starts_ = nullptr;
+    std::vector<Kronecker> kronecker_;  // pair (k, l), l >= k, at k * blocks + l
+};
+
 /// Eigenvalues wr + i wi of an upper quasi-triangular S with diagonal blocks `starts`, read off
 /// its 1x1 and 2x2 blocks. Instantiated for Mat and LongMat.
 template <class Matrix, class Vector>
