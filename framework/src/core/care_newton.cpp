@@ -64,12 +64,18 @@ bool care_simplified_newton(const Mat& A, const Mat& B, const Mat& Q, Mat& X) {
             round_steps += E;
             if (size <= 1e-14 * scale) break;
             // The next right-hand side -Res = P W' + W P', each entry once (exactly symmetric).
-            for (Eigen::Index j = 0; j < n; ++j)
-                for (Eigen::Index i = 0; i <= j; ++i) {
-                    double sum = 0.0;
-                    for (Eigen::Index k = 0; k < m; ++k) sum += P(i, k) * W(j, k) + W(i, k) * P(j, k);
-                    E(i, j) = E(j, i) = sum;
+            // Column j's upper part by columns of P and W, then mirrored.
+            for (Eigen::Index j = 0; j < n; ++j) {
+                double* __restrict e = E.col(j).data();
+                for (Eigen::Index i = 0; i <= j; ++i) e[i] = 0.0;
+                for (Eigen::Index k = 0; k < m; ++k) {
+                    const double w_jk = W(j, k), p_jk = P(j, k);
+                    const double* __restrict p_k = P.col(k).data();
+                    const double* __restrict w_k = W.col(k).data();
+                    for (Eigen::Index i = 0; i <= j; ++i) e[i] += p_k[i] * w_jk + w_k[i] * p_jk;
                 }
+                for (Eigen::Index i = 0; i < j; ++i) E(j, i) = e[i];
+            }
             lyapunov.solve(E, row);
             const double next = E.norm();
             if (!std::isfinite(next) || !(next <= 0.5 * size)) return false;
