@@ -4,6 +4,8 @@
 #include "flexloc/control.hpp"
 #include "flexloc/double_double.hpp"
 
+#include "core/sparse_double_double.hpp"
+
 #include "control_reference.hpp"
 
 #include <boost/multiprecision/cpp_bin_float.hpp>
@@ -11,6 +13,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 namespace {
 
@@ -212,6 +215,94 @@ TEST(DoubleDouble, BlockedProductEqualsEntrywiseDot2) {
                 EXPECT_TRUE(P.hi == expected.hi && P.lo == expected.lo)
                     << rows << " x " << inner << " x " << cols;
             }
+}
+
+}  // namespace
+
+namespace {
+
+using flexloc::control::detail::SparseRows;
+
+// The residual as symmetric_residual formed it entry by entry before it mirrored one triangle
+// (the definition its bits must keep).
+Mat entrywise_residual(const DoubleDoubleMat& P, const DoubleDoubleMat& Q) {
+    const auto two_sum = [](double a, double b, double& s, double& e) {
+        s = a + b;
+        const double z = s - a;
+        e = (a - (s - z)) + (b - z);
+    };
+    const Eigen::Index n = P.hi.rows();
+    Mat R(n, n);
+    for (Eigen::Index j = 0; j < n; ++j)
+        for (Eigen::Index i = 0; i < n; ++i) {
+            double t, e1, u, e2;
+            two_sum(P.hi(i, j), P.hi(j, i), t, e1);
+            two_sum(t, Q.hi.size() != 0 ? Q.hi(i, j) : 0.0, u, e2);
+            double low = e1 + e2;
+            if (P.lo.size() != 0) low += P.lo(i, j) + P.lo(j, i);
+            if (Q.lo.size() != 0) low += Q.lo(i, j);
+            R(i, j) = u + low;
+        }
+    return R;
+}
+
+// Random M with about `density` of its entries nonzero (over 12 orders of magnitude) and an
+// exactly symmetric X.
+std::pair<Mat, Mat> sparse_case(Eigen::Index n, double density, std::mt19937& rng) {
+    std::normal_distribution<double> normal;
+    std::uniform_real_distribution<double> uniform;
+    Mat M = Mat::Zero(n, n), X(n, n);
+    for (Eigen::Index k = 0; k < M.size(); ++k)
+        if (uniform(rng) < density) M(k) = normal(rng) * std::pow(10.0, 2.0 * normal(rng));
+    if (n > 2) M.row(n / 2).setZero();  // an empty row of the pattern
+    for (Eigen::Index k = 0; k < X.size(); ++k) X(k) = normal(rng);
+    X = (X + X.transpose()).eval();
+    return {M, X};
+}
+
+// The product by M's nonzeros is the transpose of double_double_product's, to the bit, for every
+// block width of its kernel (16, 8, 4 and the overlapping last block of 4; n < 4 entry by entry)
+// and densities from a modal loop's to dense; with an X.lo part (added by DGEMM, as there) the
+// same to the rounding of that addition.
+TEST(DoubleDouble, SparseSymmetricProductIsTheTransposedDenseProduct) {
+    std::mt19937 rng(23);
+    for (Eigen::Index n : {1, 2, 3, 4, 5, 7, 8, 12, 15, 16, 17, 21, 30, 40, 42})
+        for (double density : {0.2, 0.6, 1.0}) {
+            SCOPED_TRACE(testing::Message() << n << " states, density " << density);
+            const auto [M, X] = sparse_case(n, density, rng);
+            SparseRows pattern;
+            flexloc::control::detail::sparse_rows(M, pattern);
+            EXPECT_EQ(static_cast<Eigen::Index>(pattern.columns.size()), (M.array() != 0.0).count());
+            DoubleDoubleMat PT, P;
+            Mat scratch;
+            flexloc::control::detail::transposed_double_double_product_symmetric(pattern, {X, {}}, M, PT, scratch);
+            double_double_product(M, {X, {}}, P);
+            EXPECT_TRUE(PT.hi == P.hi.transpose() && PT.lo == P.lo.transpose());
+
+            const Mat X_lo = 0x1p-60 * X;  // symmetric, as a refined Gramian's lo part
+            flexloc::control::detail::transposed_double_double_product_symmetric(pattern, {X, X_lo}, M, PT, scratch);
+            double_double_product(M, {X, X_lo}, P);
+            EXPECT_TRUE(PT.hi == P.hi.transpose());
+            const Mat lo_difference = PT.lo - P.lo.transpose();
+            EXPECT_TRUE((lo_difference.array().abs() <= 0x1p-52 * P.lo.transpose().array().abs()).all());
+        }
+}
+
+// symmetric_residual keeps the bits of the entry-by-entry residual, and gives them for P and P'.
+TEST(DoubleDouble, SymmetricResidualIsTheSameForTheTransposedProduct) {
+    for (int n : {1, 5, 16, 24}) {
+        const Case c = lyapunov_case(n);
+        DoubleDoubleMat AL, Q;
+        double_double_product(c.A, {c.L, {}}, AL);
+        double_double_product(c.B, {c.B.transpose(), {}}, Q);
+        Mat R, RT;
+        for (const DoubleDoubleMat& q : {Q, DoubleDoubleMat{Q.hi, {}}, DoubleDoubleMat{}}) {
+            symmetric_residual(AL, q, R);
+            symmetric_residual(transposed(AL), q, RT);
+            EXPECT_TRUE(R == entrywise_residual(AL, q)) << n;
+            EXPECT_TRUE(RT == R) << n;
+        }
+    }
 }
 
 }  // namespace

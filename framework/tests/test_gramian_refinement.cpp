@@ -3,6 +3,7 @@
 // (where it saves the second residual) and on ill-conditioned non-normal ones (where the full loop
 // needs three or four residuals).
 #include "core/gramian_refinement.hpp"
+#include "core/sparse_double_double.hpp"
 
 #include "flexloc/control.hpp"
 
@@ -12,6 +13,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 namespace {
 
@@ -155,6 +157,92 @@ TEST(GramianRefinement, FirstRateFloorKeepsTheSecondResidual) {
     EXPECT_FALSE(bounded.predicted_stop);
     EXPECT_EQ(bounded.residuals, 2);
     EXPECT_TRUE(bounded.L.hi == free.L.hi);
+}
+
+}  // namespace
+
+namespace {
+
+// A loop shaped like coprime_hiramoto's: a modal plant (2 x 2 blocks [0 w; -w -2 zeta w]) and a
+// modal controller of the same size, coupled by the thin products B2 C_K and B_K C2 of two
+// actuators and sensors, so most entries are exact zeros (79 % on the Sec. 6.1 beam).
+Loop thin_coupled_modal_loop() {
+    const int modes = 10, half = 2 * modes, n = 2 * half;
+    std::mt19937 rng(11);
+    std::normal_distribution<double> normal;
+    Mat A = Mat::Zero(n, n);
+    for (int part = 0; part < 2; ++part)
+        for (int i = 0; i < modes; ++i) {
+            const double w = (i + 1.0) * (i + 1.0) * (part == 0 ? 1.0 : 1.3);
+            A.block(part * half + 2 * i, part * half + 2 * i, 2, 2) << 0.0, w, -w, -0.04 * w;
+        }
+    // Actuators and sensors act on the velocity rows and columns only (as a modal plant's B2, C2).
+    Mat B2 = Mat::Zero(half, 2), C2 = Mat::Zero(2, half), BK = Mat::Zero(half, 2), CK = Mat::Zero(2, half);
+    for (int i = 0; i < modes; ++i)
+        for (int j = 0; j < 2; ++j) {
+            B2(2 * i + 1, j) = normal(rng);
+            C2(j, 2 * i + 1) = normal(rng);
+            BK(2 * i + 1, j) = 0.3 * normal(rng);
+            CK(j, 2 * i + 1) = 0.3 * normal(rng);
+        }
+    A.topRightCorner(half, half) = -B2 * CK;
+    A.bottomLeftCorner(half, half) = BK * C2;
+    const Mat B = Mat::NullaryExpr(n, 1, [&] { return normal(rng); });
+    const Mat C = Mat::NullaryExpr(3, n, [&] { return normal(rng); });
+    return prepare(A, B, C);
+}
+
+Both refine_both_by(const Loop& loop, bool predict, bool sparse) {
+    Mat row;
+    RefinementPrediction prediction;
+    prediction.stop = predict;
+    prediction.sparse_product = sparse;
+    Both both;
+    both.observability = refine_gramian(loop.A.transpose(), loop.Qo, loop.factor, true, loop.first_o,
+                                        loop.balance.cwiseInverse(), row, prediction);
+    prediction.first_rate = both.observability.first_rate;
+    both.controllability =
+        refine_gramian(loop.A, loop.Qc, loop.factor, false, loop.first_c, loop.balance, row, prediction);
+    return both;
+}
+
+// The residual by the closed loop's nonzeros gives the Gramians of the dense product: the same
+// bits with the predicted stop (one residual, of the double-precision L), and with the full loop,
+// whose second residual multiplies L.lo by DGEMM, the same hi part and lo parts equal to their
+// last bits (the one rounding of adding that product, see sparse_double_double.hpp).
+// The product needs a symmetric L: prepare()'s first solutions U Y U' are not exactly symmetric
+// (h2_squared symmetrizes its own), and with them the dense product runs and the bits agree too.
+TEST(GramianRefinement, SparseResidualGivesTheDenseProductsGramians) {
+    const Loop unsymmetric = thin_coupled_modal_loop();
+    ASSERT_FALSE(unsymmetric.first_c == unsymmetric.first_c.transpose());
+    Loop symmetric = unsymmetric;
+    symmetric.first_c = 0.5 * (unsymmetric.first_c + unsymmetric.first_c.transpose());
+    symmetric.first_o = 0.5 * (unsymmetric.first_o + unsymmetric.first_o.transpose());
+    SparseRows pattern;
+    sparse_rows(symmetric.A, pattern);
+    ASSERT_LE(pattern.density(), sparse_product_density);  // the sparse product does run
+    const Loop* symmetric_loop = &symmetric;
+    for (const auto& [loop, predict] : {std::pair{symmetric_loop, true}, std::pair{symmetric_loop, false},
+                                        std::pair{&unsymmetric, true}, std::pair{&unsymmetric, false}}) {
+        SCOPED_TRACE(testing::Message() << (loop == symmetric_loop ? "symmetric" : "unsymmetric") << " L, predict "
+                                        << predict);
+        const Both sparse = refine_both_by(*loop, predict, true), dense = refine_both_by(*loop, predict, false);
+        for (const auto& [s, d] : {std::pair{&sparse.observability, &dense.observability},
+                                   std::pair{&sparse.controllability, &dense.controllability}}) {
+            EXPECT_EQ(s->residuals, d->residuals);
+            EXPECT_EQ(s->corrections, d->corrections);
+            EXPECT_GE(s->corrections, 1);
+            EXPECT_TRUE(s->L.hi == d->L.hi);
+            if (predict) {
+                EXPECT_TRUE(s->L.lo == d->L.lo);
+            } else {
+                EXPECT_LE((s->L.lo - d->L.lo).cwiseAbs().maxCoeff(), 0x1p-104 * d->L.hi.cwiseAbs().maxCoeff());
+            }
+        }
+        if (!predict) {
+            EXPECT_GE(dense.controllability.residuals, 2);  // the lo path ran
+        }
+    }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "flexloc/double_double.hpp"
 
 #include "core/schur_solvers.hpp"
+#include "core/sparse_double_double.hpp"
 
 #include <cmath>
 
@@ -86,6 +87,55 @@ __attribute__((target_clones("fma", "default"))) void dot2_product(
     }
 }
 
+// Columns j0 .. j0 + width of row i of hi, lo = M X (dot2_product_sparse_symmetric): `width`
+// sums of each kind in vector registers over the row's nonzeros.
+template <long width>
+inline void dot2_sparse_row_block(const int* __restrict columns, const double* __restrict values, long begin,
+                                  long end, const double* __restrict x, long n, long j0, double* __restrict hi,
+                                  double* __restrict lo, long i) {
+    double s[width] = {}, c[width] = {};
+    for (long t = begin; t < end; ++t) {
+        const double a = values[t];
+        const double* __restrict xk = x + columns[t] * n + j0;  // X(j0.., k) = X(k, j0..)
+        for (long j = 0; j < width; ++j) dot2_step(a, xk[j], s[j], c[j]);
+    }
+    for (long j = 0; j < width; ++j) {  // column i of the transposed product: contiguous
+        hi[j0 + j + i * n] = s[j];
+        lo[j0 + j + i * n] = c[j];
+    }
+}
+
+// hi, lo (n x rows, column-major) = (M X)' for a symmetric n x n X, M given by its nonzero entries
+// per row (SparseRows): column i is row i of M X, sum_k M(i, k) X(:, k), in blocks of 16, then 8
+// and 4 entries (contiguous stores; the row-wise stores of M X took as many instructions as the
+// Dot2 steps of a sparse row). Each entry gets the Dot2 steps dot2_step(M(i, k), X(k, j)) of
+// dot2_product in the same order of k; the terms with M(i, k) = 0 are left out (they change
+// neither sum).
+__attribute__((target_clones("fma", "default"))) void dot2_product_sparse_symmetric(
+    const int* __restrict starts, const int* __restrict columns, const double* __restrict values, long rows,
+    const double* __restrict x, long n, double* __restrict hi, double* __restrict lo) {
+    for (long i = 0; i < rows; ++i) {
+        const long begin = starts[i], end = starts[i + 1];
+        long j0 = 0;
+        for (; j0 + 16 <= n; j0 += 16) dot2_sparse_row_block<16>(columns, values, begin, end, x, n, j0, hi, lo, i);
+        if (j0 + 8 <= n) {
+            dot2_sparse_row_block<8>(columns, values, begin, end, x, n, j0, hi, lo, i);
+            j0 += 8;
+        }
+        if (j0 + 4 <= n) {
+            dot2_sparse_row_block<4>(columns, values, begin, end, x, n, j0, hi, lo, i);
+            j0 += 4;
+        }
+        if (j0 == n) continue;
+        // The last 1 .. 3 entries by a block of 4 ending at n: the entries it shares with the
+        // block before take the same steps again and get the same bits.
+        if (n >= 4)
+            dot2_sparse_row_block<4>(columns, values, begin, end, x, n, n - 4, hi, lo, i);
+        else
+            for (; j0 < n; ++j0) dot2_sparse_row_block<1>(columns, values, begin, end, x, n, j0, hi, lo, i);
+    }
+}
+
 }  // namespace
 
 void double_double_product(const Mat& A, const DoubleDoubleMat& X, DoubleDoubleMat& P) {
@@ -123,17 +173,23 @@ void symmetric_residual(const DoubleDoubleMat& P, const DoubleDoubleMat& Q, Mat&
     const Eigen::Index n = P.hi.rows();
     const bool p_lo = P.lo.size() != 0, q_lo = Q.lo.size() != 0, q = Q.hi.size() != 0;
     R.resize(n, n);
-    // The exact TwoSum errors make every entry independent of the order of its terms, so R is
-    // exactly symmetric.
+    // Entry (i, j) and entry (j, i) take the same operations: TwoSum's exact error does not
+    // depend on the order of its operands, P.lo(i, j) + P.lo(j, i) is one commutative sum, and Q
+    // is symmetric. So one triangle is formed (Q read in it) and mirrored: R is exactly symmetric,
+    // and the same to the bit for P and P' (the Gramian refinement's sparse product gives P').
+    const double *p_hi = P.hi.data(), *p_low = p_lo ? P.lo.data() : nullptr, *q_hi = q ? Q.hi.data() : nullptr,
+                 *q_low = q_lo ? Q.lo.data() : nullptr;
+    double* r = R.data();
     for (Eigen::Index j = 0; j < n; ++j)
-        for (Eigen::Index i = 0; i < n; ++i) {
+        for (Eigen::Index i = j; i < n; ++i) {
+            const Eigen::Index ij = i + j * n, ji = j + i * n;
             double t, e1, u, e2;
-            two_sum(P.hi(i, j), P.hi(j, i), t, e1);
-            two_sum(t, q ? Q.hi(i, j) : 0.0, u, e2);
+            two_sum(p_hi[ij], p_hi[ji], t, e1);
+            two_sum(t, q_hi ? q_hi[ij] : 0.0, u, e2);
             double low = e1 + e2;
-            if (p_lo) low += P.lo(i, j) + P.lo(j, i);
-            if (q_lo) low += Q.lo(i, j);
-            R(i, j) = u + low;
+            if (p_low) low += p_low[ij] + p_low[ji];
+            if (q_low) low += q_low[ij];
+            r[ij] = r[ji] = u + low;
         }
 }
 
@@ -162,5 +218,43 @@ __attribute__((target_clones("fma", "default"))) double double_double_inner(cons
     }
     return sum + error;
 }
+
+namespace detail {
+
+double SparseRows::density() const {
+    const double entries = static_cast<double>(rows) * static_cast<double>(cols);
+    return entries == 0.0 ? 1.0 : static_cast<double>(columns.size()) / entries;
+}
+
+void sparse_rows(const Mat& M, SparseRows& out) {
+    out.rows = M.rows();
+    out.cols = M.cols();
+    out.starts.assign(1, 0);
+    out.columns.clear();
+    out.values.clear();
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+        for (Eigen::Index k = 0; k < M.cols(); ++k)
+            if (M(i, k) != 0.0) {
+                out.columns.push_back(static_cast<int>(k));
+                out.values.push_back(M(i, k));
+            }
+        out.starts.push_back(static_cast<int>(out.columns.size()));
+    }
+}
+
+void transposed_double_double_product_symmetric(const SparseRows& M, const DoubleDoubleMat& X, const Mat& dense_M,
+                                                DoubleDoubleMat& PT, Mat& scratch) {
+    const Eigen::Index n = X.hi.rows();
+    PT.hi.resize(n, M.rows);
+    PT.lo.resize(n, M.rows);
+    dot2_product_sparse_symmetric(M.starts.data(), M.columns.data(), M.values.data(), M.rows, X.hi.data(), n,
+                                  PT.hi.data(), PT.lo.data());
+    if (X.lo.size() == 0) return;
+    // M X.lo by the DGEMM call of double_double_product, added to the lo parts as it adds them.
+    blas_product(dense_M, false, X.lo, false, scratch);
+    PT.lo += scratch.transpose();
+}
+
+}  // namespace detail
 
 }  // namespace flexloc::control

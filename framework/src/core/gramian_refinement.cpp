@@ -3,6 +3,7 @@
 #include "core/gramian_refinement.hpp"
 
 #include "core/control_checks.hpp"
+#include "core/sparse_double_double.hpp"
 
 #include <algorithm>
 #include <utility>
@@ -24,10 +25,23 @@ RefinedGramian refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const Schu
     L.hi = first;
     // Work arrays, kept per thread (h2_squared runs this twice per evaluation).
     thread_local DoubleDoubleMat product, next;
-    thread_local Mat R, next_R, E, half;
+    thread_local Mat R, next_R, E, half, lo_product;
+    // A closed loop with many exact zeros (a modal plant, thin couplings) takes the product by its
+    // nonzeros; both ways give the same bits (sparse_double_double.hpp), so the switch is free.
+    // That product needs L exactly symmetric (h2_squared's is; the corrections are symmetrized,
+    // so every later L is too).
+    thread_local SparseRows sparse_M;
+    bool sparse = prediction.sparse_product && (first.array() == first.transpose().array()).all();
+    if (sparse) {
+        sparse_rows(M, sparse_M);
+        sparse = sparse_M.density() <= sparse_product_density;
+    }
     // L symmetric: M L + L M' = (M L) + (M L)', one compensated product per residual.
     const auto residual = [&](const DoubleDoubleMat& X, Mat& out) {
-        double_double_product(M, X, product);
+        if (sparse)  // the transposed product: symmetric_residual takes either
+            transposed_double_double_product_symmetric(sparse_M, X, M, product, lo_product);
+        else
+            double_double_product(M, X, product);
         symmetric_residual(product, Q, out);
         ++result.residuals;
         return out.norm();

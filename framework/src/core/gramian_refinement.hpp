@@ -14,6 +14,8 @@ struct RefinementPrediction {
     /// Lower bound of the first step's contraction rate: h2_squared passes the observability
     /// Gramian's first_rate to the controllability Gramian (see predicted_stop_margin).
     double first_rate = 0.0;
+    /// false: the residual's product always by the dense kernel (tests compare the two ways).
+    bool sparse_product = true;
 };
 
 struct RefinedGramian {
@@ -37,6 +39,11 @@ struct RefinedGramian {
 /// observability Gramian's (both solve with one Schur form; on its own the first rate
 /// under-predicted by up to 1.6e5 on hinf_exact at sensor noise 1e-5).
 inline constexpr double predicted_stop_margin = 1e-4;
+
+/// The residual's product M L runs over the nonzeros of M (double_double_product_symmetric) up to
+/// this share of nonzero entries, densely (double_double_product's blocked kernel) above it. Both
+/// give the same bits; the value only decides the cost (measured in docs/performance.md).
+inline constexpr double sparse_product_density = 0.8;
 
 /// Refines L for M L + L M' + Q = 0 from `first` (its double-precision solution), where M is A or,
 /// with `transposed`, A' for the Schur form A = U S U' in `factor`; `scale` maps the balanced
