@@ -552,3 +552,37 @@ TEST(BalanceDiagonally, LeavesAMatrixWithANanUnchanged) {
     Mat empty(0, 0);
     EXPECT_EQ(balance_diagonally(empty).size(), 0);
 }
+
+// The Kronecker block update of the Lyapunov solver against the Eigen lazy product it replaced,
+// to the bit: every pair of block sizes, blocks at the end (nothing to the right) and far from it,
+// entries over 16 orders of magnitude, in double and long double.
+template <class Matrix>
+void expect_row_products_match_lazy_product() {
+    using Scalar = typename Matrix::Scalar;
+    std::mt19937 rng(29);
+    std::normal_distribution<double> normal;
+    for (Eigen::Index n : {2, 3, 5, 17, 40})
+        for (Eigen::Index s : {1, 2})
+            for (Eigen::Index q : {1, 2})
+                for (Eigen::Index l0 = 0; l0 + q <= n; ++l0) {
+                    Matrix S(n, n), row(2, n);
+                    for (Eigen::Index k = 0; k < S.size(); ++k)
+                        S(k) = static_cast<Scalar>(normal(rng) * std::pow(10.0, 4.0 * normal(rng)));
+                    for (Eigen::Index k = 0; k < row.size(); ++k)
+                        row(k) = static_cast<Scalar>(normal(rng) * std::pow(10.0, 4.0 * normal(rng)));
+                    Matrix expected = row;
+                    const Eigen::Index right = n - (l0 + q);
+                    auto R = expected.topRows(s);
+                    auto block = R.middleCols(l0, q);
+                    if (right > 0) block -= R.rightCols(right).lazyProduct(S.block(l0, l0 + q, q, right).transpose());
+                    flexloc::control::detail::subtract_row_products(row, s, S, l0, q);
+                    EXPECT_TRUE(row == expected) << n << " states, block " << s << " x " << q << " at " << l0;
+                }
+}
+
+TEST(SchurSolvers, RowProductsMatchTheLazyProductToTheBit) {
+    expect_row_products_match_lazy_product<Mat>();
+    expect_row_products_match_lazy_product<flexloc::control::detail::LongMat>();
+}
+
+}  // namespace

@@ -260,6 +260,62 @@ void solve_small(const Matrix& P, Eigen::Index k0, Eigen::Index s, const Matrix&
 
 }  // namespace
 
+namespace {
+
+// sums[b][a] = sum over m = 0 .. count-1 of r[a + 2 m] s_rows[b + m n] (= R(a, from + m)
+// S(l0 + b, from + m)), each sum in the order of m from its first term. The entries of one m are
+// adjacent in `row` (2 x n, column-major) and in S's two rows: the s x q sums advance side by side,
+// unrolled for the block sizes, with the pointers stepping (no indexed stride the compiler would
+// version the loop on).
+template <int s, int q, class Scalar>
+void row_products(const Scalar* __restrict r, const Scalar* __restrict s_rows, Eigen::Index n, Eigen::Index count,
+                  Scalar (&sums)[2][2]) {
+    Scalar acc[q][s];
+    for (int b = 0; b < q; ++b)
+        for (int a = 0; a < s; ++a) acc[b][a] = r[a] * s_rows[b];
+    const Scalar* const end = r + 2 * count;
+    for (r += 2, s_rows += n; r != end; r += 2, s_rows += n)
+        for (int b = 0; b < q; ++b)
+            for (int a = 0; a < s; ++a) acc[b][a] = acc[b][a] + r[a] * s_rows[b];
+    for (int b = 0; b < q; ++b)
+        for (int a = 0; a < s; ++a) sums[b][a] = acc[b][a];
+}
+
+// row(0..s, l0 .. l0 + q) -= row(0..s, l0 + q ..) S(l0 .. l0 + q, l0 + q ..)' (schur_solvers.hpp),
+// here inlined into the solver's loop.
+template <class Matrix>
+inline void subtract_row_products_inline(Matrix& row, Eigen::Index s, const Matrix& S, Eigen::Index l0,
+                                         Eigen::Index q) {
+    using Scalar = typename Matrix::Scalar;
+    const Eigen::Index n = S.rows(), from = l0 + q, count = n - from;
+    if (count <= 0) return;
+    const Scalar* r = row.data() + 2 * from;
+    const Scalar* s_rows = S.data() + l0 + from * n;
+    Scalar sums[2][2];
+    if (s == 2) {
+        if (q == 2)
+            row_products<2, 2>(r, s_rows, n, count, sums);
+        else
+            row_products<2, 1>(r, s_rows, n, count, sums);
+    } else if (q == 2) {
+        row_products<1, 2>(r, s_rows, n, count, sums);
+    } else {
+        row_products<1, 1>(r, s_rows, n, count, sums);
+    }
+    for (Eigen::Index b = 0; b < q; ++b)
+        for (Eigen::Index a = 0; a < s; ++a) row(a, l0 + b) -= sums[b][a];
+}
+
+}  // namespace
+
+template <class Matrix>
+void subtract_row_products(Matrix& row, Eigen::Index s, const Matrix& S, Eigen::Index l0, Eigen::Index q) {
+    subtract_row_products_inline(row, s, S, l0, q);
+}
+
+template void subtract_row_products<Mat>(Mat&, Eigen::Index, const Mat&, Eigen::Index, Eigen::Index);
+template void subtract_row_products<LongMat>(LongMat&, Eigen::Index, const LongMat&, Eigen::Index, Eigen::Index);
+
 // Start of each diagonal block (1x1 real eigenvalue or 2x2 complex pair) of an upper
 // quasi-triangular S, plus a final entry n.
 template <class Matrix>
@@ -299,8 +355,7 @@ void solve_quasi_triangular_lyapunov(const Matrix& S, const std::vector<Eigen::I
         for (std::size_t lb = blocks; lb-- > kb + 1;) {
             const Eigen::Index l0 = starts[lb], q = starts[lb + 1] - l0, right = n - (l0 + q);
             auto block = R.middleCols(l0, q);
-            if (right > 0)
-                block -= R.rightCols(right).lazyProduct(S.block(l0, l0 + q, q, right).transpose());
+            if (right > 0) subtract_row_products_inline(row, s, S, l0, q);
             solve_small(S, k0, s, S, l0, q, block);
         }
         // The diagonal block: C_kk - P - P' with P = S(k, >k) X(>k, k) = S(k, >k) X(k, >k)'.

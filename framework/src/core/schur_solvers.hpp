@@ -69,6 +69,17 @@ private:
     std::vector<Kronecker> kronecker_;  // pair (k, l), l >= k, at k * blocks + l
 };
 
+/// row(0..s, l0 .. l0 + q) -= row(0..s, l0 + q ..) S(l0 .. l0 + q, l0 + q ..)' (`row` 2 x n, the
+/// block row of solve_quasi_triangular_lyapunov; s, q <= 2): the update of one Kronecker block by
+/// the solved blocks to its right. Each entry's sum is taken in the order of its terms from the
+/// first, as Eigen's lazy (coefficient-based) product formed it before, so the bits are the same
+/// (test_schur_solvers.cpp); its s x q sums advance side by side over the adjacent entries of
+/// `row` and of S's two rows. Why: through Eigen these updates read a row of `row` and a row of S
+/// with strides, ~10 instructions per multiply-add, 28 % of the solver's instructions on the
+/// 40-state beam loop of coprime_hiramoto. Instantiated for Mat and LongMat.
+template <class Matrix>
+void subtract_row_products(Matrix& row, Eigen::Index s, const Matrix& S, Eigen::Index l0, Eigen::Index q);
+
 /// Eigenvalues wr + i wi of an upper quasi-triangular S with diagonal blocks `starts`, read off
 /// its 1x1 and 2x2 blocks. Instantiated for Mat and LongMat.
 template <class Matrix, class Vector>
