@@ -57,11 +57,12 @@ struct Both {
 };
 
 // Both Gramians as h2_squared refines them: observability first, whose first rate bounds the
-// controllability Gramian's.
-Both refine_both(const Loop& loop, bool predict) {
+// controllability Gramian's; `sparse` false forces the dense residual product.
+Both refine_both(const Loop& loop, bool predict, bool sparse = true) {
     Mat row;
     RefinementPrediction prediction;
     prediction.stop = predict;
+    prediction.sparse_product = sparse;
     Both both;
     both.observability = refine_gramian(loop.A.transpose(), loop.Qo, loop.factor, true, loop.first_o,
                                         loop.balance.cwiseInverse(), row, prediction);
@@ -192,20 +193,6 @@ Loop thin_coupled_modal_loop() {
     return prepare(A, B, C);
 }
 
-Both refine_both_by(const Loop& loop, bool predict, bool sparse) {
-    Mat row;
-    RefinementPrediction prediction;
-    prediction.stop = predict;
-    prediction.sparse_product = sparse;
-    Both both;
-    both.observability = refine_gramian(loop.A.transpose(), loop.Qo, loop.factor, true, loop.first_o,
-                                        loop.balance.cwiseInverse(), row, prediction);
-    prediction.first_rate = both.observability.first_rate;
-    both.controllability =
-        refine_gramian(loop.A, loop.Qc, loop.factor, false, loop.first_c, loop.balance, row, prediction);
-    return both;
-}
-
 // The residual by the closed loop's nonzeros gives the Gramians of the dense product: the same
 // bits with the predicted stop (one residual, of the double-precision L), and with the full loop,
 // whose second residual multiplies L.lo by DGEMM, the same hi part and lo parts equal to their
@@ -226,7 +213,7 @@ TEST(GramianRefinement, SparseResidualGivesTheDenseProductsGramians) {
                                         std::pair{&unsymmetric, true}, std::pair{&unsymmetric, false}}) {
         SCOPED_TRACE(testing::Message() << (loop == symmetric_loop ? "symmetric" : "unsymmetric") << " L, predict "
                                         << predict);
-        const Both sparse = refine_both_by(*loop, predict, true), dense = refine_both_by(*loop, predict, false);
+        const Both sparse = refine_both(*loop, predict, true), dense = refine_both(*loop, predict, false);
         for (const auto& [s, d] : {std::pair{&sparse.observability, &dense.observability},
                                    std::pair{&sparse.controllability, &dense.controllability}}) {
             EXPECT_EQ(s->residuals, d->residuals);

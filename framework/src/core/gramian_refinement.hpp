@@ -40,9 +40,11 @@ struct RefinedGramian {
 /// under-predicted by up to 1.6e5 on hinf_exact at sensor noise 1e-5).
 inline constexpr double predicted_stop_margin = 1e-4;
 
-/// The residual's product M L runs over the nonzeros of M (double_double_product_symmetric) up to
-/// this share of nonzero entries, densely (double_double_product's blocked kernel) above it. Both
-/// give the same bits; the value only decides the cost (measured in docs/performance.md).
+/// The residual's product M L runs over the nonzeros of M (transposed_double_double_product_symmetric)
+/// up to this share of nonzero entries, densely (double_double_product's blocked kernel) above it.
+/// Both give the same bits; the value only decides the cost. From the kernels' instructions per
+/// Dot2 step (callgrind: dense 5.0, sparse 3.9 on the 202-state plate loop, 5.3 on the 42-state
+/// beam's), not tuned further (docs/performance.md, branch `gr`).
 inline constexpr double sparse_product_density = 0.8;
 
 /// Refines L for M L + L M' + Q = 0 from `first` (its double-precision solution), where M is A or,

@@ -258,10 +258,6 @@ void solve_small(const Matrix& P, Eigen::Index k0, Eigen::Index s, const Matrix&
     }
 }
 
-}  // namespace
-
-namespace {
-
 // sums[b][a] = sum over m = 0 .. count-1 of r[a + 2 m] s_rows[b + m n] (= R(a, from + m)
 // S(l0 + b, from + m)), each sum in the order of m from its first term. The entries of one m are
 // adjacent in `row` (2 x n, column-major) and in S's two rows: the s x q sums advance side by side,

@@ -20,8 +20,8 @@ struct SparseRows {
     double density() const;
 };
 
-/// `rows` <- the nonzero pattern and entries of M (storage reused between calls).
-void sparse_rows(const Mat& M, SparseRows& rows);
+/// `out` <- the nonzero pattern and entries of M (storage reused between calls).
+void sparse_rows(const Mat& M, SparseRows& out);
 
 /// P' = (M X)' to double-double accuracy for a symmetric X (X.hi and X.lo each exactly
 /// symmetric), as double_double_product(M, X, P) forms P: every entry takes the same Dot2 steps in
@@ -33,7 +33,7 @@ void sparse_rows(const Mat& M, SparseRows& rows);
 /// the contiguous columns of X and store column i of P' contiguously; the work is the nonzeros of
 /// M times n instead of n^3. symmetric_residual gives the same R for P and P'. Why: the closed
 /// loops of coprime_hiramoto are 79 % zeros (modal plant, thin couplings), those of
-/// low_authority_hinf 37 % (docs/performance.md, "The Gramian refinement's sparse residual").
+/// low_authority_hinf 37 % (docs/performance.md, "Issue 13: the Gramian refinement's sparse residual").
 void transposed_double_double_product_symmetric(const SparseRows& M, const DoubleDoubleMat& X, const Mat& dense_M,
                                                 DoubleDoubleMat& PT, Mat& scratch);
 
