@@ -553,6 +553,8 @@ TEST(BalanceDiagonally, LeavesAMatrixWithANanUnchanged) {
     EXPECT_EQ(balance_diagonally(empty).size(), 0);
 }
 
+namespace {
+
 // The Kronecker block update of the Lyapunov solver against the Eigen lazy product it replaced,
 // to the bit: every pair of block sizes, blocks at the end (nothing to the right) and far from it,
 // entries over 16 orders of magnitude, in double and long double.
