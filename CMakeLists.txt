@@ -35,7 +35,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # package flexloc). Major: an incompatible change of the SDK types or interfaces (a plugin must be
 # rebuilt); minor: additions. Part of the ABI tag (docs/design.md, "Plugin ABI").
 set(FLEXLOC_SDK_VERSION_MAJOR 3)
-set(FLEXLOC_SDK_VERSION_MINOR 4)
+set(FLEXLOC_SDK_VERSION_MINOR 5)
 set(FLEXLOC_SDK_VERSION ${FLEXLOC_SDK_VERSION_MAJOR}.${FLEXLOC_SDK_VERSION_MINOR})
 # Install layout (fixed: the flexloc binary finds its plugins at <bin>/../lib/flexloc/plugins).
 set(FLEXLOC_INSTALL_BINDIR bin)

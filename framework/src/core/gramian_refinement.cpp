@@ -27,11 +27,14 @@ RefinedGramian refine_gramian(const Mat& M, const DoubleDoubleMat& Q, const Schu
     thread_local DoubleDoubleMat product, next;
     thread_local Mat R, next_R, E, half, lo_product;
     // A closed loop with many exact zeros (a modal plant, thin couplings) takes the product by its
-    // nonzeros; both ways give the same bits (sparse_double_double.hpp), so the switch is free.
-    // That product needs L exactly symmetric (h2_squared's is; the corrections are symmetrized,
-    // so every later L is too).
+    // nonzeros; both ways give the same Dot2 bits (sparse_double_double.hpp; only M X.lo, eps^2
+    // of the product, may round once differently when the BLAS splits its sum), so the switch is
+    // free. That product needs L exactly symmetric (h2_squared's is; the corrections are
+    // symmetrized, so every later L is too) and finite (leaving out M(i, k) = 0 would drop the NaN
+    // of 0 x Inf).
     thread_local SparseRows sparse_M;
-    bool sparse = prediction.sparse_product && (first.array() == first.transpose().array()).all();
+    bool sparse = prediction.sparse_product && first.allFinite() &&
+                  (first.array() == first.transpose().array()).all();
     if (sparse) {
         sparse_rows(M, sparse_M);
         sparse = sparse_M.density() <= sparse_product_density;

@@ -91,8 +91,9 @@ namespace {
 // sqrt(sum x_k^2) of n entries `stride` apart: in double with four partial sums (the balancing
 // below calls it O(n) times per sweep), in x87 extended precision where a square could overflow or
 // lose digits to underflow. Either is within a few ulps of DNRM2, whose values DGEBAL only compares
-// with powers of two of each other, so the decisions are DGEBAL's (test_schur_solvers compares
-// the scalings bit for bit).
+// with powers of two of each other, so the decisions are DGEBAL's except at a tie to the ulp
+// (test_schur_solvers compares the scalings bit for bit; none differed there or on the thesis
+// configs).
 double norm2(const double* x, Eigen::Index n, Eigen::Index stride) {
     double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     Eigen::Index k = 0;
@@ -127,7 +128,7 @@ double max_abs(const double* x, Eigen::Index n, Eigen::Index stride) {
 // DNRM2/IDAMAX/DSCAL calls cost several times the arithmetic: row i and column i are scaled by a
 // power of two f until neither the row nor the column norm can be brought closer to the other,
 // sweeps repeat until no row is changed by at least 5 % of its norm sum. The same decisions as
-// DGEBAL (test_schur_solvers compares the scalings), so the same D.
+// DGEBAL but at a tie to the ulp (test_schur_solvers compares the scalings), so the same D.
 Vec balance_diagonally(Mat& A) {
     const Eigen::Index n = A.rows();
     Vec d = Vec::Ones(n);

@@ -60,6 +60,9 @@ public:
     };
     /// S upper quasi-triangular with diagonal blocks `starts`; both are referenced, not copied.
     void factor(const Mat& S, const std::vector<Eigen::Index>& starts);
+    // S and starts are referenced: a temporary would dangle.
+    void factor(Mat&&, const std::vector<Eigen::Index>&) = delete;
+    void factor(const Mat&, std::vector<Eigen::Index>&&) = delete;
     /// C symmetric on entry, the symmetric X on exit. `work` is scratch.
     void solve(Mat& X, Mat& work) const;
 

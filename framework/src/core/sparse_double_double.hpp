@@ -23,13 +23,13 @@ struct SparseRows {
 /// `out` <- the nonzero pattern and entries of M (storage reused between calls).
 void sparse_rows(const Mat& M, SparseRows& out);
 
-/// P' = (M X)' to double-double accuracy for a symmetric X (X.hi and X.lo each exactly
-/// symmetric), as double_double_product(M, X, P) forms P: every entry takes the same Dot2 steps in
+/// P' = (M X)' to double-double accuracy for a symmetric, finite X (X.hi exactly symmetric), as double_double_product(M, X, P) forms P: every entry takes the same Dot2 steps in
 /// the same order k = 0, 1, ..., only the zero terms M(i, k) X(k, j) are left out (they add
 /// nothing to either sum), so with X.lo empty P'.hi and P'.lo are the transposes of P.hi and P.lo
 /// to the bit. M X.lo (eps^2-small terms) is formed by DGEMM as there (`dense_M` is M; `scratch`
-/// holds it) and added to P'.lo with one rounding, which with OpenBLAS's kernels is again the same
-/// bits. Row i of M X is sum_k M(i, k) X(:, k)' (X(k, :) = X(:, k)'): the Dot2 steps run along
+/// holds it) and added to P'.lo with one rounding: the same bits as there while the BLAS sums
+/// the inner dimension in one panel (OpenBLAS: n up to a few hundred), else at most one rounding of
+/// that eps^2-small term apart. Row i of M X is sum_k M(i, k) X(:, k)' (X(k, :) = X(:, k)'): the Dot2 steps run along
 /// the contiguous columns of X and store column i of P' contiguously; the work is the nonzeros of
 /// M times n instead of n^3. symmetric_residual gives the same R for P and P'. Why: the closed
 /// loops of coprime_hiramoto are 79 % zeros (modal plant, thin couplings), those of

@@ -150,8 +150,8 @@ bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
     try {
         const Mat G = C2.transpose() * C2 - C1.transpose() * C1 / (gamma * gamma);
         // margin_factor 1 as SB02OD's filter verdict (the slow pole near the rate sensors' zero).
-        Y = control::care_balanced_hamiltonian(s.A.value.transpose(), Mat(0.5 * (G + G.transpose())),
-                                               B1 * B1.transpose(), 1.0);
+        // (care_balanced_hamiltonian symmetrizes G itself.)
+        Y = control::care_balanced_hamiltonian(s.A.value.transpose(), G, B1 * B1.transpose(), 1.0);
     } catch (const NumericalError&) {
         return false;  // no stabilizing solution found: SB02OD decides
     }
