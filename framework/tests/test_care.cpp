@@ -298,4 +298,35 @@ TEST(Care, BalancedHamiltonianSolvesTheRateSensorFilterAre) {
     }
 }
 
+TEST(Care, BalancedHamiltonianRefusesAnInaccurateSolution) {
+    // An unstable mode that G barely reaches (G ~ delta^2 there), in coordinates rotated by 30
+    // degrees so that the diagonal balancing cannot rescale it: X ~ 2 / delta^2 along that
+    // direction comes from a U1 entry ~ delta^2 / 2 that the Schur vectors carry with an absolute
+    // error ~ eps. Such an X is symmetric and stabilizing enough to pass those checks: its residual
+    // (measured 1.3e-10, 2.4e-4, 0.55 relative for the three deltas) refuses it.
+    const double c = std::cos(0.5236), s = std::sin(0.5236);
+    Mat R(2, 2);
+    R << c, -s, s, c;
+    for (double delta : {1e-3, 1e-6, 1e-9}) {
+        const Mat A = R * Vec((Vec(2) << 1.0, -1.0).finished()).asDiagonal() * R.transpose();
+        const Mat G = R * Vec((Vec(2) << delta * delta, 1.0).finished()).asDiagonal() * R.transpose();
+        const Mat Q = Mat::Identity(2, 2);
+        if (delta > 1e-4) {
+            const Mat X = control::care_balanced_hamiltonian(A, G, Q);
+            const Mat XGX = X * G * X;
+            const double residual = (A.transpose() * X + X * A - XGX + Q).norm() /
+                                    (Q.norm() + 2.0 * A.norm() * X.norm() + XGX.norm());
+            EXPECT_LE(residual, 1e-8) << "delta " << delta << ": a returned X satisfies its equation";
+            continue;
+        }
+        try {
+            control::care_balanced_hamiltonian(A, G, Q);
+            ADD_FAILURE() << "delta " << delta << ": an X with a large residual was returned";
+        } catch (const NumericalError& e) {
+            EXPECT_EQ(e.condition(), "care_no_stabilizing_solution");
+            EXPECT_NE(std::string(e.what()).find("solution check 'residual' failed"), std::string::npos) << e.what();
+        }
+    }
+}
+
 }  // namespace

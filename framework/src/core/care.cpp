@@ -87,6 +87,9 @@ Mat care(const Mat& A, const Mat& G, const Mat& Q) {
     return x;
 }
 
+// The largest relative residual care_balanced_hamiltonian returns (see there).
+constexpr double balanced_hamiltonian_residual_limit = 1e-8;
+
 Mat care_balanced_hamiltonian(const Mat& A, const Mat& G, const Mat& Q, double margin_factor) {
     constexpr const char* function = "care_balanced_hamiltonian";
     require_riccati_inputs(function, A, G, Q);
@@ -109,6 +112,16 @@ Mat care_balanced_hamiltonian(const Mat& A, const Mat& G, const Mat& Q, double m
     Mat x = u1.solve(Mat(U.bottomRows(n).transpose()));
     const Mat closed_loop_A = A - g * x;
     check_care_solution(x, closed_loop_A, function, margin_factor, abscissa, size);
+    // A nearly singular U1 passes the checks above and gives a poor X: refused by its residual
+    // (measured: 4e-15 .. 1.2e-11 on the thesis' hinf_exact filter AREs, at most 1.2e-10 in the
+    // hinf tests; a nearly unreachable unstable mode gave 2.4e-4 and 0.55 with X symmetric,
+    // test_care.cpp).
+    const double residual = relative_care_residual(A, g, Mat(0.5 * (Q + Q.transpose())), x);
+    if (!(residual <= balanced_hamiltonian_residual_limit))
+        throw NumericalError("care_no_stabilizing_solution",
+                             fmt::format("flexloc::control::{}: solution check 'residual' failed: relative residual {:.3g} "
+                                         "> {:.0g} (U1 of the stable subspace nearly singular)",
+                                         function, residual, balanced_hamiltonian_residual_limit));
     return x;
 }
 
@@ -346,9 +359,7 @@ Mat care_hamiltonian_long_double(const Mat& A, const Mat& B, const Mat& Q, const
     // relative residual (in long double) is not small is refused, not returned. Measured: 5e-19 ..
     // 2e-18 on a 10-mode rate-sensor filter ARE (test_care.cpp), 9e-15 .. 3e-13 for the
     // Sec. 6.1 beam's filter ARE, 1.8e-8 and 1.2e-3 for X-AREs below their threshold.
-    const LMat xgx = x_ld * g * x_ld;
-    const long double residual = (a_bar.transpose() * x_ld + x_ld * a_bar - xgx + q).norm() /
-                                 (q.norm() + 2.0L * a_bar.norm() * x_ld.norm() + xgx.norm());
+    const long double residual = relative_care_residual(a_bar, g, q, x_ld);
     constexpr long double residual_limit = 1e-10L;
     if (!(residual < residual_limit))
         throw NumericalError("care_no_stabilizing_solution",

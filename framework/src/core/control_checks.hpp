@@ -104,6 +104,15 @@ inline double min_eigenvalue_pair_sum(const Vec& wr, const Vec& wi) {
 // The three checks a returned CARE solution must pass (see control.hpp).
 // `abscissa`/`size`, when given (finite), are the closed-loop spectral abscissa and the scale it
 // was computed at (another route than eig(closed_loop_A)); otherwise eig(closed_loop_A) is used.
+// ||A'X + XA - X G X + Q||_F / (||Q||_F + 2 ||A||_F ||X||_F + ||X G X||_F): the residual of a
+// Riccati solution relative to the size of its terms (double or long double).
+template <class Matrix>
+auto relative_care_residual(const Matrix& A, const Matrix& G, const Matrix& Q, const Matrix& X) {
+    using Scalar = typename Matrix::Scalar;
+    const Matrix xgx = X * G * X;
+    return (A.transpose() * X + X * A - xgx + Q).norm() / (Q.norm() + Scalar(2) * A.norm() * X.norm() + xgx.norm());
+}
+
 inline void check_care_solution(Mat& X, const Mat& closed_loop_A, const char* function, double margin_factor = 100.0,
                          double given_abscissa = std::numeric_limits<double>::quiet_NaN(), double given_size = 0.0) {
     if (!X.allFinite())
