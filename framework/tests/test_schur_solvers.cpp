@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/QR>
 
 #include <algorithm>
@@ -585,6 +586,100 @@ void expect_row_products_match_lazy_product() {
 TEST(SchurSolvers, RowProductsMatchTheLazyProductToTheBit) {
     expect_row_products_match_lazy_product<Mat>();
     expect_row_products_match_lazy_product<flexloc::control::detail::LongMat>();
+}
+
+}  // namespace
+
+namespace {
+
+using flexloc::control::detail::balanced_stable_subspace;
+using flexloc::control::detail::StableSchurMethod;
+
+struct StableSubspace {
+    bool found = false;
+    Mat U;
+    double abscissa = 0.0, balanced_norm = 0.0;
+};
+
+StableSubspace stable_subspace(const Mat& H, Eigen::Index n, StableSchurMethod method) {
+    StableSubspace s;
+    s.found = balanced_stable_subspace(H, n, s.U, s.abscissa, s.balanced_norm, method);
+    return s;
+}
+
+Mat hamiltonian(const Mat& A, const Mat& G, const Mat& Q) {
+    const Eigen::Index n = A.rows();
+    Mat H(2 * n, 2 * n);
+    H << A, -G, -Q, -A.transpose();
+    return H;
+}
+
+// X = U2 U1^-1 of the stable invariant subspace [U1; U2] (the CARE solution of the Hamiltonian).
+Mat riccati_solution(const Mat& U) {
+    const Eigen::Index n = U.cols();
+    return Eigen::PartialPivLU<Mat>(U.topRows(n).transpose()).solve(Mat(U.bottomRows(n).transpose()));
+}
+
+TEST(BalancedStableSubspace, SmallSchurAndDtrsenGiveDgeesSortedSubspace) {
+    // The modal closed loops (2n = 12 .. 74, the hand-written QR's range) with a rank-2 G and Q:
+    // both sorted Schur forms give the subspace of SB02MD's CARE solution.
+    std::mt19937 rng(31);
+    for (Eigen::Index n : {6, 11, 21, 37}) {
+        const Mat A = modal_closed_loop(rng, n), B = random_matrix(rng, n, 2), C = random_matrix(rng, 2, n);
+        const Mat G = B * B.transpose(), Q = C.transpose() * C, H = hamiltonian(A, G, Q);
+        const StableSubspace lapack = stable_subspace(H, n, StableSchurMethod::lapack_dgees);
+        const StableSubspace small = stable_subspace(H, n, StableSchurMethod::small_qr_and_dtrsen);
+        ASSERT_TRUE(lapack.found) << n;
+        ASSERT_TRUE(small.found) << n;
+        EXPECT_EQ(small.balanced_norm, lapack.balanced_norm) << n;
+        EXPECT_NEAR(small.abscissa, lapack.abscissa, 1e-12 * lapack.balanced_norm) << n;
+        const Mat reference = flexloc::control::care(A, G, Q);
+        EXPECT_LT(relative_difference(riccati_solution(small.U), reference), 1e-11) << n;
+        EXPECT_LT(relative_difference(riccati_solution(lapack.U), reference), 1e-11) << n;
+        // The same subspace: the orthonormal bases' projectors agree.
+        const Mat Ps = small.U * small.U.completeOrthogonalDecomposition().pseudoInverse();
+        const Mat Pl = lapack.U * lapack.U.completeOrthogonalDecomposition().pseudoInverse();
+        EXPECT_LT((Ps - Pl).norm(), 1e-10) << n;
+    }
+}
+
+TEST(BalancedStableSubspace, SmallSchurAndDtrsenCountEigenvaluesNearTheAxisLikeDgees) {
+    // A modal loop plus one state that G and Q reach at 1e-16 .. 1e-4: the Hamiltonian pair
+    // +-sqrt(g q) = +-delta next to the axis. Both paths find n stable eigenvalues with abscissa
+    // -delta where it is resolved; an undamped mode neither reaches (eigenvalues on the axis)
+    // is refused by both.
+    std::mt19937 rng(37);
+    const Eigen::Index m = 15, n = m + 1;
+    const Mat Am = modal_closed_loop(rng, m), Bm = random_matrix(rng, m, 2);
+    for (double delta : {1e-4, 1e-6, 1e-8}) {
+        Mat A = Mat::Zero(n, n), G = Mat::Zero(n, n), Q = Mat::Zero(n, n);
+        A.topLeftCorner(m, m) = Am;
+        G.topLeftCorner(m, m) = Bm * Bm.transpose();
+        Q.topLeftCorner(m, m) = Mat::Identity(m, m);
+        G(m, m) = Q(m, m) = delta;
+        const Mat H = hamiltonian(A, G, Q);
+        const StableSubspace lapack = stable_subspace(H, n, StableSchurMethod::lapack_dgees);
+        const StableSubspace small = stable_subspace(H, n, StableSchurMethod::small_qr_and_dtrsen);
+        ASSERT_TRUE(lapack.found) << delta;
+        ASSERT_TRUE(small.found) << delta;
+        EXPECT_NEAR(small.abscissa, -delta, 1e-3 * delta) << delta;
+        EXPECT_NEAR(lapack.abscissa, -delta, 1e-3 * delta) << delta;
+        EXPECT_LT(relative_difference(riccati_solution(small.U), riccati_solution(lapack.U)), 1e-8) << delta;
+    }
+    Mat A = Mat::Zero(n, n), G = Mat::Zero(n, n), Q = Mat::Zero(n, n);
+    A.topLeftCorner(m, m) = Am;
+    G.topLeftCorner(m, m) = Bm * Bm.transpose();
+    Q.topLeftCorner(m, m) = Mat::Identity(m, m);
+    A(m - 1, m - 1) = 0.0;  // an odd m: the real pole at -3 moved onto the axis, unreached
+    G.row(m - 1).setZero();
+    G.col(m - 1).setZero();
+    Q.row(m - 1).setZero();
+    Q.col(m - 1).setZero();
+    A.row(m - 1).setZero();
+    A.col(m - 1).setZero();
+    const Mat H = hamiltonian(A, G, Q);
+    EXPECT_FALSE(stable_subspace(H, n, StableSchurMethod::lapack_dgees).found);
+    EXPECT_FALSE(stable_subspace(H, n, StableSchurMethod::small_qr_and_dtrsen).found);
 }
 
 }  // namespace

@@ -21,6 +21,13 @@ extern "C" void dgees_(const char* jobvs, const char* sort, int (*select)(const 
                        double* work, const int* lwork, int* bwork, int* info, std::size_t jobvs_len,
                        std::size_t sort_len);
 
+// LAPACK: reorder a real Schur form T = Q' A Q so that the SELECTed eigenvalues lead (JOB = 'N':
+// no condition numbers; COMPQ = 'V': Q updated). SELECT is a Fortran LOGICAL array.
+extern "C" void dtrsen_(const char* job, const char* compq, const int* select, const int* n, double* t,
+                        const int* ldt, double* q, const int* ldq, double* wr, double* wi, int* m, double* s,
+                        double* sep, double* work, const int* lwork, int* iwork, const int* liwork, int* info,
+                        std::size_t job_len, std::size_t compq_len);
+
 // LAPACK 3.11: op(A) X + ISGN X op(B) = SCALE C, A and B upper quasi-triangular, level-3 blocked
 // (workspace query with LIWORK = LDSWORK = -1: IWORK(1), SWORK(1) x SWORK(2)).
 extern "C" void dtrsyl3_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
@@ -698,16 +705,11 @@ namespace {
 // DGEES's SELECT for the stable half: Re(lambda) < 0.
 int open_left_half_plane(const double* real_part, const double*) { return *real_part < 0.0 ? 1 : 0; }
 
-}  // namespace
-
-bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, double& abscissa, double& balanced_norm) {
-    const Eigen::Index order = H.rows();
-    Mat schur = H;
-    const Vec d = balance_diagonally(schur);
-    balanced_norm = schur.norm();
+// The sorted real Schur form of DGEES (SORT = 'S'): Hessenberg QR, then DTRSEN moves the
+// Re < 0 eigenvalues first. On return wr, wi hold the eigenvalues in their new order.
+bool lapack_sorted_schur(Mat& schur, Mat& vectors, Vec& wr, Vec& wi) {
+    const Eigen::Index order = schur.rows();
     const int size = static_cast<int>(order), ld = std::max(1, size);
-    Mat vectors(order, order);
-    Vec wr(order), wi(order);
     std::vector<int> bwork(static_cast<std::size_t>(order));
     int sdim = 0, info = 0, query = -1;
     double optimal = 0.0;
@@ -717,8 +719,50 @@ bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, doub
     std::vector<double> work(static_cast<std::size_t>(lwork));
     dgees_("V", "S", open_left_half_plane, &size, schur.data(), &ld, &sdim, wr.data(), wi.data(), vectors.data(), &ld,
            work.data(), &lwork, bwork.data(), &info, 1, 1);
-    // INFO = N + 2: after the reordering roundoff moved an eigenvalue across (no clean split).
-    if (info != 0 || sdim != dimension) return false;
+    // INFO = N + 2 (roundoff moved an eigenvalue across in the reordering) is caught by the
+    // caller's ordering check; N + 1 (a swap DTRSEN refused) and convergence failures here.
+    return info == 0 || info == size + 2;
+}
+
+// The same from small_real_schur (about 0.6x the instructions of DGEES's QR below
+// SchurFactor::lapack_schur_from) and DGEES's own reordering, DTRSEN on its Schur form.
+bool small_sorted_schur(Mat& schur, Mat& vectors, Vec& wr, Vec& wi) {
+    thread_local SmallSchurWork small_schur_work;
+    thread_local std::vector<Eigen::Index> blocks;
+    if (!small_real_schur(schur, vectors, small_schur_work)) return false;
+    quasi_triangular_blocks(schur, blocks);
+    quasi_triangular_eigenvalues(schur, blocks, wr, wi);
+    const Eigen::Index order = schur.rows();
+    const int size = static_cast<int>(order), ld = std::max(1, size);
+    std::vector<int> select(static_cast<std::size_t>(order));
+    for (Eigen::Index i = 0; i < order; ++i) select[static_cast<std::size_t>(i)] = open_left_half_plane(&wr[i], &wi[i]);
+    const int lwork = std::max(1, size), liwork = 1;
+    std::vector<double> work(static_cast<std::size_t>(lwork));
+    int selected = 0, iwork = 0, info = 0;
+    double condition = 0.0, separation = 0.0;
+    dtrsen_("N", "V", select.data(), &size, schur.data(), &ld, vectors.data(), &ld, wr.data(), wi.data(), &selected,
+            &condition, &separation, work.data(), &lwork, &iwork, &liwork, &info, 1, 1);
+    return info == 0;
+}
+
+}  // namespace
+
+bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, double& abscissa, double& balanced_norm,
+                              StableSchurMethod method) {
+    const Eigen::Index order = H.rows();
+    Mat schur = H;
+    const Vec d = balance_diagonally(schur);
+    balanced_norm = schur.norm();
+    Mat vectors(order, order);
+    Vec wr(order), wi(order);
+    const bool small = method == StableSchurMethod::small_qr_and_dtrsen ||
+                       (method == StableSchurMethod::automatic && order < SchurFactor::lapack_schur_from);
+    if (!(small ? small_sorted_schur(schur, vectors, wr, wi) : lapack_sorted_schur(schur, vectors, wr, wi)))
+        return false;
+    // DGEES's acceptance: exactly `dimension` eigenvalues Re < 0 after the reordering, all of them
+    // leading (roundoff in the swaps may move one across: no clean split, DGEES's INFO = N + 2).
+    for (Eigen::Index i = 0; i < order; ++i)
+        if ((wr[i] < 0.0) != (i < dimension)) return false;
     abscissa = wr.head(dimension).maxCoeff();
     U = d.asDiagonal() * vectors.leftCols(dimension);  // H = D Hb D^-1: Hb's subspace Z is D Z of H
     return true;

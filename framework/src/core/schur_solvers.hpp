@@ -20,12 +20,18 @@ Vec balance_diagonally(Mat& A);
 /// The same by calling DGEBAL itself (tests compare both).
 Vec lapack_balance_diagonally(Mat& A);
 
-/// Basis U (order x dimension, not orthonormal) of the stable invariant subspace of H: DGEES with
-/// the eigenvalues Re < 0 ordered first, on H balanced by balance_diagonally (the subspace Z of
-/// D^-1 H D is D Z of H); `abscissa` is the largest real part among them, `balanced_norm`
-/// ||D^-1 H D||_F (the scale they are resolved at). False when DGEES fails or does not find
-/// exactly `dimension` of them.
-bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, double& abscissa, double& balanced_norm);
+/// How balanced_stable_subspace computes its sorted real Schur form: DGEES with SORT = 'S', or
+/// small_real_schur and then DTRSEN (the reordering DGEES itself calls); `automatic` takes the
+/// latter below SchurFactor::lapack_schur_from, where small_real_schur is the cheaper QR.
+enum class StableSchurMethod { automatic, lapack_dgees, small_qr_and_dtrsen };
+
+/// Basis U (order x dimension, not orthonormal) of the stable invariant subspace of H: a real
+/// Schur form with the eigenvalues Re < 0 ordered first, on H balanced by balance_diagonally (the
+/// subspace Z of D^-1 H D is D Z of H); `abscissa` is the largest real part among them,
+/// `balanced_norm` ||D^-1 H D||_F (the scale they are resolved at). False when the Schur form or
+/// its reordering fails or does not give exactly `dimension` of them leading (DGEES's test).
+bool balanced_stable_subspace(const Mat& H, Eigen::Index dimension, Mat& U, double& abscissa, double& balanced_norm,
+                              StableSchurMethod method = StableSchurMethod::automatic);
 
 /// Extended precision (x87 80-bit long double on x86-64): residuals and refinement steps of
 /// badly conditioned equations (control::refine_care, h2_squared's Gramian refinement).
