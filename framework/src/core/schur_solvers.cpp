@@ -212,43 +212,69 @@ Vec lapack_balance_diagonally(Mat& A) {
 
 namespace {
 
-// Solves P_kk Y + Y Q_ll' = R (Y, R are s x q, s, q <= 2; P_kk = P(k0.., k0..), Q_ll = Q(l0.., l0..))
-// through the Kronecker system (I_q (x) P_kk + Q_ll (x) I_s) vec Y = vec R, by Gaussian
-// elimination with partial pivoting on a fixed array (these tiny solves run O(n^2) times: no
-// library call overhead). The block sizes are template arguments so that the compiler unrolls the
-// elimination; the operations and their order are those of one loop over any size, so every size
-// gives the same bits. A zero pivot means lambda_i + mu_j = 0; the callers check stability first,
-// and any Inf/NaN produced here is caught by their finiteness checks.
+// The Kronecker system (I_q (x) P_kk + Q_ll (x) I_s) vec Y = vec R of P_kk Y + Y Q_ll' = R (Y, R
+// are s x q, s, q <= 2; P_kk = P(k0.., k0..), Q_ll = Q(l0.., l0..)) by Gaussian elimination with
+// partial pivoting on a fixed array (these tiny solves run O(n^2) times: no library call
+// overhead): factor_kronecker keeps the multipliers below the diagonal and records the pivot
+// rows, solve_kronecker applies them to a right-hand side step by step, then back-substitutes.
+// The block sizes are template arguments so that the compiler unrolls the elimination; the
+// operations and their order are those of one loop over any size, so every size gives the same
+// bits. A zero pivot means lambda_i + mu_j = 0; the callers check stability first, and any Inf/NaN
+// produced here is caught by their finiteness checks.
+template <int s, int q, class Matrix, class Scalar>
+void factor_kronecker(const Matrix& P, Eigen::Index k0, const Matrix& Q, Eigen::Index l0, Scalar (&lu)[4][4],
+                      int (&pivot)[4]) {
+    constexpr int size = s * q;
+    for (int r = 0; r < size; ++r)
+        for (int c = 0; c < size; ++c) lu[r][c] = Scalar(0);
+    for (int b = 0; b < q; ++b)
+        for (int a = 0; a < s; ++a) {
+            for (int c = 0; c < s; ++c) lu[b * s + a][b * s + c] += P(k0 + a, k0 + c);
+            for (int d = 0; d < q; ++d) lu[b * s + a][d * s + a] += Q(l0 + b, l0 + d);
+        }
+    for (int col = 0; col < size; ++col) {
+        int p = col;
+        for (int r = col + 1; r < size; ++r)
+            if (std::abs(lu[r][col]) > std::abs(lu[p][col])) p = r;
+        pivot[col] = p;
+        // Only the columns not yet eliminated: the multipliers of earlier columns stay in the rows
+        // they were computed for, as solve_kronecker applies them step by step.
+        if (p != col)
+            for (int c = col; c < size; ++c) std::swap(lu[p][c], lu[col][c]);
+        for (int r = col + 1; r < size; ++r) {
+            const Scalar factor = lu[r][col] / lu[col][col];
+            for (int c = col + 1; c < size; ++c) lu[r][c] -= factor * lu[col][c];
+            lu[r][col] = factor;
+        }
+    }
+}
+
+template <int size, class Scalar>
+void solve_kronecker(const Scalar (&lu)[4][4], const int (&pivot)[4], Scalar* y) {
+    for (int col = 0; col < size; ++col) {
+        if (pivot[col] != col) std::swap(y[pivot[col]], y[col]);
+        for (int r = col + 1; r < size; ++r) y[r] -= lu[r][col] * y[col];
+    }
+    for (int r = size - 1; r >= 0; --r) {
+        Scalar value = y[r];
+        for (int c = r + 1; c < size; ++c) value -= lu[r][c] * y[c];
+        y[r] = value / lu[r][r];
+    }
+}
+
+// Solves P_kk Y + Y Q_ll' = R in place in rhs (see factor_kronecker).
 template <int s, int q, class Matrix, class Rhs>
 void solve_small_fixed(const Matrix& P, Eigen::Index k0, const Matrix& Q, Eigen::Index l0, Rhs& rhs) {
     using Scalar = typename Matrix::Scalar;
-    constexpr int size = s * q, last = size;  // column `last` holds the right-hand side
-    Scalar K[size][size + 1] = {};
+    constexpr int size = s * q;
+    Scalar lu[4][4], y[4];
+    int pivot[4];
+    factor_kronecker<s, q>(P, k0, Q, l0, lu, pivot);
     for (int b = 0; b < q; ++b)
-        for (int a = 0; a < s; ++a) {
-            for (int c = 0; c < s; ++c) K[b * s + a][b * s + c] += P(k0 + a, k0 + c);
-            for (int d = 0; d < q; ++d) K[b * s + a][d * s + a] += Q(l0 + b, l0 + d);
-            K[b * s + a][last] = rhs(a, b);
-        }
-    for (int col = 0; col < size; ++col) {
-        int pivot = col;
-        for (int r = col + 1; r < size; ++r)
-            if (std::abs(K[r][col]) > std::abs(K[pivot][col])) pivot = r;
-        if (pivot != col)
-            for (int c = 0; c <= last; ++c) std::swap(K[pivot][c], K[col][c]);
-        for (int r = col + 1; r < size; ++r) {
-            const Scalar factor = K[r][col] / K[col][col];
-            for (int c = col; c < size; ++c) K[r][c] -= factor * K[col][c];
-            K[r][last] -= factor * K[col][last];
-        }
-    }
-    for (int r = size - 1; r >= 0; --r) {
-        Scalar value = K[r][last];
-        for (int c = r + 1; c < size; ++c) value -= K[r][c] * K[c][last];
-        K[r][last] = value / K[r][r];
-    }
+        for (int a = 0; a < s; ++a) y[b * s + a] = rhs(a, b);
+    solve_kronecker<size>(lu, pivot, y);
     for (int b = 0; b < q; ++b)
-        for (int a = 0; a < s; ++a) rhs(a, b) = K[b * s + a][last];
+        for (int a = 0; a < s; ++a) rhs(a, b) = y[b * s + a];
 }
 
 template <class Matrix, class Rhs>
@@ -398,57 +424,20 @@ void subtract_multiples(double* __restrict r0, double* __restrict r1, double x0,
     }
 }
 
-// solve_small_fixed's elimination split in two: factor_small_fixed does it on the Kronecker
-// matrix alone (multipliers kept below the diagonal, the pivot rows recorded), solve_factored
-// repeats the right-hand side's part of it. The operations on the right-hand side and their
-// order are solve_small_fixed's, so the result is bit-identical to it.
+// The Kronecker system of the block pair (k0, l0) of S, eliminated once (factor_kronecker): the
+// same multipliers and pivots as solve_small_fixed's, so the solves give the same bits.
 template <int s, int q>
 void factor_small_fixed(const Mat& S, Eigen::Index k0, Eigen::Index l0, QuasiTriangularLyapunovSolver::Kronecker& K) {
-    constexpr int size = s * q;
-    K.size = size;
-    for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) K.lu[r][c] = 0.0;
-    for (int b = 0; b < q; ++b)
-        for (int a = 0; a < s; ++a) {
-            for (int c = 0; c < s; ++c) K.lu[b * s + a][b * s + c] += S(k0 + a, k0 + c);
-            for (int d = 0; d < q; ++d) K.lu[b * s + a][d * s + a] += S(l0 + b, l0 + d);
-        }
-    for (int col = 0; col < size; ++col) {
-        int pivot = col;
-        for (int r = col + 1; r < size; ++r)
-            if (std::abs(K.lu[r][col]) > std::abs(K.lu[pivot][col])) pivot = r;
-        K.pivot[col] = pivot;
-        // Only the columns not yet eliminated: the multipliers of earlier columns stay in the rows
-        // they were computed for, as solve_factored_fixed applies them step by step.
-        if (pivot != col)
-            for (int c = col; c < size; ++c) std::swap(K.lu[pivot][c], K.lu[col][c]);
-        for (int r = col + 1; r < size; ++r) {
-            const double factor = K.lu[r][col] / K.lu[col][col];
-            for (int c = col + 1; c < size; ++c) K.lu[r][c] -= factor * K.lu[col][c];
-            K.lu[r][col] = factor;
-        }
-    }
-}
-
-template <int size>
-void solve_factored_fixed(const QuasiTriangularLyapunovSolver::Kronecker& K, double* y) {
-    for (int col = 0; col < size; ++col) {
-        if (K.pivot[col] != col) std::swap(y[K.pivot[col]], y[col]);
-        for (int r = col + 1; r < size; ++r) y[r] -= K.lu[r][col] * y[col];
-    }
-    for (int r = size - 1; r >= 0; --r) {
-        double value = y[r];
-        for (int c = r + 1; c < size; ++c) value -= K.lu[r][c] * y[c];
-        y[r] = value / K.lu[r][r];
-    }
+    K.size = s * q;
+    factor_kronecker<s, q>(S, k0, S, l0, K.lu, K.pivot);
 }
 
 // Y (s x q, s, q <= 2) from S_kk Y + Y S_ll' = R in place, y = vec R (column-major, s rows).
 void solve_factored(const QuasiTriangularLyapunovSolver::Kronecker& K, double* y) {
     switch (K.size) {
-        case 4: solve_factored_fixed<4>(K, y); break;
-        case 2: solve_factored_fixed<2>(K, y); break;
-        default: solve_factored_fixed<1>(K, y); break;
+        case 4: solve_kronecker<4>(K.lu, K.pivot, y); break;
+        case 2: solve_kronecker<2>(K.lu, K.pivot, y); break;
+        default: solve_kronecker<1>(K.lu, K.pivot, y); break;
     }
 }
 
