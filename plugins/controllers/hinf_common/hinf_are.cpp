@@ -124,25 +124,62 @@ bool x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
     return true;
 }
 
+bool x_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
+    try {
+        const Mat G = s.B2.value * s.B2.value.transpose() - s.B1.value * s.B1.value.transpose() / (gamma * gamma);
+        // The default margin factor (100), the one SB02MD's solution is judged by in control::care.
+        X = control::care_balanced_hamiltonian(s.A.value, G, s.C1.value.transpose() * s.C1.value);
+    } catch (const NumericalError&) {
+        return false;  // none found: SB02MD, then SB02OD decide
+    }
+    return true;
+}
+
+bool balanced_x_first(const ScaledPlant& s) { return 2 * s.A.value.rows() < balanced_x_first_below; }
+
+bool x_start(const ScaledPlant& s, double gamma, Mat& X) {
+    if (balanced_x_first(s)) return x_from_balanced_hamiltonian(s, gamma, X) || x_from_hamiltonian(s, gamma, X);
+    return x_from_hamiltonian(s, gamma, X) || x_from_balanced_hamiltonian(s, gamma, X);
+}
+
+double newton_acceptance_residual = 1e-12;  // the floor below which refine_care's residuals wander
+
 namespace {
 
 // Newton (control::refine_care) on A'X + XA - X (P P' - N N') X + M M' = 0 from `start`, kept (X
-// set, true) when it starts stabilizing, reaches a relative residual below 1e-12 and X >= 0 (the
-// rule of symmetric_spectrum).
+// set, true) when it starts stabilizing, reaches a relative residual below
+// newton_acceptance_residual and X >= 0 (the rule of symmetric_spectrum).
 bool refined_from(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& start, Mat& X) {
-    constexpr double converged_residual = 1e-12;  // the floor below which refine_care's residuals wander
     const control::CareRefinement r = control::refine_care(A, P, N, M, start);
-    if (!r.start_stabilizing || !(r.residual < converged_residual) || !symmetric_spectrum(r.X).nonnegative()) return false;
+    if (!r.start_stabilizing || !(r.residual < newton_acceptance_residual) || !symmetric_spectrum(r.X).nonnegative())
+        return false;
     X = r.X;
     return true;
+}
+
+bool refined_x_from(const ScaledPlant& s, double gamma, const Mat& start, Mat& X) {
+    return refined_from(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start, X);
 }
 
 }  // namespace
 
 bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
     Mat start;
-    return x_from_hamiltonian(s, gamma, start) &&
-           refined_from(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start, X);
+    return x_from_hamiltonian(s, gamma, start) && refined_x_from(s, gamma, start, X);
+}
+
+bool refined_x_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& X, Mat& start) {
+    // The two Hamiltonian solvers in x_start's order; Newton from the second where the first
+    // has no start or Newton from it is refused. `start` is the first solution found (x_start's).
+    const bool balanced_first = balanced_x_first(s);
+    auto first = balanced_first ? x_from_balanced_hamiltonian : x_from_hamiltonian;
+    auto second = balanced_first ? x_from_hamiltonian : x_from_balanced_hamiltonian;
+    if (first(s, gamma, start)) {
+        if (refined_x_from(s, gamma, start, X)) return true;
+        Mat other;
+        return second(s, gamma, other) && refined_x_from(s, gamma, other, X);
+    }
+    return second(s, gamma, start) && refined_x_from(s, gamma, start, X);
 }
 
 bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
@@ -158,17 +195,21 @@ bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
     return true;
 }
 
-bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
-    Mat start;
+bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y, Mat& start) {
     return y_from_balanced_hamiltonian(s, gamma, start) &&
            refined_from(s.A.value.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, start, Y);
+}
+
+bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
+    Mat start;
+    return refined_y_from_balanced_hamiltonian(s, gamma, Y, start);
 }
 
 }  // namespace detail
 
 using detail::mirrored_start;
-using detail::refined_x_from_hamiltonian;
-using detail::x_from_hamiltonian;
+using detail::refined_x_from_balanced_hamiltonian;
+using detail::x_start;
 using detail::y_from_balanced_hamiltonian;
 using detail::refined_y_from_balanced_hamiltonian;
 using detail::spectral_radius;
@@ -313,13 +354,21 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         Mat Bx(n, s.B2_unscaled.cols() + nw);
         Bx << s.B2_unscaled, s.B1.value;
         const Mat Rx = block_diag(s.R1, -g2 * Mat::Identity(nw, nw));
-        // X from SB02MD (the Hamiltonian of order 2n; R = diag(I, -gamma^2 I) is well conditioned
-        // here): the final design's (accuracy `refined`) by Newton from it when that converges
-        // (detail::refined_x_from_hamiltonian), a verdict's as SB02MD returns it
-        // (detail::x_from_hamiltonian); where SB02MD finds none (or Newton does not converge),
-        // SB02OD's, which names the failure.
-        const bool x_refined = accuracy == Accuracy::refined && refined_x_from_hamiltonian(s, gamma, out.X);
-        const bool x_solved = x_refined || (accuracy == Accuracy::verdict && x_from_hamiltonian(s, gamma, out.X));
+        // X from the diagonally balanced Hamiltonian (control::care_balanced_hamiltonian), SB02MD's
+        // where it finds none (R = diag(I, -gamma^2 I) is well conditioned here; the other order
+        // from 2n = detail::balanced_x_first_below on, where both run DGEES; detail::x_start):
+        // the final design's by Newton from it (detail::refined_x_from_balanced_hamiltonian, Newton
+        // from SB02MD's as the second start), a verdict's as it is. Y likewise from the balanced
+        // Hamiltonian (detail::refined_y_from_balanced_hamiltonian, y_from_balanced_hamiltonian).
+        // Where Newton does not meet its acceptance rule, the final design keeps the unrefined
+        // start (the solution its verdict accepted at this gamma) and refines it below with the
+        // repairs SB02OD's solution gets; SB02OD only where there is no start, and it names the
+        // failure.
+        const bool refine = accuracy == Accuracy::refined;
+        Mat x_unrefined, y_unrefined;
+        const bool x_refined = refine && refined_x_from_balanced_hamiltonian(s, gamma, out.X, x_unrefined);
+        const bool x_solved = x_refined || (refine ? x_unrefined.size() > 0 : x_start(s, gamma, x_unrefined));
+        if (x_solved && !x_refined) out.X = x_unrefined;
         if (!x_solved) try {
             out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
         } catch (const NumericalError& e) {
@@ -330,12 +379,9 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         Mat By(n, s.C2_unscaled.rows() + nz);
         By << s.C2_unscaled.transpose(), s.C1.value.transpose();
         const Mat Ry = block_diag(s.R2, -g2 * Mat::Identity(nz, nz));
-        // Y from the diagonally balanced Hamiltonian (control::care_balanced_hamiltonian): the final
-        // design's by Newton from it (detail::refined_y_from_balanced_hamiltonian), a verdict's as
-        // it is (detail::y_from_balanced_hamiltonian); SB02OD's where it finds none (or Newton does
-        // not converge), which names the failure.
-        const bool y_refined = accuracy == Accuracy::refined && refined_y_from_balanced_hamiltonian(s, gamma, out.Y);
-        const bool y_solved = y_refined || (accuracy == Accuracy::verdict && y_from_balanced_hamiltonian(s, gamma, out.Y));
+        const bool y_refined = refine && refined_y_from_balanced_hamiltonian(s, gamma, out.Y, y_unrefined);
+        const bool y_solved = y_refined || (refine ? y_unrefined.size() > 0 : y_from_balanced_hamiltonian(s, gamma, y_unrefined));
+        if (y_solved && !y_refined) out.Y = y_unrefined;
         if (!y_solved) try {
             // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
             // pole near the rate sensors' zero at s = 0 (about -5e-6 on the Sec. 6.1 beam); care
@@ -346,14 +392,21 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
             c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
             return c;
         }
-        // X, Y >= 0: a verdict's on the unrefined solutions (X from SB02MD, Y from the balanced
-        // Hamiltonian, SB02OD's where those have none); the final design's on the refined X and Y
-        // where they came from SB02MD / the balanced Hamiltonian (the same rule, applied in
-        // refined_from), else on SB02OD's unrefined solution: after SB02OD's start the refined Y's
-        // near-null direction (smallest eigenvalue ~1e-14 of the largest on the Sec. 6.1 beam)
+        // X, Y >= 0: a verdict's on the unrefined solutions (both from the balanced Hamiltonian, X
+        // from SB02MD or SB02OD, Y from SB02OD where it has none); the final design's on the
+        // refined X and Y where Newton was accepted (the same rule, applied in refined_from), else
+        // on the unrefined start (the verdict's solution) or SB02OD's: after SB02OD's start the
+        // refined Y's near-null direction (smallest eigenvalue ~1e-14 of the largest on the Sec. 6.1 beam)
         // could come out at -7e-6 relative at sensor noise 1e-5, contradicting the bisection's
         // verdict at the same gamma.
-        for (const auto& [M, name] : {std::pair<const Mat*, const char*>{&out.X, "x_psd"}, {&out.Y, "y_psd"}}) {
+        // (A refined solution passed this rule in refined_from already: not decomposed again.)
+        struct Judged {
+            const Mat* M;
+            const char* name;
+            bool passed;
+        };
+        for (const auto& [M, name, passed] : {Judged{&out.X, "x_psd", x_refined}, Judged{&out.Y, "y_psd", y_refined}}) {
+            if (passed) continue;
             const SymmetricSpectrum spectrum = symmetric_spectrum(*M);  // its rule: symmetric_spectrum's comment
             if (!spectrum.nonnegative()) {
                 c.kind = name;
