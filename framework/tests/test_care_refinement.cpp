@@ -100,6 +100,28 @@ TEST(CareDerivatives, MatchCentralDifferencesOfRefinedSolutions) {
     EXPECT_LT((fd - d[0]).norm(), 1e-8 * d[0].norm());
 }
 
+TEST(CareDerivatives, ExactlyZeroDirectionMatricesAreSkippedAndOneNonzeroEntryIsNot) {
+    // A direction given as exactly-zero matrices (a design variable that moves P but not A, N, M)
+    // gives the bits of the same direction with those matrices empty; a single nonzero entry in
+    // dA is not skipped: it moves the derivative by its own (linear) contribution.
+    std::mt19937 rng(47);
+    const int n = 5;
+    const FactoredCare e = random_factored_care(rng, n);
+    const Mat X = control::refine_care(e.A, e.P, e.N, e.M, e.solve()).X;
+    const Mat dP = random_matrix(rng, n, 2);
+    const control::CareDirection zeros{Mat::Zero(n, n), dP, Mat::Zero(n, 1), Mat::Zero(n, 3)};
+    const control::CareDirection empty{Mat(), dP, Mat(), Mat()};
+    Mat single = Mat::Zero(n, n);
+    single(2, 1) = 1e-3;
+    const control::CareDirection one_entry{single, dP, Mat::Zero(n, 1), Mat::Zero(n, 3)};
+    const control::CareDirection only_the_entry{single, Mat(), Mat(), Mat()};
+    const std::vector<Mat> d = control::care_derivatives(e.A, e.P, e.N, e.M, X, {zeros, empty, one_entry, only_the_entry});
+    ASSERT_EQ(d.size(), 4u);
+    EXPECT_TRUE((d[0].array() == d[1].array()).all());
+    EXPECT_GT(d[3].norm(), 0.0);
+    EXPECT_LT((d[2] - d[0] - d[3]).norm(), 1e-12 * d[2].norm());
+}
+
 TEST(RefineCare, DoubleStepsReachTheLongDoubleReference) {
     // From SB02OD's solution and from a start 1e-6 away: steps on double Schur forms (residuals
     // in long double) against every step on a long-double Schur form.

@@ -420,13 +420,17 @@ std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, cons
     const Eigen::Index size = x.rows();
     std::vector<Mat> out;
     out.reserve(directions.size());
+    // A direction's term is skipped where its matrix is empty or exactly zero (a design variable
+    // that moves B2 but not A, as actuator positions on a modal plant): its long-double product
+    // would add exact zeros (x87 products, slow for their few instructions; measured with perf).
+    auto present = [](const Mat& d) { return d.size() > 0 && !d.isZero(0.0); };
     for (const CareDirection& dir : directions) {
         // dA'X + X dA - X dG X + dQ with X dG X = (X dP)(X P)' + (X P)(X dP)' - (X dN)(X N)' - (X N)(X dN)'.
         LongMat half = LongMat::Zero(size, size);  // rhs = half + half'
-        if (dir.dA.size() > 0) half.noalias() += lift(dir.dA).transpose() * x;
-        if (dir.dP.size() > 0) half.noalias() -= (x * lift(dir.dP)) * xp.transpose();
-        if (dir.dN.size() > 0) half.noalias() += (x * lift(dir.dN)) * xn.transpose();
-        if (dir.dM.size() > 0) half.noalias() += lift(dir.dM) * m.transpose();
+        if (present(dir.dA)) half.noalias() += lift(dir.dA).transpose() * x;
+        if (present(dir.dP)) half.noalias() -= (x * lift(dir.dP)) * xp.transpose();
+        if (present(dir.dN)) half.noalias() += (x * lift(dir.dN)) * xn.transpose();
+        if (present(dir.dM)) half.noalias() += lift(dir.dM) * m.transpose();
         LongMat dX;
         if (!factor->solve(-(half + half.transpose()), dX)) {
             if (!factor->factored())
