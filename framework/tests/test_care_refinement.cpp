@@ -15,6 +15,7 @@
 #include <cmath>
 #include <complex>
 #include <functional>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -120,6 +121,25 @@ TEST(CareDerivatives, ExactlyZeroDirectionMatricesAreSkippedAndOneNonzeroEntryIs
     EXPECT_TRUE((d[0].array() == d[1].array()).all());
     EXPECT_GT(d[3].norm(), 0.0);
     EXPECT_LT((d[2] - d[0] - d[3]).norm(), 1e-12 * d[2].norm());
+    // The skip tests values, not bits: -0.0 matrices are skipped like +0.0 ones (the same bits),
+    // while a NaN entry is not zero and must reach the Lyapunov solve, which refuses its NaN
+    // right-hand side (as without the skip).
+    const control::CareDirection negative_zeros{Mat::Constant(n, n, -0.0), dP, Mat::Constant(n, 1, -0.0), Mat::Constant(n, 3, -0.0)};
+    const std::vector<Mat> signed_zero = control::care_derivatives(e.A, e.P, e.N, e.M, X, {negative_zeros});
+    EXPECT_TRUE((signed_zero[0].array() == d[0].array()).all());
+    Mat nan_entry = Mat::Zero(n, 3);
+    nan_entry(4, 0) = std::numeric_limits<double>::quiet_NaN();
+    const control::CareDirection with_nan{Mat(), dP, Mat(), nan_entry};
+    EXPECT_THROW(control::care_derivatives(e.A, e.P, e.N, e.M, X, {with_nan}), NumericalError);
+    // An X with Inf (which the skipped zero dA would multiply) is refused, by name.
+    Mat infinite = X;
+    infinite(0, 0) = std::numeric_limits<double>::infinity();
+    try {
+        control::care_derivatives(e.A, e.P, e.N, e.M, infinite, {zeros});
+        ADD_FAILURE() << "an X with Inf gave a derivative";
+    } catch (const NumericalError& error) {
+        EXPECT_NE(std::string(error.what()).find("X contains NaN or Inf"), std::string::npos) << error.what();
+    }
 }
 
 TEST(RefineCare, DoubleStepsReachTheLongDoubleReference) {

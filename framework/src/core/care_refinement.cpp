@@ -2,6 +2,7 @@
 // extended precision (long double), for AREs with huge low-rank gains (H-infinity filter ARE at
 // sensor noise 1e-5, Table 6.2).
 #include "core/care_refinement.hpp"
+#include "core/control_checks.hpp"
 #include "core/schur_solvers.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
@@ -13,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <utility>
 
 namespace flexloc::control {
 
@@ -413,6 +415,10 @@ CareRefinement refine_care(const Mat& A, const Mat& P, const Mat& N, const Mat& 
 
 std::vector<Mat> care_derivatives(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& X,
                                   const std::vector<CareDirection>& directions) {
+    // The zero-skip below would hide a NaN or Inf in X, P, N or M that an exactly-zero direction
+    // matrix multiplies (0 * inf gave NaN before the skip): refused here, by name.
+    for (const auto& [name, matrix] : {std::pair<const char*, const Mat*>{"X", &X}, {"P", &P}, {"N", &N}, {"M", &M}})
+        detail::require_finite("care_derivatives", name, *matrix);
     const FactoredAre are(A, P, N, M);
     const LongMat x = lift(X), m = lift(M), xp = x * are.p, xn = are.n.size() > 0 ? LongMat(x * are.n) : LongMat();
     std::shared_ptr<const FinalOperator> factor = newton_operator_cache().find(A, P, N, M, X);

@@ -15,6 +15,9 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <optional>
+#include <string>
+#include <utility>
 
 namespace flexloc::hinf {
 
@@ -142,44 +145,62 @@ bool x_start(const ScaledPlant& s, double gamma, Mat& X) {
     return x_from_hamiltonian(s, gamma, X) || x_from_balanced_hamiltonian(s, gamma, X);
 }
 
-double newton_acceptance_residual = 1e-12;  // the floor below which refine_care's residuals wander
+namespace {
+thread_local AcceptanceResiduals current_acceptance;  // per thread: a test's override stays in its thread
+}  // namespace
+
+const AcceptanceResiduals& acceptance_residuals() { return current_acceptance; }
+
+AcceptanceResidualsOverride::AcceptanceResidualsOverride(AcceptanceResiduals replacement) : saved_(current_acceptance) {
+    current_acceptance = replacement;
+}
+
+AcceptanceResidualsOverride::~AcceptanceResidualsOverride() { current_acceptance = saved_; }
 
 namespace {
 
-// Newton (control::refine_care) on A'X + XA - X (P P' - N N') X + M M' = 0 from `start`, kept (X
-// set, true) when it starts stabilizing, reaches a relative residual below
-// newton_acceptance_residual and X >= 0 (the rule of symmetric_spectrum).
-bool refined_from(const Mat& A, const Mat& P, const Mat& N, const Mat& M, const Mat& start, Mat& X) {
-    const control::CareRefinement r = control::refine_care(A, P, N, M, start);
-    if (!r.start_stabilizing || !(r.residual < newton_acceptance_residual) || !symmetric_spectrum(r.X).nonnegative())
-        return false;
-    X = r.X;
-    return true;
+// Newton (control::refine_care) on A'X + XA - X (P P' - N N') X + M M' = 0 from `start`, accepted
+// when it starts stabilizing, reaches a relative residual below acceptance_residuals().newton and
+// X >= 0 (the rule of symmetric_spectrum); the refused result is kept for solve's fallbacks.
+NewtonFromStart refined_from(const Mat& A, const Mat& P, const Mat& N, const Mat& M, Mat start) {
+    NewtonFromStart r{std::move(start), {}, false};
+    r.newton = control::refine_care(A, P, N, M, r.start);
+    r.accepted = r.newton.start_stabilizing && r.newton.residual < acceptance_residuals().newton &&
+                 symmetric_spectrum(r.newton.X).nonnegative();
+    return r;
 }
 
-bool refined_x_from(const ScaledPlant& s, double gamma, const Mat& start, Mat& X) {
-    return refined_from(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), start, X);
+NewtonFromStart refined_x_from(const ScaledPlant& s, double gamma, Mat start) {
+    return refined_from(s.A.value, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), std::move(start));
 }
 
 }  // namespace
 
-bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X) {
+NewtonFromStart refined_x_from_sb02md(const ScaledPlant& s, double gamma) {
     Mat start;
-    return x_from_hamiltonian(s, gamma, start) && refined_x_from(s, gamma, start, X);
+    if (!x_from_hamiltonian(s, gamma, start)) return {};
+    return refined_x_from(s, gamma, std::move(start));
 }
 
-bool refined_x_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& X, Mat& start) {
+NewtonFromStart refined_x_from_x_start_solvers(const ScaledPlant& s, double gamma) {
     // The two Hamiltonian solvers in x_start's order; Newton from the second where the first
-    // has no start or Newton from it is refused. `start` is the first solution found (x_start's).
+    // has no start or Newton from it is refused, the first's result kept when both are refused.
     const bool balanced_first = balanced_x_first(s);
     auto first = balanced_first ? x_from_balanced_hamiltonian : x_from_hamiltonian;
     auto second = balanced_first ? x_from_hamiltonian : x_from_balanced_hamiltonian;
+    Mat start;
     if (first(s, gamma, start)) {
-        if (refined_x_from(s, gamma, start, X)) return true;
+        NewtonFromStart from_first = refined_x_from(s, gamma, std::move(start));
+        if (from_first.accepted) return from_first;
         Mat other;
-        return second(s, gamma, other) && refined_x_from(s, gamma, other, X);
+        if (second(s, gamma, other)) {
+            NewtonFromStart from_second = refined_x_from(s, gamma, std::move(other));
+            if (from_second.accepted) return from_second;
+        }
+        return from_first;
     }
-    return second(s, gamma, start) && refined_x_from(s, gamma, start, X);
+    if (!second(s, gamma, start)) return {};
+    return refined_x_from(s, gamma, std::move(start));
 }
 
 bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
@@ -195,20 +216,16 @@ bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
     return true;
 }
 
-bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y, Mat& start) {
-    return y_from_balanced_hamiltonian(s, gamma, start) &&
-           refined_from(s.A.value.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, start, Y);
-}
-
-bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y) {
+NewtonFromStart refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma) {
     Mat start;
-    return refined_y_from_balanced_hamiltonian(s, gamma, Y, start);
+    if (!y_from_balanced_hamiltonian(s, gamma, start)) return {};
+    return refined_from(s.A.value.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, std::move(start));
 }
 
 }  // namespace detail
 
 using detail::mirrored_start;
-using detail::refined_x_from_balanced_hamiltonian;
+using detail::refined_x_from_x_start_solvers;
 using detail::x_start;
 using detail::y_from_balanced_hamiltonian;
 using detail::refined_y_from_balanced_hamiltonian;
@@ -313,6 +330,121 @@ ScaledPlant scale(const GeneralizedPlant& g) {
     return s;
 }
 
+namespace {
+
+// X >= 0 (or Y) judged by symmetric_spectrum's rule on M; false with `c` naming it otherwise.
+bool nonnegative_or_named(const Mat& M, const char* kind, double gamma, Check& c) {
+    const SymmetricSpectrum spectrum = symmetric_spectrum(M);  // its rule: symmetric_spectrum's comment
+    if (spectrum.nonnegative()) return true;
+    c.kind = kind;
+    c.message = fmt::format("{} >= 0 fails at gamma = {:.8g}: smallest eigenvalue {:.3g} (largest |lambda| {:.3g})",
+                            kind[0] == 'x' ? "X_inf" : "Y_inf", gamma, spectrum.smallest, spectrum.scale);
+    return false;
+}
+
+// One ARE of the final design in both forms: Newton's A'X + XA - X (P P' - N N') X + M M' = 0
+// (control::refine_care) and SB02OD's A'X + XA - X B R^-1 B' X + Q = 0 (control::care,
+// care_long_double), on the same A.
+struct FinalAre {
+    const char* kind;      // "x_are" / "y_are"
+    const char* psd_kind;  // "x_psd" / "y_psd"
+    const char* label;     // "X-ARE (4.23)" / "Y-ARE (4.24)"
+    const Mat &A, &P, &N, &M, &B, &Q, &R;
+    double sb02od_margin_factor;
+};
+
+// The final design's solution where Newton from the Hamiltonian start was refused (or there is
+// none): first the Hamiltonian start's repairs, each kept only at acceptance_residuals().repaired
+// and X >= 0 (the refused Newton result itself, no second Newton from the same start; Newton from
+// the mirrored start where the start is not stabilizing; Newton from the long-double
+// Hamiltonian); then, last, SB02OD's solution with the checks and repairs it had before the
+// Hamiltonian starts (X >= 0 on the unrefined solution; Newton kept when it starts stabilizing,
+// else the mirror, else the long-double Hamiltonian). False with `c` naming the starts tried.
+bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart hamiltonian, Mat& X, Check& c) {
+    const double repaired = detail::acceptance_residuals().repaired;
+    auto kept = [](const control::CareRefinement& f, double bar) {
+        return f.start_stabilizing && f.residual < bar && symmetric_spectrum(f.X).nonnegative();
+    };
+    // The repair of a start whose closed loop has one wrong-side eigenvalue or pair: it counts only
+    // where Newton from it reaches the residual the long-double Hamiltonian's solution is held to.
+    auto from_mirror = [&](const Mat& start, control::CareRefinement& f) {
+        const Mat mirrored = mirrored_start(are.A, are.P, are.N, start);
+        if (mirrored.size() == 0) return false;
+        control::CareRefinement m = control::refine_care(are.A, are.P, are.N, are.M, mirrored);
+        if (!(m.start_stabilizing && m.residual < repaired)) return false;
+        f = std::move(m);
+        return true;
+    };
+    // The long-double Hamiltonian does not depend on the start: solved at most once.
+    bool long_double_tried = false;
+    std::optional<control::CareRefinement> long_double;
+    std::string long_double_failure;
+    auto from_long_double = [&]() -> const control::CareRefinement* {
+        if (!long_double_tried) {
+            long_double_tried = true;
+            try {
+                long_double = control::refine_care(are.A, are.P, are.N, are.M,
+                                                   control::care_long_double(are.A, are.B, are.Q, are.R, Mat(), 1.0));
+            } catch (const NumericalError& e) {
+                long_double_failure = e.what();
+            }
+        }
+        return long_double ? &*long_double : nullptr;
+    };
+    const bool hamiltonian_tried = hamiltonian.start.size() > 0;
+    if (hamiltonian_tried) {
+        if (kept(hamiltonian.newton, repaired)) {
+            X = std::move(hamiltonian.newton.X);
+            return true;
+        }
+        control::CareRefinement f;
+        if (!hamiltonian.newton.start_stabilizing && from_mirror(hamiltonian.start, f) && symmetric_spectrum(f.X).nonnegative()) {
+            X = std::move(f.X);
+            return true;
+        }
+        const control::CareRefinement* ld = from_long_double();
+        if (ld && kept(*ld, repaired)) {
+            X = ld->X;
+            return true;
+        }
+    }
+    // SB02OD, the last resort; the messages name every start tried.
+    const std::string tried = hamiltonian_tried ? "Newton from the Hamiltonian's solution refused and its repairs failed; " : "";
+    Mat sb02od;
+    try {
+        sb02od = control::care(are.A, are.B, are.Q, are.R, Mat(), are.sb02od_margin_factor);
+    } catch (const NumericalError& e) {
+        c.kind = are.kind;
+        c.message = fmt::format("{} at gamma = {:.8g}: {}SB02OD: {} [{}]", are.label, gamma, tried, e.what(), e.condition());
+        return false;
+    }
+    if (!nonnegative_or_named(sb02od, are.psd_kind, gamma, c)) return false;
+    control::CareRefinement f = control::refine_care(are.A, are.P, are.N, are.M, sb02od);
+    if (!f.start_stabilizing) from_mirror(sb02od, f);
+    if (!f.start_stabilizing) {
+        const control::CareRefinement* ld = from_long_double();
+        if (!ld) {
+            c.kind = are.kind;
+            c.message = fmt::format("{} at gamma = {:.8g}: {}SB02OD's solution is not stabilizing in extended precision "
+                                    "and the long-double Hamiltonian gives none: {}",
+                                    are.label, gamma, tried, long_double_failure);
+            return false;
+        }
+        if (!ld->start_stabilizing) {
+            c.kind = are.kind;
+            c.message = fmt::format("{} at gamma = {:.8g}: {}no solution that is stabilizing in extended precision "
+                                    "({}SB02OD's and the long-double Hamiltonian's)",
+                                    are.label, gamma, tried, hamiltonian_tried ? "the Hamiltonian's, " : "");
+            return false;
+        }
+        f = *ld;
+    }
+    X = std::move(f.X);
+    return true;
+}
+
+}  // namespace
+
 Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out,
             Accuracy accuracy) {
     out = Riccati{};
@@ -354,116 +486,72 @@ Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, 
         Mat Bx(n, s.B2_unscaled.cols() + nw);
         Bx << s.B2_unscaled, s.B1.value;
         const Mat Rx = block_diag(s.R1, -g2 * Mat::Identity(nw, nw));
-        // X from the diagonally balanced Hamiltonian (control::care_balanced_hamiltonian), SB02MD's
-        // where it finds none (R = diag(I, -gamma^2 I) is well conditioned here; the other order
-        // from 2n = detail::balanced_x_first_below on, where both run DGEES; detail::x_start):
-        // the final design's by Newton from it (detail::refined_x_from_balanced_hamiltonian, Newton
-        // from SB02MD's as the second start), a verdict's as it is. Y likewise from the balanced
-        // Hamiltonian (detail::refined_y_from_balanced_hamiltonian, y_from_balanced_hamiltonian).
-        // Where Newton does not meet its acceptance rule, the final design keeps the unrefined
-        // start (the solution its verdict accepted at this gamma) and refines it below with the
-        // repairs SB02OD's solution gets; SB02OD only where there is no start, and it names the
-        // failure.
-        const bool refine = accuracy == Accuracy::refined;
-        Mat x_unrefined, y_unrefined;
-        const bool x_refined = refine && refined_x_from_balanced_hamiltonian(s, gamma, out.X, x_unrefined);
-        const bool x_solved = x_refined || (refine ? x_unrefined.size() > 0 : x_start(s, gamma, x_unrefined));
-        if (x_solved && !x_refined) out.X = x_unrefined;
-        if (!x_solved) try {
-            out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
-        } catch (const NumericalError& e) {
-            c.kind = "x_are";
-            c.message = fmt::format("X-ARE (4.23) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
-            return c;
-        }
         Mat By(n, s.C2_unscaled.rows() + nz);
         By << s.C2_unscaled.transpose(), s.C1.value.transpose();
         const Mat Ry = block_diag(s.R2, -g2 * Mat::Identity(nz, nz));
-        const bool y_refined = refine && refined_y_from_balanced_hamiltonian(s, gamma, out.Y, y_unrefined);
-        const bool y_solved = y_refined || (refine ? y_unrefined.size() > 0 : y_from_balanced_hamiltonian(s, gamma, y_unrefined));
-        if (y_solved && !y_refined) out.Y = y_unrefined;
-        if (!y_solved) try {
-            // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
-            // pole near the rate sensors' zero at s = 0 (about -5e-6 on the Sec. 6.1 beam); care
-            // judges it on SB02OD's pencil spectrum, at eps times the pencil's size.
-            out.Y = control::care(A.transpose(), By, s.B1.value * s.B1.value.transpose(), Ry, Mat(), 1.0);
-        } catch (const NumericalError& e) {
-            c.kind = "y_are";
-            c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
-            return c;
-        }
-        // X, Y >= 0: a verdict's on the unrefined solutions (both from the balanced Hamiltonian, X
-        // from SB02MD or SB02OD, Y from SB02OD where it has none); the final design's on the
-        // refined X and Y where Newton was accepted (the same rule, applied in refined_from), else
-        // on the unrefined start (the verdict's solution) or SB02OD's: after SB02OD's start the
-        // refined Y's near-null direction (smallest eigenvalue ~1e-14 of the largest on the Sec. 6.1 beam)
-        // could come out at -7e-6 relative at sensor noise 1e-5, contradicting the bisection's
-        // verdict at the same gamma.
-        // (A refined solution passed this rule in refined_from already: not decomposed again.)
-        struct Judged {
-            const Mat* M;
-            const char* name;
-            bool passed;
-        };
-        for (const auto& [M, name, passed] : {Judged{&out.X, "x_psd", x_refined}, Judged{&out.Y, "y_psd", y_refined}}) {
-            if (passed) continue;
-            const SymmetricSpectrum spectrum = symmetric_spectrum(*M);  // its rule: symmetric_spectrum's comment
-            if (!spectrum.nonnegative()) {
-                c.kind = name;
-                c.message = fmt::format("{} >= 0 fails at gamma = {:.8g}: smallest eigenvalue {:.3g} (largest |lambda| {:.3g})",
-                                        name[0] == 'x' ? "X_inf" : "Y_inf", gamma, spectrum.smallest, spectrum.scale);
+        if (accuracy == Accuracy::verdict) {
+            // A verdict's X from the diagonally balanced Hamiltonian (control::care_balanced_hamiltonian),
+            // SB02MD's where it finds none (R = diag(I, -gamma^2 I) is well conditioned here; the
+            // other order from 2n = detail::balanced_x_first_below on, where both run DGEES;
+            // detail::x_start), Y from the balanced Hamiltonian; SB02OD's where those have none,
+            // which names the failure. All unrefined.
+            if (!x_start(s, gamma, out.X)) try {
+                out.X = control::care(A, Bx, s.C1.value.transpose() * s.C1.value, Rx, Mat());
+            } catch (const NumericalError& e) {
+                c.kind = "x_are";
+                c.message = fmt::format("X-ARE (4.23) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
                 return c;
             }
-        }
-        // SB02OD's filter solution at sensor noise 1e-5 has a residual of 1e-11..3e-6 relative to
-        // the ARE's terms, varying from point to point; it moved the filter's slow pole (at
-        // (0.15, 0.8): -6.6e-6 instead of -7.5e-5, J 4e-4 too high) and put ~1e-6 relative noise
-        // into J (hinf_exact/README.md). Newton in extended precision removes it; X, Y feed J, the
-        // gradient and the coupling root-finder from here.
-        // Where SB02OD's solution is not stabilizing in extended precision (its slow pole on the
-        // wrong side: +3e-6 at a point next to (0.15, 0.8) on the beam), the ARE is solved again
-        // from the Hamiltonian in long double and refined from there.
-        if (accuracy == Accuracy::refined) {
-            auto refined = [&](const char* kind, const Mat& At, const Mat& P, const Mat& N, const Mat& M, const Mat& B,
-                               const Mat& Q, const Mat& R, const Mat& start, Mat& result) {
-                control::CareRefinement f = control::refine_care(At, P, N, M, start);
-                if (!f.start_stabilizing) {
-                    // First the cheap repair of that start, then the long-double Hamiltonian. The
-                    // repair counts only where Newton from it reaches the residual the Hamiltonian's
-                    // solution is held to (care_long_double refuses above 1e-10).
-                    const Mat mirrored = mirrored_start(At, P, N, start);
-                    if (mirrored.size() > 0) {
-                        const control::CareRefinement m = control::refine_care(At, P, N, M, mirrored);
-                        if (m.start_stabilizing && m.residual < 1e-10) f = m;
-                    }
-                }
-                if (!f.start_stabilizing) {
-                    try {
-                        f = control::refine_care(At, P, N, M, control::care_long_double(At, B, Q, R, Mat(), 1.0));
-                    } catch (const NumericalError& e) {
-                        c.kind = kind;
-                        c.message = fmt::format("{} at gamma = {:.8g}: SB02OD's solution is not stabilizing in extended "
-                                                "precision and the long-double Hamiltonian gives none: {}",
-                                                kind[0] == 'x' ? "X-ARE (4.23)" : "Y-ARE (4.24)", gamma, e.what());
-                        return false;
-                    }
-                    if (!f.start_stabilizing) {
-                        c.kind = kind;
-                        c.message = fmt::format("{} at gamma = {:.8g}: no solution that is stabilizing in extended precision "
-                                                "(SB02OD's and the long-double Hamiltonian's)",
-                                                kind[0] == 'x' ? "X-ARE (4.23)" : "Y-ARE (4.24)", gamma);
-                        return false;
-                    }
-                }
-                result = f.X;
-                return true;
-            };
-            if (!x_refined && !refined("x_are", A, s.B2.value, s.B1.value / gamma, s.C1.value.transpose(), Bx,
-                                       s.C1.value.transpose() * s.C1.value, Rx, out.X, out.X))
+            if (!y_from_balanced_hamiltonian(s, gamma, out.Y)) try {
+                // margin_factor 1: with tiny sensor noise the filter has huge low-rank gains and a true
+                // pole near the rate sensors' zero at s = 0 (about -5e-6 on the Sec. 6.1 beam); care
+                // judges it on SB02OD's pencil spectrum, at eps times the pencil's size.
+                out.Y = control::care(A.transpose(), By, s.B1.value * s.B1.value.transpose(), Ry, Mat(), 1.0);
+            } catch (const NumericalError& e) {
+                c.kind = "y_are";
+                c.message = fmt::format("Y-ARE (4.24) at gamma = {:.8g}: {} [{}]", gamma, e.what(), e.condition());
                 return c;
-            if (!y_refined && !refined("y_are", A.transpose(), s.C2.value.transpose(), s.C1.value.transpose() / gamma, s.B1.value, By,
-                         s.B1.value * s.B1.value.transpose(), Ry, out.Y, out.Y))
-                return c;
+            }
+            // X, Y >= 0 on the unrefined solutions.
+            if (!nonnegative_or_named(out.X, "x_psd", gamma, c) || !nonnegative_or_named(out.Y, "y_psd", gamma, c)) return c;
+        } else {
+            // The final design's X and Y by Newton in extended precision from the unrefined
+            // solutions the verdicts' Hamiltonian solvers give at this gamma (no verdict runs at
+            // gamma_factor * gamma_min or the Illinois gammas): detail::refined_x_from_x_start_solvers
+            // (Newton from the other Hamiltonian solver as the second start) and
+            // detail::refined_y_from_balanced_hamiltonian,
+            // taken as they are where Newton is accepted (residual below 1e-12 and X >= 0, judged
+            // there). Where it is refused, final_fallback: the refused result and the start's
+            // repairs, and last SB02OD's solution with its repairs.
+            // Why Newton at all: SB02OD's filter solution at sensor noise 1e-5 has a residual of
+            // 1e-11..3e-6 relative to the ARE's terms, varying from point to point; it moved the
+            // filter's slow pole (at (0.15, 0.8): -6.6e-6 instead of -7.5e-5, J 4e-4 too high) and
+            // put ~1e-6 relative noise into J (hinf_exact/README.md); X, Y feed J, the gradient and
+            // the coupling root-finder from here. Where SB02OD's solution is not stabilizing in
+            // extended precision (its slow pole on the wrong side: +3e-6 at a point next to
+            // (0.15, 0.8) on the beam), the ARE is solved again from the Hamiltonian in long double.
+            // X >= 0 of SB02OD's start is judged on the unrefined solution: after it the refined Y's
+            // near-null direction (smallest eigenvalue ~1e-14 of the largest on the Sec. 6.1 beam)
+            // could come out at -7e-6 relative at sensor noise 1e-5, contradicting the bisection's
+            // verdict at the same gamma.
+            detail::NewtonFromStart x = refined_x_from_x_start_solvers(s, gamma);
+            if (x.accepted) {
+                out.X = std::move(x.newton.X);
+            } else {
+                const Mat N = s.B1.value / gamma, M = s.C1.value.transpose(), Q = s.C1.value.transpose() * s.C1.value;
+                const FinalAre are{"x_are", "x_psd", "X-ARE (4.23)", A, s.B2.value, N, M, Bx, Q, Rx, 100.0};
+                if (!final_fallback(are, gamma, std::move(x), out.X, c)) return c;
+            }
+            detail::NewtonFromStart y = refined_y_from_balanced_hamiltonian(s, gamma);
+            if (y.accepted) {
+                out.Y = std::move(y.newton.X);
+            } else {
+                const Mat At = A.transpose(), P = s.C2.value.transpose(), N = s.C1.value.transpose() / gamma,
+                          Q = s.B1.value * s.B1.value.transpose();
+                // SB02OD's margin factor 1 as in the verdict above (the filter's slow pole).
+                const FinalAre are{"y_are", "y_psd", "Y-ARE (4.24)", At, P, N, s.B1.value, By, Q, Ry, 1.0};
+                if (!final_fallback(are, gamma, std::move(y), out.Y, c)) return c;
+            }
         }
     }
     out.rho = spectral_radius(out.X, out.Y).value;

@@ -5,6 +5,7 @@
 
 #include "hinf.hpp"
 
+#include "flexloc/control.hpp"
 #include "flexloc/types.hpp"
 
 namespace flexloc::hinf::detail {
@@ -36,37 +37,67 @@ bool x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
 /// default margin factor), unrefined; false when it finds none.
 bool x_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
 
-/// Below this Hamiltonian order (2n) x_start asks the balanced Hamiltonian before SB02MD: there
-/// its Schur form is small_real_schur + DTRSEN (SchurFactor::lapack_schur_from = 75 in
-/// core/schur_solvers.hpp), cheaper than SB02MD's sorted DGEES (beam_6_1, 2n = 42: 3.9 M against
-/// 6.1 M instructions per solve). From there both run sorted DGEES at about the same cost
-/// (plate_6_2, 2n = 404), and SB02MD, the verdicts' solver before, stays first.
+/// Below this Hamiltonian order (2n < 75, i.e. at most 37 states) x_start asks the balanced
+/// Hamiltonian before SB02MD: there its Schur form is small_real_schur + DTRSEN
+/// (SchurFactor::lapack_schur_from = 75 in core/schur_solvers.hpp), cheaper than SB02MD's sorted
+/// DGEES (beam_6_1, 2n = 42: 3.9 M against 6.1 M instructions per solve). From there both run
+/// sorted DGEES at about the same cost (plate_6_2, 2n = 404), and SB02MD, the verdicts' solver
+/// before, stays first.
 constexpr long balanced_x_first_below = 75;
 bool balanced_x_first(const ScaledPlant& s);
 
 /// A verdict's X of (4.23): x_from_balanced_hamiltonian's, else x_from_hamiltonian's (SB02MD),
-/// in the other order from balanced_x_first_below states on; false when neither finds one (solve
+/// in the other order from 2n = balanced_x_first_below on; false when neither finds one (solve
 /// then asks SB02OD, which names the failure).
 bool x_start(const ScaledPlant& s, double gamma, Mat& X);
 
-/// The relative ARE residual Newton must reach for the final design to take its solution as
-/// refined (1e-12, refine_care's floor). Only tests change it (0 forces every Newton to be
-/// refused, to exercise solve's retry from the unrefined start).
-extern double newton_acceptance_residual;
+/// The relative ARE residuals the final design holds Newton (control::refine_care) to: `newton`
+/// for Newton from a Hamiltonian start (1e-12, refine_care's floor), `repaired` for the fallbacks
+/// after it is refused (the refused result itself, the mirrored start, the long-double
+/// Hamiltonian; 1e-10, the residual above which care_long_double refuses). Read through
+/// acceptance_residuals(), per thread.
+struct AcceptanceResiduals {
+    double newton = 1e-12;
+    double repaired = 1e-10;
+};
+const AcceptanceResiduals& acceptance_residuals();
 
-/// The final design's refined X of (4.23) at gamma without SB02OD's extended pencil (the QZ of
-/// order 2n + m): SB02MD on the Hamiltonian of order 2n with G = B2~B2~' - B1 B1'/gamma^2 formed
-/// (harmless for the X-ARE: D12~'D12~ = I and gamma is not small; the filter ARE's R = D21 D21',
-/// 1e-10 at sensor noise 1e-5, stays with SB02OD), then control::refine_care from it. True (X set)
-/// when SB02MD finds a solution, Newton from it starts stabilizing and reaches a relative residual
-/// below 1e-12, and X >= 0 (the 1e-6 rule of `solve`); false otherwise (solve then uses SB02OD,
-/// which names any failure).
-bool refined_x_from_hamiltonian(const ScaledPlant& s, double gamma, Mat& X);
+/// For tests only: replaces acceptance_residuals() on the calling thread while it lives (0
+/// refuses every Newton at that stage, to reach solve's fallbacks). It has no effect through
+/// engine::evaluate: the hinf plugin .so links its own copy of this static library, so a test
+/// must call hinf::solve (or the functions below) itself.
+class AcceptanceResidualsOverride {
+public:
+    explicit AcceptanceResidualsOverride(AcceptanceResiduals replacement);
+    ~AcceptanceResidualsOverride();
+    AcceptanceResidualsOverride(const AcceptanceResidualsOverride&) = delete;
+    AcceptanceResidualsOverride& operator=(const AcceptanceResidualsOverride&) = delete;
 
-/// The final design's refined X of (4.23): Newton from x_from_balanced_hamiltonian's X, then from
-/// SB02MD's (the other order as in x_start), each under the acceptance rule of refined_x_from_hamiltonian. `start` is set to the
-/// unrefined X of x_start (empty when there is none), also when Newton is refused.
-bool refined_x_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& X, Mat& start);
+private:
+    AcceptanceResiduals saved_;
+};
+
+/// A Hamiltonian start of the final design and Newton from it. `accepted`: Newton started
+/// stabilizing, reached a relative residual below acceptance_residuals().newton and X >= 0 (the
+/// 1e-6 rule of `solve`); newton.X is then the final design's solution. Otherwise `start` is the
+/// unrefined start (empty when the Hamiltonian finds none) and `newton` the refused Newton from it,
+/// which solve judges again at acceptance_residuals().repaired before its other fallbacks
+/// (never a second Newton from the same start).
+struct NewtonFromStart {
+    Mat start;
+    control::CareRefinement newton;
+    bool accepted = false;
+};
+
+/// Newton on the X-ARE (4.23) from SB02MD's X (x_from_hamiltonian), under the acceptance rule of
+/// NewtonFromStart (the final X of main before the balanced Hamiltonian; kept for its test).
+NewtonFromStart refined_x_from_sb02md(const ScaledPlant& s, double gamma);
+
+/// The final design's X of (4.23): Newton from x_start's first solver (the balanced Hamiltonian
+/// below 2n = balanced_x_first_below, SB02MD from there), then from the other where the first has
+/// none or Newton from it is refused. When both are refused, `start` and `newton` are the first
+/// solver's (x_start's solution, a verdict's X at this gamma).
+NewtonFromStart refined_x_from_x_start_solvers(const ScaledPlant& s, double gamma);
 
 /// The filter ARE (4.24) at gamma from control::care_balanced_hamiltonian on (A', C2~'C2~ -
 /// C1'C1/gamma^2, B1 B1'), margin factor 1 (a verdict's Y, unrefined); false when it finds none
@@ -74,12 +105,8 @@ bool refined_x_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat
 /// of a tiny sensor noise (D21 D21' = 1e-10 at noise 1e-5) that SB02MD's scalar scaling cannot.
 bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y);
 
-/// The final design's refined Y of (4.24): control::refine_care from y_from_balanced_hamiltonian's
-/// Y, under the acceptance rule of refined_x_from_hamiltonian; false otherwise (solve then uses
-/// SB02OD and its refinement, which name any failure).
-bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y);
-/// The same, `start` set to the unrefined balanced Y (empty when there is none), also when Newton
-/// is refused.
-bool refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y, Mat& start);
+/// The final design's Y of (4.24): Newton from y_from_balanced_hamiltonian's Y, under the
+/// acceptance rule of NewtonFromStart.
+NewtonFromStart refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma);
 
 }  // namespace flexloc::hinf::detail

@@ -500,9 +500,11 @@ TEST(HinfExact, FinalXAreByNewtonFromTheBalancedHamiltonianEqualsSb02mdsAndFalls
     const engine::PipelineResult base = beam_hinf_at_start();
     const double gamma = base.evaluation.scalars.at("gamma"), gamma_min = base.evaluation.scalars.at("gamma_min");
     const hinf::ScaledPlant s = hinf::scale(base.plant);
-    Mat X, start, sb02md;
-    ASSERT_TRUE(hinf::detail::refined_x_from_balanced_hamiltonian(s, gamma, X, start));
-    ASSERT_TRUE(hinf::detail::refined_x_from_hamiltonian(s, gamma, sb02md));
+    const hinf::detail::NewtonFromStart balanced = hinf::detail::refined_x_from_x_start_solvers(s, gamma);
+    const hinf::detail::NewtonFromStart from_sb02md = hinf::detail::refined_x_from_sb02md(s, gamma);
+    ASSERT_TRUE(balanced.accepted);
+    ASSERT_TRUE(from_sb02md.accepted);
+    const Mat &X = balanced.newton.X, &start = balanced.start, &sb02md = from_sb02md.newton.X;
     const Mat reference = sb02od_x(s, gamma).refined;
     const double sb02md_distance = (X - sb02md).norm() / sb02md.norm(), sb02od_distance = (X - reference).norm() / reference.norm();
     EXPECT_LT(sb02md_distance, 1e-13);
@@ -516,9 +518,9 @@ TEST(HinfExact, FinalXAreByNewtonFromTheBalancedHamiltonianEqualsSb02mdsAndFalls
     EXPECT_TRUE((r.X.array() == X.array()).all());
     // Below gamma_min (the X-ARE bound on this beam) no stabilizing X exists.
     const double below = 0.9 * gamma_min;
-    Mat none, no_start;
-    EXPECT_FALSE(hinf::detail::refined_x_from_balanced_hamiltonian(s, below, none, no_start));
-    EXPECT_EQ(no_start.size(), 0);
+    const hinf::detail::NewtonFromStart none = hinf::detail::refined_x_from_x_start_solvers(s, below);
+    EXPECT_FALSE(none.accepted);
+    EXPECT_EQ(none.start.size(), 0);
     const hinf::Check failed = hinf::solve(base.plant, s, hinf::Method::exact, below, r);
     EXPECT_EQ(failed.kind, "x_are") << failed.message;
     EXPECT_NE(failed.message.find("X-ARE (4.23)"), std::string::npos) << failed.message;
@@ -612,8 +614,9 @@ TEST(HinfExact, FinalFilterAreByNewtonFromTheBalancedHamiltonianAndFallsBack) {
     const hinf::ScaledPlant s = hinf::scale(base.plant);
     const Mat At = s.A.value.transpose();
     const Mat &B1 = s.B1.value, &C1 = s.C1.value, &C2 = s.C2.value;
-    Mat Y;
-    ASSERT_TRUE(hinf::detail::refined_y_from_balanced_hamiltonian(s, gamma, Y));
+    const hinf::detail::NewtonFromStart balanced = hinf::detail::refined_y_from_balanced_hamiltonian(s, gamma);
+    ASSERT_TRUE(balanced.accepted);
+    const Mat& Y = balanced.newton.X;
     const control::CareRefinement from_sb02od = sb02od_y(s, gamma).refined;
     ASSERT_TRUE(from_sb02od.start_stabilizing);
     EXPECT_LT((Y - from_sb02od.X).norm() / from_sb02od.X.norm(), 1e-9);
@@ -627,8 +630,9 @@ TEST(HinfExact, FinalFilterAreByNewtonFromTheBalancedHamiltonianAndFallsBack) {
     // balanced Hamiltonian gives no start, and SB02OD names the failure.
     const BelowTheYBound b = below_the_y_bound();
     ASSERT_EQ(b.active, "y_are");
-    Mat none;
-    EXPECT_FALSE(hinf::detail::refined_y_from_balanced_hamiltonian(b.s, b.gamma, none));
+    const hinf::detail::NewtonFromStart none = hinf::detail::refined_y_from_balanced_hamiltonian(b.s, b.gamma);
+    EXPECT_FALSE(none.accepted);
+    EXPECT_EQ(none.start.size(), 0);
     const hinf::Check failed = hinf::solve(b.plant, b.s, hinf::Method::exact, b.gamma, r, hinf::Accuracy::refined);
     EXPECT_EQ(failed.kind, "y_are") << failed.message;
     EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
@@ -639,8 +643,9 @@ TEST(HinfExact, FinalDesignWhereNewtonIsRefusedRefinesTheVerdictsSolutions) {
     // (4.24) solution just above gamma_min (nor does the long-double Hamiltonian it retries with),
     // while the balanced Hamiltonian does (HinfCases.BeamWithManyModesIsSolvedAfterBoundedWork).
     // With Newton's acceptance residual at 0 every refined_* start is refused: the final design
-    // must then refine the unrefined balanced solutions its verdict accepted (Newton with the
-    // mirror and long-double repairs) instead of asking SB02OD and ending in y_are.
+    // must then repair the unrefined balanced solutions the confirming verdict accepted at this
+    // gamma (the refused Newton result, judged at 1e-10; the mirror; the long-double Hamiltonian)
+    // before SB02OD, which would end in y_are.
     const engine::PluginHost host({std::string(FLEXLOC_BINARY_DIR) + "/lib/flexloc/plugins"});
     engine::Config config = engine::Config::load(std::string(FLEXLOC_SOURCE_DIR) + "/configs/thesis/beam_6_1_hinf.toml");
     config.apply_override("structure.modes=40");
@@ -656,26 +661,56 @@ TEST(HinfExact, FinalDesignWhereNewtonIsRefusedRefinesTheVerdictsSolutions) {
     ASSERT_TRUE(hinf::solve(base.plant, s, hinf::Method::exact, gamma, verdict, hinf::Accuracy::verdict).ok());
     ASSERT_TRUE(hinf::solve(base.plant, s, hinf::Method::exact, gamma, accepted).ok());
     EXPECT_THROW(sb02od_y(s, gamma), NumericalError);
-    struct RefuseNewton {
-        double saved = hinf::detail::newton_acceptance_residual;
-        RefuseNewton() { hinf::detail::newton_acceptance_residual = 0.0; }
-        ~RefuseNewton() { hinf::detail::newton_acceptance_residual = saved; }
-    };
     hinf::Riccati retried;
     {
-        const RefuseNewton refuse;
-        Mat refused, start;
-        ASSERT_FALSE(hinf::detail::refined_y_from_balanced_hamiltonian(s, gamma, refused, start));
-        ASSERT_GT(start.size(), 0);
-        ASSERT_FALSE(hinf::detail::refined_x_from_balanced_hamiltonian(s, gamma, refused, start));
-        ASSERT_GT(start.size(), 0);
+        const hinf::detail::AcceptanceResidualsOverride refuse_newton({.newton = 0.0, .repaired = 1e-10});
+        const hinf::detail::NewtonFromStart y = hinf::detail::refined_y_from_balanced_hamiltonian(s, gamma);
+        ASSERT_FALSE(y.accepted);
+        ASSERT_GT(y.start.size(), 0);
+        const hinf::detail::NewtonFromStart x = hinf::detail::refined_x_from_x_start_solvers(s, gamma);
+        ASSERT_FALSE(x.accepted);
+        ASSERT_GT(x.start.size(), 0);
         const hinf::Check design = hinf::solve(base.plant, s, hinf::Method::exact, gamma, retried);
         ASSERT_TRUE(design.ok()) << design.kind << ": " << design.message;
     }
+    // With the repairs refused as well, SB02OD is the last resort; it has no filter solution here,
+    // and the message names both starts tried.
+    {
+        const hinf::detail::AcceptanceResidualsOverride refuse_all({.newton = 0.0, .repaired = 0.0});
+        hinf::Riccati last_resort;
+        const hinf::Check failed = hinf::solve(base.plant, s, hinf::Method::exact, gamma, last_resort);
+        EXPECT_EQ(failed.kind, "y_are") << failed.message;
+        EXPECT_NE(failed.message.find("Newton from the Hamiltonian's solution refused"), std::string::npos) << failed.message;
+        EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
+    }
+    EXPECT_EQ(hinf::detail::acceptance_residuals().newton, 1e-12);  // the overrides are gone
     // Newton from the same starts, so the same solutions.
     EXPECT_LT((retried.X - accepted.X).norm(), 1e-12 * accepted.X.norm());
     EXPECT_LT((retried.Y - accepted.Y).norm(), 1e-12 * accepted.Y.norm());
     EXPECT_EQ(retried.rho, accepted.rho);
+}
+
+TEST(HinfExact, FinalDesignFallsBackToSb02odWhereTheHamiltonianStartsAreRefused) {
+    // The Sec. 6.1 beam at the design gamma with every Hamiltonian start refused (Newton's and its
+    // repairs' acceptance residuals at 0): SB02OD stays the final design's last resort, its
+    // solution refined by Newton as before the Hamiltonian starts (the same bits as Newton from
+    // SB02OD's X and Y called here).
+    const engine::PipelineResult base = beam_hinf_at_start();
+    const double gamma = base.evaluation.scalars.at("gamma");
+    const hinf::ScaledPlant s = hinf::scale(base.plant);
+    const Mat from_sb02od_x = sb02od_x(s, gamma).refined;
+    const control::CareRefinement from_sb02od_y = sb02od_y(s, gamma).refined;
+    ASSERT_TRUE(from_sb02od_y.start_stabilizing);
+    hinf::Riccati accepted, last_resort;
+    ASSERT_TRUE(hinf::solve(base.plant, s, hinf::Method::exact, gamma, accepted).ok());
+    {
+        const hinf::detail::AcceptanceResidualsOverride refuse_all({.newton = 0.0, .repaired = 0.0});
+        const hinf::Check design = hinf::solve(base.plant, s, hinf::Method::exact, gamma, last_resort);
+        ASSERT_TRUE(design.ok()) << design.kind << ": " << design.message;
+    }
+    EXPECT_TRUE((last_resort.X.array() == from_sb02od_x.array()).all());
+    EXPECT_TRUE((last_resort.Y.array() == from_sb02od_y.X.array()).all());
+    EXPECT_FALSE((last_resort.X.array() == accepted.X.array()).all());  // not the Hamiltonian's solution
 }
 
 TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {
