@@ -157,3 +157,50 @@ TEST(H2BlockTriangular, BadlyScaledStatesKeepJAccurate) {
     const Mat Lc = s.asDiagonal() * blocks.Lc * s.asDiagonal();  // L_c of the unscaled system
     EXPECT_LT((Lc - reference.Lc).norm(), 1e-10 * reference.Lc.norm());
 }
+
+TEST(H2BlockTriangular, RowBlocksOfSensitivityProductsSkipZeroBlocks) {
+    // sensitivity_rows_product against the dense J_A and against sensitivity_products, for every
+    // row choice, both orientations, inputs with an empty (zero) top or bottom block (the observer
+    // loop's [-C_K'; C_K'], [0; C2'], [B2; 0], [0; B_K]), by X and Y and by Y X. Badly scaled rows
+    // make the balancing D nontrivial, so a wrong D^(+-1) on either side shows.
+    auto c = triangular_case(9, 7, 2, 3, 0, 23);
+    c.A11.row(1) *= 1e3;
+    c.A22.col(2) *= 1e-3;
+    const Mat F = Mat::Random(9, 2), Gc = Mat::Random(2, 7);
+    control::detail::BlockTriangularH2 dense, h2;
+    dense.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C);
+    Mat J_A;
+    dense.sensitivity(J_A);
+    h2.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C);  // Y X not formed yet: the X, Y path first
+    const Mat W1 = Mat::Random(9, 3), W2 = Mat::Random(7, 3), none;
+    for (const bool through_YX : {false, true}) {
+        for (const bool transposed : {false, true}) {
+            for (int zero = 0; zero < 3; ++zero) {  // 0: both blocks, 1: W1 empty, 2: W2 empty
+                Mat W(16, 3);
+                W.topRows(9) = zero == 1 ? Mat::Zero(9, 3) : W1;
+                W.bottomRows(7) = zero == 2 ? Mat::Zero(7, 3) : W2;
+                const Mat expected = transposed ? Mat(J_A.transpose() * W) : Mat(J_A * W);
+                const Mat& top = zero == 1 ? none : W1;
+                const Mat& bottom = zero == 2 ? none : W2;
+                const double tol = 1e-12 * expected.norm();
+                Mat rows;
+                h2.sensitivity_rows_product(-1, transposed, top, bottom, rows, through_YX);
+                EXPECT_LT((rows - expected).norm(), tol) << through_YX << transposed << zero;
+                h2.sensitivity_rows_product(0, transposed, top, bottom, rows, through_YX);
+                EXPECT_LT((rows - expected.topRows(9)).norm(), tol) << through_YX << transposed << zero;
+                h2.sensitivity_rows_product(1, transposed, top, bottom, rows, through_YX);
+                EXPECT_LT((rows - expected.bottomRows(7)).norm(), tol) << through_YX << transposed << zero;
+                Mat JW, JtV;
+                dense.sensitivity_products(W, W, JW, JtV);
+                EXPECT_LT(((transposed ? JtV : JW) - expected).norm(), tol);
+            }
+        }
+    }
+    // Y X from blocks formed one by one (above, through_YX) and completed: the dense J_A again.
+    Mat completed;
+    h2.sensitivity(completed);
+    EXPECT_LT((completed - J_A).norm(), 1e-14 * J_A.norm());
+    Mat rows;
+    EXPECT_THROW(h2.sensitivity_rows_product(0, false, Mat::Random(8, 3), none, rows, false), Error);
+    EXPECT_THROW(h2.sensitivity_rows_product(2, false, W1, W2, rows, false), Error);
+}

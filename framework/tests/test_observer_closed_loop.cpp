@@ -2,12 +2,14 @@
 // products, closed_loop.cpp) against the dense contraction it replaced (the 2n x 2n J_A of
 // h2_sensitivities_block_triangular with the controller's own dA_K) and the general closed loop;
 // the ObserverGains overload (A_K implied) against the ControllerMatrices one.
+#include "core/exactly_zero.hpp"
 #include "flexloc/closed_loop.hpp"
 #include "flexloc/control.hpp"
 #include "flexloc/errors.hpp"
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 #include <string>
 #include <tuple>
@@ -262,4 +264,23 @@ TEST(ObserverClosedLoop, GainsOfAnUnstableLoopAreWordedByTheGeneralPath) {
     const std::string matrices = failure([&] { evaluate_observer_closed_loop(c.plant, c.K, request); });
     EXPECT_EQ(gains.rfind("closed_loop_unstable: ", 0), 0u) << gains;
     EXPECT_EQ(gains, matrices);
+}
+
+TEST(ObserverClosedLoop, ExactZeroTestOfSkippedDerivatives) {
+    // The test that lets the gradient skip a derivative list (and block_diagonalize, the weighting
+    // their products): true only when every entry is +-0; the smallest denormal, NaN or Inf
+    // anywhere make the matrix nonzero.
+    Mat M = Mat::Zero(5, 4);
+    EXPECT_TRUE(detail::exactly_zero(M));
+    M(3, 2) = -0.0;
+    EXPECT_TRUE(detail::exactly_zero(M));
+    EXPECT_TRUE(detail::exactly_zero(Mat()));
+    for (const double v : {std::numeric_limits<double>::denorm_min(), -1e-300, std::numeric_limits<double>::quiet_NaN(),
+                           std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()}) {
+        M.setZero();
+        M(4, 3) = v;
+        EXPECT_FALSE(detail::exactly_zero(M)) << v;
+        EXPECT_FALSE(detail::exactly_zero(M.block(2, 1, 3, 3))) << v;
+        EXPECT_TRUE(detail::exactly_zero(M.block(0, 0, 4, 3))) << v;
+    }
 }

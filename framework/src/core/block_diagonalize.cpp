@@ -1,4 +1,5 @@
 // Block diagonalization of the generalized plant, Thm 2.6.1, by Sylvester equations (DESIGN.md §2).
+#include "core/exactly_zero.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
 
@@ -87,7 +88,7 @@ GeneralizedPlant block_diagonalize(GeneralizedPlant&& g) {
     // do not depend on x, e.g. beam_modal) every dT_ij below is exactly zero, so neither its
     // Sylvester solves nor its products are formed, and d(T B) = T dB, d(C T^-1) = dC T^-1.
     std::vector<char> A_moves(nd, 0);
-    for (int k = 0; k < nd; ++k) A_moves[k] = (g.A.d[k].array() != 0.0).any();
+    for (int k = 0; k < nd; ++k) A_moves[k] = !detail::exactly_zero(g.A.d[k]);
     // Coupling pattern, including couplings that vanish at this x but not their derivatives.
     std::vector<std::vector<char>> coupled(K, std::vector<char>(K, 0));
     for (int i = 0; i < K; ++i)
@@ -178,18 +179,28 @@ GeneralizedPlant block_diagonalize(GeneralizedPlant&& g) {
     // columns j come from the last in the topological order, and N_ij != 0 only for blocks i
     // placed after j, so rows(M, j) is still unchanged when it is read (copied first, as the
     // product writes all of out).
-    Mat rhs;
+    // The inner dimension of these products is a block size (1 or 2): coefficient-wise
+    // (lazyProduct) they cost what they multiply, where a general matrix product packs its
+    // operands first (~4k instructions per call, 128 calls per beam_modal 16-pair gradient). A
+    // zero rows(M, j) (a pair's dB2 never reaches the weight states) adds exact zeros: skipped.
+    // The copies go to buffers of the largest shape (B1, B2 and C1, C2 alternate: a resized
+    // matrix would reallocate on every call).
+    const long widest = std::max(g.B1.value.cols(), g.B2.value.cols());
+    const long tallest = std::max(g.C1.value.rows(), g.C2.value.rows());
+    Mat row_buffer(2, widest), column_buffer(tallest, 2);
     auto add_product = [&](const Mat& Nm, const Mat& M, Mat& out) {
         for (const int j : columns) {
+            auto rhs = row_buffer.topLeftCorner(g.blocks[j].size, M.cols());
             rhs = rows(M, j);
-            out.noalias() += cols(Nm, j) * rhs;
+            if (detail::exactly_zero(rhs)) continue;
+            out.noalias() += cols(Nm, j).lazyProduct(rhs);
         }
     };
-    Mat column;
     // M <- M T^-1 in place.
     auto times_T_inverse = [&](Mat& M) {
         for (const int j : columns) {
-            column.noalias() = M * cols(N, j);
+            auto column = column_buffer.topLeftCorner(M.rows(), g.blocks[j].size);
+            column.noalias() = M.lazyProduct(cols(N, j));
             cols(M, j) -= column;
         }
     };

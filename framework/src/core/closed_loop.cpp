@@ -1,3 +1,4 @@
+#include "core/exactly_zero.hpp"
 #include "core/h2_block_triangular.hpp"
 #include "core/h2_eigen.hpp"
 #include "flexloc/closed_loop.hpp"
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -166,6 +168,12 @@ namespace {
 
 // <X, dX> with an empty dX (a zero derivative) allowed.
 double inner(const Mat& X, const Mat& dX) { return dX.size() == 0 ? 0.0 : X.cwiseProduct(dX).sum(); }
+// <S, dX>, 0 for an empty S (a sensitivity not formed because its derivative list is zero).
+double contract(const Mat& S, const Mat& dX) { return S.size() == 0 ? 0.0 : inner(S, dX); }
+const Mat& empty_sensitivity() {
+    static const Mat none;
+    return none;
+}
 const Mat& tangent(const DMat& M, std::size_t k) {
     static const Mat none;
     return k < M.d.size() ? M.d[k] : none;
@@ -173,7 +181,7 @@ const Mat& tangent(const DMat& M, std::size_t k) {
 
 bool all_zero(const std::vector<Mat>& derivatives) {
     for (const Mat& d : derivatives)
-        if (d.size() && (d.array() != 0.0).any()) return false;
+        if (d.size() && !detail::exactly_zero(d)) return false;
     return true;
 }
 
@@ -210,6 +218,69 @@ bool dAK_is_derivative_of_observer_form(const GeneralizedPlant& plant, const DMa
     return residual.norm() <= (m + 5.0) * std::numeric_limits<double>::epsilon() * size;
 }
 
+// The thin products of P = J_A~ that observer_gradient contracts (see there): blocks of
+//   P [-C_K' 0; C_K' C2'] and P' [B2 0; 0 B_K] (dA_K through its pieces), or of
+//   P [-C_K' C2'; C_K' 0] and P' [B2 0; B2 B_K] (dense G22):
+// B2 = top left (plus bottom left with dense G22) of the first and CK = bottom left - top left of
+// the second (n x nu); BK = bottom right of the first and C2 = bottom right (top right with dense
+// G22) of the second (n x ny).
+struct ThinSensitivities {
+    Mat B2, CK, BK, C2;
+};
+template <class H2Solver>
+ThinSensitivities thin_sensitivities(H2Solver& h2, const Mat& B2, const Mat& C2, const Mat& BK, const Mat& CK,
+                                     bool dense_G22) {
+    const long n = B2.rows(), nu = B2.cols(), ny = C2.rows();
+    ThinSensitivities P;
+    if constexpr (std::is_same_v<H2Solver, control::detail::BlockTriangularH2>) {
+        // Block by block: half the columns of [-C_K' 0; C_K' C2'] and [B2 0; 0 B_K] are zero
+        // blocks, and a quarter of the rows of the products unused (beam_modal 10 modes,
+        // 16 pairs: ~40 % of sensitivity_products' multiplications).
+        static const Mat none;
+        // Y X when the products' columns outnumber the loop's states (sensitivity_products' rule).
+        const bool YX = 2 * (nu + ny) > 2 * n;
+        const Mat CKt = CK.transpose();
+        const Mat minus_CKt = -CKt;
+        const Mat C2t = C2.transpose();
+        if (dense_G22) {
+            Mat both;
+            h2.sensitivity_rows_product(-1, false, minus_CKt, CKt, both, YX);
+            P.B2 = both.topRows(n) + both.bottomRows(n);
+            h2.sensitivity_rows_product(1, false, C2t, none, P.BK, YX);
+            h2.sensitivity_rows_product(-1, true, B2, B2, both, YX);
+            P.CK = both.bottomRows(n) - both.topRows(n);
+            h2.sensitivity_rows_product(0, true, none, BK, P.C2, YX);
+        } else {
+            h2.sensitivity_rows_product(0, false, minus_CKt, CKt, P.B2, YX);
+            h2.sensitivity_rows_product(1, false, none, C2t, P.BK, YX);
+            Mat both;
+            h2.sensitivity_rows_product(-1, true, B2, none, both, YX);
+            P.CK = both.bottomRows(n) - both.topRows(n);
+            h2.sensitivity_rows_product(1, true, none, BK, P.C2, YX);
+        }
+    } else {
+        Mat right = Mat::Zero(2 * n, nu + ny), left = Mat::Zero(2 * n, nu + ny);
+        right.topLeftCorner(n, nu) = -CK.transpose();
+        right.bottomLeftCorner(n, nu) = CK.transpose();
+        left.topLeftCorner(n, nu) = B2;
+        left.bottomRightCorner(n, ny) = BK;
+        if (dense_G22) {
+            right.topRightCorner(n, ny) = C2.transpose();
+            left.bottomLeftCorner(n, nu) = B2;
+        } else {
+            right.bottomRightCorner(n, ny) = C2.transpose();
+        }
+        Mat P_right, Pt_left;
+        h2.sensitivity_products(right, left, P_right, Pt_left);
+        P.B2 = P_right.topLeftCorner(n, nu);
+        if (dense_G22) P.B2 += P_right.bottomLeftCorner(n, nu);
+        P.CK = Pt_left.bottomLeftCorner(n, nu) - Pt_left.topLeftCorner(n, nu);
+        P.BK = P_right.bottomRightCorner(n, ny);
+        P.C2 = dense_G22 ? Pt_left.topRightCorner(n, ny) : Pt_left.bottomRightCorner(n, ny);
+    }
+    return P;
+}
+
 // The gradient of the observer loop's J from the sensitivities of its block-triangular form
 // A~ = T A_c T^-1 (T = [I 0; I I], (x, x_K) -> (x, x + x_K)), B~ = T B_c, C~ = C_c T^-1:
 // J_Ac = T' J_A~ T^-T, J_Bc = T' J_B~, J_Cc = J_C~ T^-T, i.e. with P = J_A~, H = J_B~, F = J_C~:
@@ -239,33 +310,28 @@ Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMa
     // other blocks as before: G11 = P11 + P21 for dA, G12 = P12 + P22 - P11 - P21 and G21 = P21
     // through thin products. Gains alone need no check, so always the pieces.
     const bool dense_G22 = K_AK && 4 * n < (nu + ny) * static_cast<long>(nd);
-    Mat right = Mat::Zero(2 * n, nu + ny), left = Mat::Zero(2 * n, nu + ny);
-    right.topLeftCorner(n, nu) = -CK.transpose();
-    right.bottomLeftCorner(n, nu) = CK.transpose();
-    left.topLeftCorner(n, nu) = B2;
-    left.bottomRightCorner(n, ny) = BK;
-    if (dense_G22) {
-        right.topRightCorner(n, ny) = C2.transpose();  // P [-C_K' C2'; C_K' 0], P' [B2 0; B2 B_K]
-        left.bottomLeftCorner(n, nu) = B2;
-    } else {
-        right.bottomRightCorner(n, ny) = C2.transpose();  // P [-C_K' 0; C_K' C2'], P' [B2 0; 0 B_K]
-    }
-    Mat P_right, Pt_left, J_B, J_C;
-    h2.sensitivity_products(right, left, P_right, Pt_left);
-    h2.input_output_sensitivities(J_B, J_C);
-    const Mat E1 = J_B.topRows(n) + J_B.bottomRows(n);
+    const ThinSensitivities P = thin_sensitivities(h2, B2, C2, BK, CK, dense_G22);
+    // Derivative lists that are zero throughout (pairs moving on a structure with fixed
+    // disturbance points leave B1, C1, D12, D21 alone: beam_modal) contribute nothing: their
+    // sensitivities are neither formed nor contracted (one scan each, what one contraction reads),
+    // and without dB1 only J_B's bottom rows (E2) are formed.
+    const bool B1_moves = !all_zero(plant.B1.d), C1_moves = !all_zero(plant.C1.d);
+    const bool D12_moves = !all_zero(plant.D12.d), D21_moves = !all_zero(plant.D21.d);
+    Mat J_B, J_C;
+    h2.input_output_sensitivities(J_B, J_C, B1_moves);
     const Mat E2 = J_B.bottomRows(n);
+    const Mat E1 = B1_moves ? Mat(J_B.topRows(n) + E2) : Mat();
     const Mat K1 = J_C.leftCols(n);
     const Mat K2 = J_C.rightCols(n) - K1;
     // dB2: (P12 - P11) C_K' (pieces) or G12 C_K'; dC_K: B2' (P12 - P11) or B2' G12; dB_K: P22 C2'
     // or G21 C2'; dC2: B_K' P22 or B_K' G21.
-    Mat S_B2 = P_right.topLeftCorner(n, nu);
-    if (dense_G22) S_B2 += P_right.bottomLeftCorner(n, nu);
-    const Mat S_CK = (Pt_left.bottomLeftCorner(n, nu) - Pt_left.topLeftCorner(n, nu)).transpose() + D12.transpose() * K2;
-    const Mat S_BK = P_right.bottomRightCorner(n, ny) + E2 * D21.transpose();
-    const Mat S_C2 = (dense_G22 ? Pt_left.topRightCorner(n, ny) : Pt_left.bottomRightCorner(n, ny)).transpose();
-    const Mat S_D21 = BK.transpose() * E2;
-    const Mat S_D12 = K2 * CK.transpose();
+    const Mat& S_B2 = P.B2;
+    const Mat S_CK = P.CK.transpose() + D12.transpose() * K2;
+    const Mat S_BK = P.BK + E2 * D21.transpose();
+    const Mat S_C2 = P.C2.transpose();
+    const Mat S_D21 = D21_moves ? Mat(BK.transpose() * E2) : Mat();
+    const Mat S_D12 = D12_moves ? Mat(K2 * CK.transpose()) : Mat();
+    const Mat& S_C1 = C1_moves ? K1 : empty_sensitivity();
     Mat S_A, block, G22;
     auto form_G22 = [&] {
         if (G22.size()) return;
@@ -283,10 +349,11 @@ Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMa
     Vec gradient(static_cast<Eigen::Index>(nd));
     Mat residual;
     for (std::size_t k = 0; k < nd; ++k) {
-        double g = (S_A.size() ? inner(S_A, tangent(plant.A, k)) : 0.0) + inner(S_B2, tangent(plant.B2, k)) +
+        // An empty sensitivity stands for a zero derivative list: its term is an exact 0.
+        double g = contract(S_A, tangent(plant.A, k)) + inner(S_B2, tangent(plant.B2, k)) +
                    inner(S_CK, tangent(K_CK, k)) + inner(S_BK, tangent(K_BK, k)) + inner(S_C2, tangent(plant.C2, k)) +
-                   inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) +
-                   inner(K1, tangent(plant.C1, k)) + inner(S_D12, tangent(plant.D12, k));
+                   contract(E1, tangent(plant.B1, k)) + contract(S_D21, tangent(plant.D21, k)) +
+                   contract(S_C1, tangent(plant.C1, k)) + contract(S_D12, tangent(plant.D12, k));
         if (dense_G22) {
             g += inner(G22, tangent(*K_AK, k));
         } else if (K_AK && !dAK_is_derivative_of_observer_form(plant, *K_AK, K_BK, K_CK, k, residual)) {

@@ -84,6 +84,7 @@ void BlockTriangularH2::factor_blocks(const Mat& A11, const Mat& A22, const Mat&
                                       long coupling_cols, const LyapunovSolver* A11_factor) {
     Work& w = w_;
     have_YX_ = false;
+    have_YX_block_[0][0] = have_YX_block_[0][1] = have_YX_block_[1][0] = have_YX_block_[1][1] = false;
     const long n1 = A11.rows(), n2 = A22.rows(), n = n1 + n2, m = B.cols(), p = C.rows();
     if (A11.cols() != n1 || A22.cols() != n2 || coupling_rows != n1 || coupling_cols != n2 || B.rows() != n ||
         C.cols() != n)
@@ -235,9 +236,25 @@ double BlockTriangularH2::solve_gramians(bool low_rank) {
 
 void BlockTriangularH2::form_YX() {
     if (have_YX_) return;
-    w_.YX.resize(w_.X.rows(), w_.X.cols());
-    w_.YX.noalias() = w_.Y * w_.X;
+    if (!have_YX_block_[0][0] && !have_YX_block_[0][1] && !have_YX_block_[1][0] && !have_YX_block_[1][1]) {
+        w_.YX.resize(w_.X.rows(), w_.X.cols());
+        w_.YX.noalias() = w_.Y * w_.X;
+    } else {
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 2; ++j) form_YX_block(i, j);
+    }
     have_YX_ = true;
+}
+
+void BlockTriangularH2::form_YX_block(int i, int j) {
+    if (have_YX_ || have_YX_block_[i][j]) return;
+    Work& w = w_;
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows();
+    const long offset[2] = {0, n1}, size[2] = {n1, n2};
+    if (w.YX.rows() != n1 + n2 || w.YX.cols() != n1 + n2) w.YX.resize(n1 + n2, n1 + n2);
+    blas_block_product(w.Y.middleRows(offset[i], size[i]), 'N', w.X.middleCols(offset[j], size[j]), 'N',
+                       w.YX.block(offset[i], offset[j], size[i], size[j]));
+    have_YX_block_[i][j] = true;
 }
 
 void BlockTriangularH2::sensitivity_products(const Mat& W, const Mat& V, Mat& JA_W, Mat& JAt_V) {
@@ -264,6 +281,77 @@ void BlockTriangularH2::sensitivity_products(const Mat& W, const Mat& V, Mat& JA
         w.thin2.swap(w.thin);
     }
     thin_from_schur(w, w.thin2, false, JAt_V);
+}
+
+void BlockTriangularH2::sensitivity_rows_product(int rows, bool transposed, const Mat& W1, const Mat& W2, Mat& out,
+                                                 bool through_YX) {
+    Work& w = w_;
+    const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows();
+    const long offset[2] = {0, n1}, size[2] = {n1, n2};
+    const Mat* U[2] = {&w.f1.vectors, &w.f2.vectors};
+    const Mat* in[2] = {&W1, &W2};
+    const long k = W1.size() ? W1.cols() : W2.cols();
+    if ((W1.size() && (W1.rows() != n1 || W1.cols() != k)) || (W2.size() && (W2.rows() != n2 || W2.cols() != k)) ||
+        rows < -1 || rows > 1)
+        throw Error("BlockTriangularH2::sensitivity_rows_product: inconsistent block sizes");
+    const bool by_YX = through_YX || have_YX_;
+    // J_A = 2 D^-1 U M U' D and J_A' = 2 D U M' U' D^-1 with M = Y X: Z_j = U_j' D_j^(+-1) W_j, then
+    // row block i = 2 D_i^(-+1) U_i sum_j N_ij Z_j with N_ij = M_ij (J_A) or M_ji' (J_A'); without
+    // Y X, sum_j N_ij Z_j = Y_i: (X Z) (J_A) or X_i: (Y Z) (J_A', M' = X Y).
+    // The products by DGEMM (blas_block_product): at these sizes (beam_modal 10 modes, 16 pairs:
+    // 21 x 21 x 16) Eigen's SSE2 GEMM spends more on packing than on its kernel.
+    const long n = n1 + n2;
+    Mat Z[2];
+    for (int j = 0; j < 2; ++j) {
+        if (!in[j]->size()) continue;
+        const auto d = w.balance.segment(offset[j], size[j]);
+        if (transposed)  // w.rev: the solves' scratch, free once they are done
+            w.rev = d.cwiseInverse().asDiagonal() * *in[j];
+        else
+            w.rev = d.asDiagonal() * *in[j];
+        Z[j].resize(size[j], k);
+        blas_block_product(*U[j], 'T', w.rev, 'N', Z[j]);
+    }
+    const int first = rows < 0 ? 0 : rows, last = rows < 0 ? 1 : rows;
+    out.resize(rows < 0 ? n1 + n2 : size[rows], k);
+    if (!by_YX) {
+        const Mat& first_gramian = transposed ? w.Y : w.X;
+        w.thin2.resize(n, k);
+        double beta = 0.0;
+        for (int j = 0; j < 2; ++j)
+            if (Z[j].size()) {
+                blas_block_product(first_gramian.middleCols(offset[j], size[j]), 'N', Z[j], 'N', w.thin2, 1.0, beta);
+                beta = 1.0;
+            }
+    }
+    for (int i = first; i <= last; ++i) {
+        w.thin.resize(size[i], k);
+        if (by_YX) {
+            double beta = 0.0;
+            for (int j = 0; j < 2; ++j) {
+                if (!Z[j].size()) continue;
+                if (transposed) {
+                    form_YX_block(j, i);
+                    blas_block_product(w.YX.block(offset[j], offset[i], size[j], size[i]), 'T', Z[j], 'N', w.thin, 1.0,
+                                       beta);
+                } else {
+                    form_YX_block(i, j);
+                    blas_block_product(w.YX.block(offset[i], offset[j], size[i], size[j]), 'N', Z[j], 'N', w.thin, 1.0,
+                                       beta);
+                }
+                beta = 1.0;
+            }
+        } else {
+            blas_block_product((transposed ? w.X : w.Y).middleRows(offset[i], size[i]), 'N', w.thin2, 'N', w.thin);
+        }
+        auto block = out.middleRows(rows < 0 ? offset[i] : 0, size[i]);
+        blas_block_product(*U[i], 'N', w.thin, 'N', block);
+        const auto d = w.balance.segment(offset[i], size[i]);
+        if (transposed)
+            block = (2.0 * d).asDiagonal() * block;
+        else
+            block = (2.0 * d.cwiseInverse()).asDiagonal() * block;
+    }
 }
 
 void BlockTriangularH2::sensitivity_block(int i, int j, Mat& block) {
@@ -295,22 +383,32 @@ void BlockTriangularH2::sensitivity(Mat& J_A) {
     J_A = (2.0 * w.balance.cwiseInverse()).asDiagonal() * J_A * w.balance.asDiagonal();
 }
 
-void BlockTriangularH2::input_output_sensitivities(Mat& J_B, Mat& J_C) {
+void BlockTriangularH2::input_output_sensitivities(Mat& J_B, Mat& J_C, bool J_B_top) {
     Work& w = w_;
     const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows(), n = n1 + n2;
     const Mat &U1 = w.f1.vectors, &U2 = w.f2.vectors;
-    // J_B = 2 L_o B = 2 D^-1 U (Y B~), J_C = 2 C L_c = 2 (C~ X) U' D.
-    w.rhs.resize(n, w.Bs.cols());
-    w.rhs.noalias() = 2.0 * w.Y * w.Bs;
-    J_B.resize(n, w.Bs.cols());
-    J_B.topRows(n1).noalias() = U1 * w.rhs.topRows(n1);
-    J_B.bottomRows(n2).noalias() = U2 * w.rhs.bottomRows(n2);
-    J_B = w.balance.cwiseInverse().asDiagonal() * J_B;
-    w.rhs.resize(w.Cs.rows(), n);
-    w.rhs.noalias() = 2.0 * w.Cs * w.X;
-    J_C.resize(w.Cs.rows(), n);
-    J_C.leftCols(n1).noalias() = w.rhs.leftCols(n1) * U1.transpose();
-    J_C.rightCols(n2).noalias() = w.rhs.rightCols(n2) * U2.transpose();
+    // J_B = 2 L_o B = 2 D^-1 U (Y B~), J_C = 2 C L_c = 2 (C~ X) U' D; the products by DGEMM (as in
+    // sensitivity_rows_product).
+    const long m = w.Bs.cols(), p = w.Cs.rows();
+    if (J_B_top) {
+        w.rhs.resize(n, m);
+        blas_block_product(w.Y, 'N', w.Bs, 'N', w.rhs, 2.0);
+        J_B.resize(n, m);
+        blas_block_product(U1, 'N', w.rhs.topRows(n1), 'N', J_B.topRows(n1));
+        blas_block_product(U2, 'N', w.rhs.bottomRows(n2), 'N', J_B.bottomRows(n2));
+        J_B = w.balance.cwiseInverse().asDiagonal() * J_B;
+    } else {
+        w.rhs.resize(n2, m);
+        blas_block_product(w.Y.bottomRows(n2), 'N', w.Bs, 'N', w.rhs, 2.0);
+        J_B.resize(n2, m);
+        blas_block_product(U2, 'N', w.rhs, 'N', J_B);
+        J_B = w.balance.tail(n2).cwiseInverse().asDiagonal() * J_B;
+    }
+    w.rhs.resize(p, n);
+    blas_block_product(w.Cs, 'N', w.X, 'N', w.rhs, 2.0);
+    J_C.resize(p, n);
+    blas_block_product(w.rhs.leftCols(n1), 'N', U1, 'T', J_C.leftCols(n1));
+    blas_block_product(w.rhs.rightCols(n2), 'N', U2, 'T', J_C.rightCols(n2));
     J_C = J_C * w.balance.asDiagonal();
 }
 

@@ -32,12 +32,22 @@ public:
     /// J_A W and J_A' V for thin W, V (n x k): O(n^2 (kW + kV)) without J_A, or through the product
     /// Y X of the Gramians in Schur coordinates (n^3 once) when kW + kV > n makes that cheaper.
     void sensitivity_products(const Mat& W, const Mat& V, Mat& JA_W, Mat& JAt_V);
+    /// Row block `rows` (0 or 1; -1 for both) of J_A [W1; W2], or with `transposed` of
+    /// J_A' [W1; W2] (W1 n1 x k, W2 n2 x k): an empty W1 or W2 stands for a zero block, and only
+    /// the asked rows are formed, so for block-sparse thin inputs (the observer loop's
+    /// [-C_K'; C_K'], [0; C2'], [B2; 0], [0; B_K]) none of the products sensitivity_products spends
+    /// on zero blocks or unused rows. `through_YX`: by the product Y X of the Gramians (the blocks
+    /// of it used, each formed once until the next solve, n^3 / 4; then O(n_i n_j k) per block),
+    /// what a caller with more columns in all its products than states wants (as
+    /// sensitivity_products); else by X and Y, O(n^2 k).
+    void sensitivity_rows_product(int rows, bool transposed, const Mat& W1, const Mat& W2, Mat& out,
+                                  bool through_YX);
     /// Block (i, j) of J_A (i, j in {0, 1}; n_i x n_j): O(n^3 / 4), not the whole J_A.
     void sensitivity_block(int i, int j, Mat& block);
     /// The dense J_A (2n x 2n): O(n^3).
     void sensitivity(Mat& J_A);
-    /// J_B = 2 L_o B and J_C = 2 C L_c (thin).
-    void input_output_sensitivities(Mat& J_B, Mat& J_C);
+    /// J_B = 2 L_o B and J_C = 2 C L_c (thin); without `J_B_top` only J_B's bottom n2 rows.
+    void input_output_sensitivities(Mat& J_B, Mat& J_C, bool J_B_top = true);
     /// The Gramians L_c, L_o in the original coordinates (symmetrized).
     void gramians(Mat& Lc, Mat& Lo);
 
@@ -52,9 +62,12 @@ private:
                        long coupling_cols, const LyapunovSolver* A11_factor = nullptr);
     double solve_gramians(bool low_rank);
     void form_YX();
+    // Block (i, j) of Y X alone (sensitivity_rows_product needs three of the four).
+    void form_YX_block(int i, int j);
     Work w_;
     double abscissa_ = 0.0;
-    bool have_YX_ = false;
+    bool have_YX_ = false;                                        // all of Y X
+    bool have_YX_block_[2][2] = {{false, false}, {false, false}};  // its blocks
     bool reused_A11_factor_ = false;
 };
 

@@ -197,12 +197,13 @@ void EigenObserverH2::sensitivity_block(int i, int j, Mat& block) {
     block = 2.0 * rhs_.real();
 }
 
-void EigenObserverH2::input_output_sensitivities(Mat& J_B, Mat& J_C) {
+void EigenObserverH2::input_output_sensitivities(Mat& J_B, Mat& J_C, bool J_B_top) {
     const Eigen::Index n = f1_.values().size();
     // J_B = 2 T^-H (Y B~), J_C = 2 (C~ X) T^H.
     thin2_.resize(2 * n, Bs_.cols());
     blas_product(Y_, 'N', Bs_, 'N', thin2_);
     from_eigen(thin2_, true, J_B);
+    if (!J_B_top) J_B = J_B.bottomRows(n).eval();
     thin_.resize(Cs_.rows(), 2 * n);
     blas_product(Cs_, 'N', X_, 'N', thin_);
     product_.resize(thin_.rows(), 2 * n);

@@ -55,7 +55,8 @@ public:
     /// Block (i, j) of J_A (n x n): O(n^3).
     void sensitivity_block(int i, int j, Mat& block);
     /// J_B = 2 L_o B and J_C = 2 C L_c (thin).
-    void input_output_sensitivities(Mat& J_B, Mat& J_C);
+    /// Without `J_B_top` J_B is its bottom n rows (formed whole here, then cut).
+    void input_output_sensitivities(Mat& J_B, Mat& J_C, bool J_B_top = true);
 
 private:
     // Z = T^H M (`adjoint`) or T^-1 M, and out = 2 Re(T Z) or 2 Re(T^-H Z), blockwise.

@@ -1,4 +1,5 @@
 // First modal form (2.47)-(2.50) and diagonal Gramians (4.61)-(4.62), Lemma 4.2.2.
+#include "core/modal_form.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
 
@@ -26,13 +27,10 @@ struct ModalPieces {
     const Mat* dCe;
 };
 
-void fill(const ModalPieces& p, Mat& A, Mat& B1, Mat& B2, Mat& C1, Mat& C2) {
+// Writes the nonzero pattern of (2.47)-(2.50) into A, B1, B2, C1, C2, which are zero on entry.
+void fill(const ModalPieces& p, Eigen::Ref<Mat> A, Eigen::Ref<Mat> B1, Eigen::Ref<Mat> B2, Eigen::Ref<Mat> C1,
+          Eigen::Ref<Mat> C2) {
     const int N = static_cast<int>(p.omega.size());
-    A.setZero(2 * N, 2 * N);
-    B1.setZero(2 * N, p.Lw.cols());
-    B2.setZero(2 * N, p.Lu.cols());
-    C1.setZero(p.Ce.rows(), 2 * N);
-    C2.setZero(p.Cy.rows(), 2 * N);
     for (int i = 0; i < N; ++i) {
         const double w = p.omega[i];
         const int r = 2 * i;
@@ -58,9 +56,27 @@ void fill(const ModalPieces& p, Mat& A, Mat& B1, Mat& B2, Mat& C1, Mat& C2) {
     }
 }
 
+ModalPieces pieces(const ModalPlant& plant, int direction) {
+    ModalPieces p{plant.omega.value, nullptr, plant.zeta,
+                  plant.disturbance_input.value, plant.control_input.value,
+                  plant.sensor_output.value, plant.error_output.value,
+                  nullptr, nullptr, nullptr, nullptr};
+    if (direction >= 0) {
+        const auto k = static_cast<std::size_t>(direction);
+        p.d_omega = &plant.omega.d[k];
+        p.dLw = &plant.disturbance_input.d[k];
+        p.dLu = &plant.control_input.d[k];
+        p.dCy = &plant.sensor_output.d[k];
+        p.dCe = &plant.error_output.d[k];
+    }
+    return p;
+}
+
 }  // namespace
 
-ModalStateSpace first_modal_form(const ModalPlant& plant) {
+namespace detail {
+
+void check_first_modal_form(const ModalPlant& plant) {
     const int N = plant.modes();
     if (plant.zeta.size() != N || plant.disturbance_input.value.rows() != N ||
         plant.control_input.value.rows() != N || plant.sensor_output.value.cols() != N ||
@@ -73,22 +89,35 @@ ModalStateSpace first_modal_form(const ModalPlant& plant) {
                                              "(rigid-body modes are not supported: add supports)",
                                              i + 1, plant.omega.value[i]));
     }
+}
+
+void write_first_modal_form(const ModalPlant& plant, int direction, Eigen::Ref<Mat> A, Eigen::Ref<Mat> B1,
+                            Eigen::Ref<Mat> B2, Eigen::Ref<Mat> C1, Eigen::Ref<Mat> C2) {
+    fill(pieces(plant, direction), A, B1, B2, C1, C2);
+}
+
+}  // namespace detail
+
+ModalStateSpace first_modal_form(const ModalPlant& plant) {
+    detail::check_first_modal_form(plant);
+    const int N = plant.modes();
+    const long nd = plant.disturbance_input.value.cols(), nu = plant.control_input.value.cols();
+    const long ne = plant.error_output.value.rows(), ny = plant.sensor_output.value.rows();
     ModalStateSpace s;
-    ModalPieces value{plant.omega.value, nullptr, plant.zeta,
-                      plant.disturbance_input.value, plant.control_input.value,
-                      plant.sensor_output.value, plant.error_output.value,
-                      nullptr, nullptr, nullptr, nullptr};
-    fill(value, s.A.value, s.B1.value, s.B2.value, s.C1.value, s.C2.value);
+    auto zero = [&](Mat& A, Mat& B1, Mat& B2, Mat& C1, Mat& C2) {
+        A.setZero(2 * N, 2 * N);
+        B1.setZero(2 * N, nd);
+        B2.setZero(2 * N, nu);
+        C1.setZero(ne, 2 * N);
+        C2.setZero(ny, 2 * N);
+    };
+    zero(s.A.value, s.B1.value, s.B2.value, s.C1.value, s.C2.value);
+    fill(pieces(plant, -1), s.A.value, s.B1.value, s.B2.value, s.C1.value, s.C2.value);
     const int n = plant.design_size();
     for (DMat* m : {&s.A, &s.B1, &s.B2, &s.C1, &s.C2}) m->d.resize(n);
     for (int k = 0; k < n; ++k) {
-        ModalPieces tangent = value;
-        tangent.d_omega = &plant.omega.d[k];
-        tangent.dLw = &plant.disturbance_input.d[k];
-        tangent.dLu = &plant.control_input.d[k];
-        tangent.dCy = &plant.sensor_output.d[k];
-        tangent.dCe = &plant.error_output.d[k];
-        fill(tangent, s.A.d[k], s.B1.d[k], s.B2.d[k], s.C1.d[k], s.C2.d[k]);
+        zero(s.A.d[k], s.B1.d[k], s.B2.d[k], s.C1.d[k], s.C2.d[k]);
+        fill(pieces(plant, k), s.A.d[k], s.B1.d[k], s.B2.d[k], s.C1.d[k], s.C2.d[k]);
     }
     return s;
 }

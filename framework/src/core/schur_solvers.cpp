@@ -65,13 +65,17 @@ bool trivial_product(Eigen::Index rows, Eigen::Index cols, Eigen::Index inner, R
 
 }  // namespace
 
-void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B, char op_B, Eigen::Ref<CMat> C,
-                  std::complex<double> alpha, std::complex<double> beta) {
+namespace {
+
+// C = alpha op(A) op(B) + beta C on (possibly strided) blocks by `gemm` (DGEMM or ZGEMM).
+template <class M, class Scalar, class Gemm>
+void gemm_on_blocks(const char* name, const Eigen::Ref<const M>& A, char op_A, const Eigen::Ref<const M>& B, char op_B,
+                    Eigen::Ref<M>& C, Scalar alpha, Scalar beta, Gemm gemm) {
     const bool plain_A = op_A == 'N', plain_B = op_B == 'N';
     const Eigen::Index rows = plain_A ? A.rows() : A.cols(), inner = plain_A ? A.cols() : A.rows(),
                        cols = plain_B ? B.cols() : B.rows();
     if ((plain_B ? B.rows() : B.cols()) != inner || C.rows() != rows || C.cols() != cols)
-        throw std::invalid_argument(fmt::format("flexloc::control::detail::blas_product: shapes {}x{} ({}) * {}x{} ({}) -> {}x{}",
+        throw std::invalid_argument(fmt::format("flexloc::control::detail::{}: shapes {}x{} ({}) * {}x{} ({}) -> {}x{}", name,
                                                 A.rows(), A.cols(), op_A, B.rows(), B.cols(), op_B, C.rows(), C.cols()));
     if (trivial_product(rows, cols, inner, C, beta)) return;
     const int m = static_cast<int>(rows), n = static_cast<int>(cols), k = static_cast<int>(inner);
@@ -79,7 +83,19 @@ void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B,
               ldb = static_cast<int>(std::max<Eigen::Index>(1, B.outerStride())),
               ldc = static_cast<int>(std::max<Eigen::Index>(1, C.outerStride()));
     const char transa[2] = {op_A, 0}, transb[2] = {op_B, 0};
-    zgemm_(transa, transb, &m, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &beta, C.data(), &ldc, 1, 1);
+    gemm(transa, transb, &m, &n, &k, &alpha, A.data(), &lda, B.data(), &ldb, &beta, C.data(), &ldc, 1, 1);
+}
+
+}  // namespace
+
+void blas_product(Eigen::Ref<const CMat> A, char op_A, Eigen::Ref<const CMat> B, char op_B, Eigen::Ref<CMat> C,
+                  std::complex<double> alpha, std::complex<double> beta) {
+    gemm_on_blocks<CMat>("blas_product", A, op_A, B, op_B, C, alpha, beta, zgemm_);
+}
+
+void blas_block_product(Eigen::Ref<const Mat> A, char op_A, Eigen::Ref<const Mat> B, char op_B, Eigen::Ref<Mat> C,
+                        double alpha, double beta) {
+    gemm_on_blocks<Mat>("blas_block_product", A, op_A, B, op_B, C, alpha, beta, dgemm_);
 }
 
 void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B, Mat& C, double alpha, double beta) {

@@ -113,6 +113,13 @@ bool lapack_quasi_triangular_sylvester(const Mat& P, const Mat& Q, bool transpos
 void blas_product(const Mat& A, bool transpose_A, const Mat& B, bool transpose_B, Mat& C, double alpha = 1.0,
                   double beta = 0.0);
 
+/// The same for blocks, op = 'N' or 'T': A, B may be blocks or expressions (Ref evaluates an
+/// expression into a temporary); C, a matrix or a block, must have its shape already and must
+/// not alias A or B. For the observer loop's gradient products (h2_block_triangular.cpp), 21 x 21
+/// x 16 on beam_modal 10 modes / 16 pairs, where Eigen's SSE2 GEMM spends more on packing.
+void blas_block_product(Eigen::Ref<const Mat> A, char op_A, Eigen::Ref<const Mat> B, char op_B, Eigen::Ref<Mat> C,
+                        double alpha = 1.0, double beta = 0.0);
+
 using CMat = Eigen::MatrixXcd;
 /// C = alpha op(A) op(B) + beta C for complex matrices by BLAS ZGEMM, op = 'N', 'T' or 'C' (the
 /// adjoint). A, B may be blocks or expressions (Ref evaluates an expression into a temporary); C,

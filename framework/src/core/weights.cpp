@@ -1,4 +1,6 @@
 // Signal weights in real modal form and the generalized plant (2.51)-(2.60).
+#include "core/exactly_zero.hpp"
+#include "core/modal_form.hpp"
 #include "flexloc/errors.hpp"
 #include "flexloc/modal.hpp"
 #include "flexloc/weights.hpp"
@@ -194,11 +196,11 @@ ChannelWeights combine(const std::vector<TransferFunction>& tfs, BlockOrigin ori
 TransferFunctionWeighting::TransferFunctionWeighting(SignalWeights weights) : weights_(std::move(weights)) {}
 
 GeneralizedPlant TransferFunctionWeighting::generalized_plant(const ModalPlant& plant) const {
-    const ModalStateSpace m = first_modal_form(plant);
-    const int nd = static_cast<int>(m.B1.value.cols());
-    const int nu = static_cast<int>(m.B2.value.cols());
-    const int ne = static_cast<int>(m.C1.value.rows());
-    const int ny = static_cast<int>(m.C2.value.rows());
+    detail::check_first_modal_form(plant);
+    const int nd = static_cast<int>(plant.disturbance_input.value.cols());
+    const int nu = static_cast<int>(plant.control_input.value.cols());
+    const int ne = static_cast<int>(plant.error_output.value.rows());
+    const int ny = static_cast<int>(plant.sensor_output.value.rows());
     auto check = [](size_t got, int want, const char* what) {
         if (static_cast<int>(got) != want)
             throw Error(fmt::format("signal weights: {} {} weights for {} channels", got, what, want));
@@ -212,7 +214,7 @@ GeneralizedPlant TransferFunctionWeighting::generalized_plant(const ModalPlant& 
     const ChannelWeights Wu = combine(weights_.control, BlockOrigin::control_weight, "control");
     const ChannelWeights Ws = combine(weights_.sensor_noise, BlockOrigin::noise_weight, "sensor-noise");
 
-    const int np = static_cast<int>(m.A.value.rows());
+    const int np = 2 * plant.modes();
     const int nw = static_cast<int>(Ww.ss.A.rows()), nz = static_cast<int>(Wz.ss.A.rows());
     const int nuu = static_cast<int>(Wu.ss.A.rows()), ns = static_cast<int>(Ws.ss.A.rows());
     const int n = np + nw + nz + nuu + ns;
@@ -221,29 +223,34 @@ GeneralizedPlant TransferFunctionWeighting::generalized_plant(const ModalPlant& 
     const int nZ = nu + ne;  // z = [u_m; e_m]
 
     // The plant enters linearly, so one assembly serves the value (constants included) and each
-    // derivative direction (constants dropped). D_m = 0 for structures.
-    auto assemble = [&](const Mat& Am, const Mat& Bm1, const Mat& Bm2, const Mat& Cm1, const Mat& Cm2,
-                        bool with_constants, GeneralizedPlant& g, int k) {
+    // derivative direction (constants dropped). The first modal form (2.47)-(2.50) of the value or
+    // of direction k is written straight into its blocks (A_m, B_m1, B_m2, C_m1 and C_m2 in place,
+    // the last negated there): no first_modal_form matrices per direction. D_m = 0 for structures.
+    auto assemble = [&](int k, GeneralizedPlant& g) {
+        const bool with_constants = k < 0;
         Mat A = Mat::Zero(n, n), B1 = Mat::Zero(n, nW), B2 = Mat::Zero(n, nu), C1 = Mat::Zero(nZ, n),
             C2 = Mat::Zero(ny, n);
+        // (2.52) A_m, (2.53) B_m1 (scaled by D_w below), (2.54) B_m2, (2.55) C_m1 (scaled by D_z
+        // below), (2.56) y = -(C_m2 x_m + C_s x_s).
+        auto Bm1 = B1.block(0, 0, np, nd);
+        auto Cm1 = C1.block(nu, 0, ne, np);
+        auto Cm2 = C2.block(0, 0, ny, np);
+        detail::write_first_modal_form(plant, k, A.block(0, 0, np, np), Bm1, B2.block(0, 0, np, nu), Cm1, Cm2);
+        Cm2 = -Cm2;
         // A derivative direction often leaves the disturbance input or the error output alone
         // (pairs moving on a structure with fixed disturbance points): its products are then the
         // zeros already there. The weights' D are diagonal (one SISO weight per channel,
         // combine()), so those products scale rows or columns.
-        const bool Bm1_moves = with_constants || (Bm1.array() != 0.0).any();
-        const bool Cm1_moves = with_constants || (Cm1.array() != 0.0).any();
-        // (2.52)
-        A.block(0, 0, np, np) = Am;
-        if (Bm1_moves) A.block(0, ow, np, nw) = Bm1 * Ww.ss.C;
-        if (Cm1_moves) A.block(oz, 0, nz, np) = Wz.ss.B * Cm1;
-        // (2.53) in the state order of (2.52)
-        if (Bm1_moves) B1.block(0, 0, np, nd) = Bm1 * Ww.ss.D.diagonal().asDiagonal();
-        // (2.54)
-        B2.block(0, 0, np, nu) = Bm2;
-        // (2.55): z = [u_m; e_m]
-        if (Cm1_moves) C1.block(nu, 0, ne, np) = Wz.ss.D.diagonal().asDiagonal() * Cm1;
-        // (2.56): y = -(C_m2 x_m + C_s x_s)
-        C2.block(0, 0, ny, np) = -Cm2;
+        const bool Bm1_moves = with_constants || !detail::exactly_zero(Bm1);
+        const bool Cm1_moves = with_constants || !detail::exactly_zero(Cm1);
+        if (Bm1_moves) {
+            A.block(0, ow, np, nw).noalias() = Bm1 * Ww.ss.C;
+            Bm1 = Bm1 * Ww.ss.D.diagonal().asDiagonal();
+        }
+        if (Cm1_moves) {
+            A.block(oz, 0, nz, np).noalias() = Wz.ss.B * Cm1;
+            Cm1 = Wz.ss.D.diagonal().asDiagonal() * Cm1;
+        }
         if (with_constants) {
             A.block(ow, ow, nw, nw) = Ww.ss.A;
             A.block(oz, oz, nz, nz) = Wz.ss.A;
@@ -264,8 +271,8 @@ GeneralizedPlant TransferFunctionWeighting::generalized_plant(const ModalPlant& 
     GeneralizedPlant g;
     const int ndes = plant.design_size();
     for (DMat* x : {&g.A, &g.B1, &g.B2, &g.C1, &g.C2, &g.D11, &g.D12, &g.D21, &g.D22}) x->d.resize(ndes);
-    assemble(m.A.value, m.B1.value, m.B2.value, m.C1.value, m.C2.value, true, g, -1);
-    for (int k = 0; k < ndes; ++k) assemble(m.A.d[k], m.B1.d[k], m.B2.d[k], m.C1.d[k], m.C2.d[k], false, g, k);
+    assemble(-1, g);
+    for (int k = 0; k < ndes; ++k) assemble(k, g);
     // (2.57)-(2.60) with D_m = 0
     g.D11.value = Mat::Zero(nZ, nW);
     g.D12.value = Mat::Zero(nZ, nu);

@@ -294,6 +294,7 @@ Design diagonal_design(const GeneralizedPlant& plant, const DiagonalAreSolutions
     }
     d.d_gamma_min.resize(nd);
     Vec dgap(nd);
+    Vec dw(n), dm(n);  // per direction, kept: no allocation per design variable
     for (int k = 0; k < nd; ++k) {
         const Vec &ds = are.s.d[k], &dt = are.t.d[k];
         // d lambda = v'T (dS T + S dT) v / (v'T v) with v = e_top.
@@ -302,14 +303,13 @@ Design diagonal_design(const GeneralizedPlant& plant, const DiagonalAreSolutions
         const double dgmin = dlambda / (2.0 * d.gamma_min);
         d.d_gamma_min[k] = dgmin;
         const double dg2 = 2.0 * d.gamma * p.beta * dgmin;
-        const Vec dw = (ds.cwiseProduct(t) + s.cwiseProduct(dt)).array() - dg2;
-        const Vec dm = (dt - dw.cwiseProduct(m)).cwiseQuotient(w);
+        dw = (ds.cwiseProduct(t) + s.cwiseProduct(dt)).array() - dg2;
+        dm = (dt - dw.cwiseProduct(m)).cwiseQuotient(w);
         const Mat& dB2 = plant.B2.d[k];
         const Mat& dC2 = plant.C2.d[k];
-        Mat dCK = a2 * (dB2.transpose() * s.asDiagonal());
-        dCK.noalias() += a2 * (B2.transpose() * ds.asDiagonal());
-        Mat dBK = (dg2 * m + g2 * dm).asDiagonal() * C2.transpose();
-        dBK.noalias() += g2 * (m.asDiagonal() * dC2.transpose());
+        // Each in one pass (the same two terms, rounded and added as in two).
+        Mat dCK = a2 * (dB2.transpose() * s.asDiagonal()) + a2 * (B2.transpose() * ds.asDiagonal());
+        Mat dBK = (dg2 * m + g2 * dm).asDiagonal() * C2.transpose() + g2 * (m.asDiagonal() * dC2.transpose());
         if (full) {
             Mat dAK = plant.A.d[k];
             dAK.noalias() -= dB2 * d.K.CK.value;

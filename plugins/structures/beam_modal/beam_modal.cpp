@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace flexloc::beam_modal {
 
@@ -82,11 +83,11 @@ ModalPlant BeamModal::modal_plant(const Vec& x, bool derivatives) const {
             p.disturbance_input.d.push_back(Mat::Zero(N, nd));
             Mat dLu = Mat::Zero(N, nu);
             for (int i = 0; i < N; ++i) dLu(i, k) = mode_slope(i + 1, x[k]);
-            p.control_input.d.push_back(dLu);
             p.sensor_output.d.push_back(dLu.transpose());
             Mat dCe = Mat::Zero(ne, N);
             dCe.topRows(nu) = dLu.transpose();
-            p.error_output.d.push_back(dCe);
+            p.error_output.d.push_back(std::move(dCe));
+            p.control_input.d.push_back(std::move(dLu));
         }
     }
     return p;
