@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
+#include <utility>
 
 using namespace flexloc;
 
@@ -158,20 +160,33 @@ TEST(H2BlockTriangular, BadlyScaledStatesKeepJAccurate) {
     EXPECT_LT((Lc - reference.Lc).norm(), 1e-10 * reference.Lc.norm());
 }
 
+/// A 9 + 7 state case coupled by F G (rank 2) with a large row in A11 and a small column in A22
+/// (the balancing D is then nontrivial), and its dense J_A from `dense`, a solver that formed all
+/// of Y X at once.
+struct LowRankCase {
+    TriangularCase c;
+    Mat F, G, J_A;
+    control::detail::BlockTriangularH2 dense;
+    void solve(control::detail::BlockTriangularH2& h2) const { h2.solve_low_rank(c.A11, F, G, c.A22, c.B, c.C); }
+};
+LowRankCase low_rank_case(unsigned seed) {
+    LowRankCase r{triangular_case(9, 7, 2, 3, 0, seed), Mat::Random(9, 2), Mat::Random(2, 7), Mat(), {}};
+    r.c.A11.row(1) *= 1e3;
+    r.c.A22.col(2) *= 1e-3;
+    r.solve(r.dense);
+    r.dense.sensitivity(r.J_A);
+    return r;
+}
+
 TEST(H2BlockTriangular, RowBlocksOfSensitivityProductsSkipZeroBlocks) {
     // sensitivity_rows_product against the dense J_A and against sensitivity_products, for every
     // row choice, both orientations, inputs with an empty (zero) top or bottom block (the observer
     // loop's [-C_K'; C_K'], [0; C2'], [B2; 0], [0; B_K]), by X and Y and by Y X. Badly scaled rows
     // make the balancing D nontrivial, so a wrong D^(+-1) on either side shows.
-    auto c = triangular_case(9, 7, 2, 3, 0, 23);
-    c.A11.row(1) *= 1e3;
-    c.A22.col(2) *= 1e-3;
-    const Mat F = Mat::Random(9, 2), Gc = Mat::Random(2, 7);
-    control::detail::BlockTriangularH2 dense, h2;
-    dense.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C);
-    Mat J_A;
-    dense.sensitivity(J_A);
-    h2.solve_low_rank(c.A11, F, Gc, c.A22, c.B, c.C);  // Y X not formed yet: the X, Y path first
+    LowRankCase c = low_rank_case(23);
+    const Mat& J_A = c.J_A;
+    control::detail::BlockTriangularH2 h2;
+    c.solve(h2);  // Y X not formed yet: the X, Y path first
     const Mat W1 = Mat::Random(9, 3), W2 = Mat::Random(7, 3), none;
     for (const bool through_YX : {false, true}) {
         for (const bool transposed : {false, true}) {
@@ -191,16 +206,80 @@ TEST(H2BlockTriangular, RowBlocksOfSensitivityProductsSkipZeroBlocks) {
                 h2.sensitivity_rows_product(1, transposed, top, bottom, rows, through_YX);
                 EXPECT_LT((rows - expected.bottomRows(7)).norm(), tol) << through_YX << transposed << zero;
                 Mat JW, JtV;
-                dense.sensitivity_products(W, W, JW, JtV);
+                c.dense.sensitivity_products(W, W, JW, JtV);
                 EXPECT_LT(((transposed ? JtV : JW) - expected).norm(), tol);
             }
         }
     }
-    // Y X from blocks formed one by one (above, through_YX) and completed: the dense J_A again.
+    // Y X from the blocks formed one by one above (through_YX formed all four): the dense J_A again.
     Mat completed;
     h2.sensitivity(completed);
     EXPECT_LT((completed - J_A).norm(), 1e-14 * J_A.norm());
     Mat rows;
     EXPECT_THROW(h2.sensitivity_rows_product(0, false, Mat::Random(8, 3), none, rows, false), Error);
     EXPECT_THROW(h2.sensitivity_rows_product(2, false, W1, W2, rows, false), Error);
+}
+
+TEST(H2BlockTriangular, YXBlocksFormedForSomeProductsAreCompletedAndReused) {
+    // Y X formed in part (the top row blocks, by one sensitivity_rows_product), then completed by
+    // sensitivity (form_YX forms the two missing blocks), then used by sensitivity_products with
+    // more columns than states, by sensitivity_rows_product without through_YX, and by
+    // sensitivity_block; sensitivity_block also without Y X, where it forms only its block.
+    const LowRankCase c = low_rank_case(37);
+    const Mat& J_A = c.J_A;
+    const double tol = 1e-12 * J_A.norm();
+    control::detail::BlockTriangularH2 h2;
+    c.solve(h2);
+    const Mat W1 = Mat::Random(9, 3), W2 = Mat::Random(7, 3), none;
+    Mat W(16, 3);
+    W << W1, W2;
+    Mat rows;
+    h2.sensitivity_rows_product(0, false, W1, W2, rows, true);  // Y X blocks (0, 0) and (0, 1)
+    EXPECT_LT((rows - (J_A * W).topRows(9)).norm(), tol * W.norm());
+    Mat completed;
+    h2.sensitivity(completed);  // forms (1, 0) and (1, 1)
+    EXPECT_LT((completed - J_A).norm(), 1e-14 * J_A.norm());
+    const Mat Wp = Mat::Random(16, 9), Vp = Mat::Random(16, 8);  // 9 + 8 columns > 16 states
+    Mat JW, JtV;
+    h2.sensitivity_products(Wp, Vp, JW, JtV);
+    EXPECT_LT((JW - J_A * Wp).norm(), tol * Wp.norm());
+    EXPECT_LT((JtV - J_A.transpose() * Vp).norm(), tol * Vp.norm());
+    Mat top_only(16, 3);
+    top_only << W1, Mat::Zero(7, 3);
+    h2.sensitivity_rows_product(-1, true, W1, none, rows, false);  // Y X is complete: used anyway
+    EXPECT_LT((rows - J_A.transpose() * top_only).norm(), tol * W1.norm());
+    Mat block;
+    h2.sensitivity_block(1, 0, block);
+    EXPECT_LT((block - J_A.bottomLeftCorner(7, 9)).norm(), tol);
+
+    // sensitivity_block on a fresh solve (no Y X yet): each block against J_A, and a block asked
+    // again (its Y X block kept) bit for bit the first answer.
+    control::detail::BlockTriangularH2 blocks;
+    c.solve(blocks);
+    const long offset[2] = {0, 9}, size[2] = {9, 7};
+    for (const auto& [i, j] : {std::pair{1, 1}, std::pair{1, 0}, std::pair{0, 0}, std::pair{0, 1}}) {
+        blocks.sensitivity_block(i, j, block);
+        EXPECT_LT((block - J_A.block(offset[i], offset[j], size[i], size[j])).norm(), tol) << i << j;
+    }
+    Mat again;
+    blocks.sensitivity_block(1, 0, again);
+    blocks.sensitivity_block(1, 0, block);
+    EXPECT_EQ(again, block);
+    blocks.sensitivity(completed);  // all four blocks were formed one by one
+    EXPECT_LT((completed - J_A).norm(), 1e-14 * J_A.norm());
+
+    // Both input blocks empty (zero) with k columns: zeros of the asked shape, not what `out` or
+    // the work arrays (left nonzero by a product of the same shape first) held.
+    for (const bool through_YX : {false, true}) {
+        control::detail::BlockTriangularH2 fresh;
+        c.solve(fresh);
+        fresh.sensitivity_rows_product(-1, false, W1, W2, rows, through_YX);
+        ASSERT_GT(rows.norm(), 0.0);
+        rows = Mat::Constant(16, 3, std::numeric_limits<double>::quiet_NaN());
+        fresh.sensitivity_rows_product(-1, false, Mat(0, 3), Mat(0, 3), rows, through_YX);
+        EXPECT_EQ(rows, Mat::Zero(16, 3)) << through_YX;
+        rows = Mat::Constant(7, 3, std::numeric_limits<double>::quiet_NaN());
+        fresh.sensitivity_rows_product(1, true, none, Mat(0, 3), rows, through_YX);
+        EXPECT_EQ(rows, Mat::Zero(7, 3)) << through_YX;
+    }
 }

@@ -283,4 +283,11 @@ TEST(ObserverClosedLoop, ExactZeroTestOfSkippedDerivatives) {
         EXPECT_FALSE(detail::exactly_zero(M.block(2, 1, 3, 3))) << v;
         EXPECT_TRUE(detail::exactly_zero(M.block(0, 0, 4, 3))) << v;
     }
+    // |x| summed past the largest double: the sum overflows to Inf, which is still nonzero.
+    M.setZero();
+    M(0, 0) = 1e308;
+    M(4, 3) = -1e308;
+    EXPECT_FALSE(detail::exactly_zero(M));
+    M(1, 1) = std::numeric_limits<double>::max();
+    EXPECT_FALSE(detail::exactly_zero(M));
 }

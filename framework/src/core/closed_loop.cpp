@@ -166,18 +166,20 @@ Evaluation evaluate_closed_loop(const DClosedLoop& loop, const EvaluationRequest
 
 namespace {
 
-// <X, dX> with an empty dX (a zero derivative) allowed.
-double inner(const Mat& X, const Mat& dX) { return dX.size() == 0 ? 0.0 : X.cwiseProduct(dX).sum(); }
-// <S, dX>, 0 for an empty S (a sensitivity not formed because its derivative list is zero).
-double contract(const Mat& S, const Mat& dX) { return S.size() == 0 ? 0.0 : inner(S, dX); }
-const Mat& empty_sensitivity() {
+// <S, dX>, an exact 0 when either is empty: dX a zero derivative, or S a sensitivity not formed
+// because its whole derivative list is zero. Skipping is not multiplying by 0: a NaN or Inf in a
+// skipped S does not turn this term into NaN (the other terms, from the same Gramians, still
+// carry it).
+double inner(const Mat& S, const Mat& dX) {
+    return S.size() == 0 || dX.size() == 0 ? 0.0 : S.cwiseProduct(dX).sum();
+}
+// The empty matrix that stands for a zero block or derivative (an unformed sensitivity, a missing
+// tangent, an empty input block of sensitivity_rows_product).
+const Mat& empty_matrix() {
     static const Mat none;
     return none;
 }
-const Mat& tangent(const DMat& M, std::size_t k) {
-    static const Mat none;
-    return k < M.d.size() ? M.d[k] : none;
-}
+const Mat& tangent(const DMat& M, std::size_t k) { return k < M.d.size() ? M.d[k] : empty_matrix(); }
 
 bool all_zero(const std::vector<Mat>& derivatives) {
     for (const Mat& d : derivatives)
@@ -236,7 +238,7 @@ ThinSensitivities thin_sensitivities(H2Solver& h2, const Mat& B2, const Mat& C2,
         // Block by block: half the columns of [-C_K' 0; C_K' C2'] and [B2 0; 0 B_K] are zero
         // blocks, and a quarter of the rows of the products unused (beam_modal 10 modes,
         // 16 pairs: ~40 % of sensitivity_products' multiplications).
-        static const Mat none;
+        const Mat& none = empty_matrix();
         // Y X when the products' columns outnumber the loop's states (sensitivity_products' rule).
         const bool YX = 2 * (nu + ny) > 2 * n;
         const Mat CKt = CK.transpose();
@@ -331,7 +333,7 @@ Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMa
     const Mat S_C2 = P.C2.transpose();
     const Mat S_D21 = D21_moves ? Mat(BK.transpose() * E2) : Mat();
     const Mat S_D12 = D12_moves ? Mat(K2 * CK.transpose()) : Mat();
-    const Mat& S_C1 = C1_moves ? K1 : empty_sensitivity();
+    const Mat& S_C1 = C1_moves ? K1 : empty_matrix();
     Mat S_A, block, G22;
     auto form_G22 = [&] {
         if (G22.size()) return;
@@ -349,11 +351,12 @@ Vec observer_gradient(const GeneralizedPlant& plant, const DMat* K_AK, const DMa
     Vec gradient(static_cast<Eigen::Index>(nd));
     Mat residual;
     for (std::size_t k = 0; k < nd; ++k) {
-        // An empty sensitivity stands for a zero derivative list: its term is an exact 0.
-        double g = contract(S_A, tangent(plant.A, k)) + inner(S_B2, tangent(plant.B2, k)) +
+        // An empty sensitivity stands for a zero derivative list: its term is an exact 0, skipped,
+        // not a product with 0, so a non-finite sensitivity there leaves it 0 (inner).
+        double g = inner(S_A, tangent(plant.A, k)) + inner(S_B2, tangent(plant.B2, k)) +
                    inner(S_CK, tangent(K_CK, k)) + inner(S_BK, tangent(K_BK, k)) + inner(S_C2, tangent(plant.C2, k)) +
-                   contract(E1, tangent(plant.B1, k)) + contract(S_D21, tangent(plant.D21, k)) +
-                   contract(S_C1, tangent(plant.C1, k)) + contract(S_D12, tangent(plant.D12, k));
+                   inner(E1, tangent(plant.B1, k)) + inner(S_D21, tangent(plant.D21, k)) +
+                   inner(S_C1, tangent(plant.C1, k)) + inner(S_D12, tangent(plant.D12, k));
         if (dense_G22) {
             g += inner(G22, tangent(*K_AK, k));
         } else if (K_AK && !dAK_is_derivative_of_observer_form(plant, *K_AK, K_BK, K_CK, k, residual)) {

@@ -255,6 +255,7 @@ void BlockTriangularH2::form_YX_block(int i, int j) {
     blas_block_product(w.Y.middleRows(offset[i], size[i]), 'N', w.X.middleCols(offset[j], size[j]), 'N',
                        w.YX.block(offset[i], offset[j], size[i], size[j]));
     have_YX_block_[i][j] = true;
+    have_YX_ = have_YX_block_[0][0] && have_YX_block_[0][1] && have_YX_block_[1][0] && have_YX_block_[1][1];
 }
 
 void BlockTriangularH2::sensitivity_products(const Mat& W, const Mat& V, Mat& JA_W, Mat& JAt_V) {
@@ -290,7 +291,8 @@ void BlockTriangularH2::sensitivity_rows_product(int rows, bool transposed, cons
     const long offset[2] = {0, n1}, size[2] = {n1, n2};
     const Mat* U[2] = {&w.f1.vectors, &w.f2.vectors};
     const Mat* in[2] = {&W1, &W2};
-    const long k = W1.size() ? W1.cols() : W2.cols();
+    // An empty block may still carry the column count (0 x k): with both empty, out is k zero columns.
+    const long k = W1.size() ? W1.cols() : W2.size() ? W2.cols() : std::max(W1.cols(), W2.cols());
     if ((W1.size() && (W1.rows() != n1 || W1.cols() != k)) || (W2.size() && (W2.rows() != n2 || W2.cols() != k)) ||
         rows < -1 || rows > 1)
         throw Error("BlockTriangularH2::sensitivity_rows_product: inconsistent block sizes");
@@ -301,9 +303,16 @@ void BlockTriangularH2::sensitivity_rows_product(int rows, bool transposed, cons
     // The products by DGEMM (blas_block_product): at these sizes (beam_modal 10 modes, 16 pairs:
     // 21 x 21 x 16) Eigen's SSE2 GEMM spends more on packing than on its kernel.
     const long n = n1 + n2;
-    Mat Z[2];
+    const int first = rows < 0 ? 0 : rows, last = rows < 0 ? 1 : rows;
+    out.resize(rows < 0 ? n1 + n2 : size[rows], k);
+    const bool present[2] = {W1.size() != 0, W2.size() != 0};
+    if (!present[0] && !present[1]) {  // J_A 0: no product below would write `out`
+        out.setZero();
+        return;
+    }
+    Mat* Z = w.schur_inputs;
     for (int j = 0; j < 2; ++j) {
-        if (!in[j]->size()) continue;
+        if (!present[j]) continue;
         const auto d = w.balance.segment(offset[j], size[j]);
         if (transposed)  // w.rev: the solves' scratch, free once they are done
             w.rev = d.cwiseInverse().asDiagonal() * *in[j];
@@ -312,14 +321,12 @@ void BlockTriangularH2::sensitivity_rows_product(int rows, bool transposed, cons
         Z[j].resize(size[j], k);
         blas_block_product(*U[j], 'T', w.rev, 'N', Z[j]);
     }
-    const int first = rows < 0 ? 0 : rows, last = rows < 0 ? 1 : rows;
-    out.resize(rows < 0 ? n1 + n2 : size[rows], k);
     if (!by_YX) {
         const Mat& first_gramian = transposed ? w.Y : w.X;
         w.thin2.resize(n, k);
         double beta = 0.0;
         for (int j = 0; j < 2; ++j)
-            if (Z[j].size()) {
+            if (present[j]) {
                 blas_block_product(first_gramian.middleCols(offset[j], size[j]), 'N', Z[j], 'N', w.thin2, 1.0, beta);
                 beta = 1.0;
             }
@@ -329,7 +336,7 @@ void BlockTriangularH2::sensitivity_rows_product(int rows, bool transposed, cons
         if (by_YX) {
             double beta = 0.0;
             for (int j = 0; j < 2; ++j) {
-                if (!Z[j].size()) continue;
+                if (!present[j]) continue;
                 if (transposed) {
                     form_YX_block(j, i);
                     blas_block_product(w.YX.block(offset[j], offset[i], size[j], size[i]), 'T', Z[j], 'N', w.thin, 1.0,
@@ -359,18 +366,15 @@ void BlockTriangularH2::sensitivity_block(int i, int j, Mat& block) {
     const long n1 = w.f1.vectors.rows(), n2 = w.f2.vectors.rows();
     const long offset[2] = {0, n1}, size[2] = {n1, n2};
     const Mat* U[2] = {&w.f1.vectors, &w.f2.vectors};
-    // J_A,ij = 2 Di^-1 Ui (Y X)_ij Uj' Dj with (Y X)_ij = Y_i1 X_1j + Y_i2 X_2j.
-    w.product.resize(size[i], size[j]);
-    if (have_YX_) {
-        w.product = w.YX.block(offset[i], offset[j], size[i], size[j]);
-    } else {
-        w.product.noalias() = w.Y.block(offset[i], 0, size[i], n1) * w.X.block(0, offset[j], n1, size[j]);
-        w.product.noalias() += w.Y.block(offset[i], n1, size[i], n2) * w.X.block(n1, offset[j], n2, size[j]);
-    }
+    // J_A,ij = 2 Di^-1 Ui (Y X)_ij Uj' Dj, (Y X)_ij formed once per solve: the observer gradient
+    // asks for block (1, 0) or (1, 1) twice (its S_A and G22), and on the Y X route
+    // sensitivity_rows_product may have formed it already. The basis changes by DGEMM (as there):
+    // beam_6_1_fem's evaluation 64.55 -> 64.50 M instructions.
+    form_YX_block(i, j);
     w.rhs.resize(size[i], size[j]);
-    w.rhs.noalias() = *U[i] * w.product;
+    blas_block_product(*U[i], 'N', w.YX.block(offset[i], offset[j], size[i], size[j]), 'N', w.rhs);
     block.resize(size[i], size[j]);
-    block.noalias() = w.rhs * U[j]->transpose();
+    blas_block_product(w.rhs, 'N', *U[j], 'T', block);
     block = (2.0 * w.balance.segment(offset[i], size[i]).cwiseInverse()).asDiagonal() * block *
             w.balance.segment(offset[j], size[j]).asDiagonal();
 }

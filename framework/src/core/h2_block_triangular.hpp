@@ -42,7 +42,9 @@ public:
     /// sensitivity_products); else by X and Y, O(n^2 k).
     void sensitivity_rows_product(int rows, bool transposed, const Mat& W1, const Mat& W2, Mat& out,
                                   bool through_YX);
-    /// Block (i, j) of J_A (i, j in {0, 1}; n_i x n_j): O(n^3 / 4), not the whole J_A.
+    /// Block (i, j) of J_A (i, j in {0, 1}; n_i x n_j): O(n^3 / 4), not the whole J_A; its block of
+    /// Y X is kept, so a block that sensitivity_rows_product (or another block call) formed is not
+    /// formed again.
     void sensitivity_block(int i, int j, Mat& block);
     /// The dense J_A (2n x 2n): O(n^3).
     void sensitivity(Mat& J_A);
@@ -54,6 +56,7 @@ public:
     struct Work {
         SchurFactor f1, f2;
         Mat balanced, a11, a22, A12s, Fs, Gs, Bs, Cs, X, Y, YX, rhs, rev, row, product, thin, thin2;
+        Mat schur_inputs[2];  // sensitivity_rows_product's Z_j = U_j' D_j^(+-1) W_j
         Vec balance;  // D
     };
 
@@ -62,7 +65,8 @@ private:
                        long coupling_cols, const LyapunovSolver* A11_factor = nullptr);
     double solve_gramians(bool low_rank);
     void form_YX();
-    // Block (i, j) of Y X alone (sensitivity_rows_product needs three of the four).
+    // Block (i, j) of Y X alone, for the callers that use only some blocks (sensitivity_rows_product,
+    // sensitivity_block); sets have_YX_ once all four exist.
     void form_YX_block(int i, int j);
     Work w_;
     double abscissa_ = 0.0;

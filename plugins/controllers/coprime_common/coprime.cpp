@@ -307,7 +307,9 @@ Design diagonal_design(const GeneralizedPlant& plant, const DiagonalAreSolutions
         dm = (dt - dw.cwiseProduct(m)).cwiseQuotient(w);
         const Mat& dB2 = plant.B2.d[k];
         const Mat& dC2 = plant.C2.d[k];
-        // Each in one pass (the same two terms, rounded and added as in two).
+        // Each in one pass: the same two terms, each rounded and then added as in two statements,
+        // as long as the compiler does not contract a product and the sum into an FMA (no -mfma in
+        // this portable build; with contraction the one-pass sum could round differently).
         Mat dCK = a2 * (dB2.transpose() * s.asDiagonal()) + a2 * (B2.transpose() * ds.asDiagonal());
         Mat dBK = (dg2 * m + g2 * dm).asDiagonal() * C2.transpose() + g2 * (m.asDiagonal() * dC2.transpose());
         if (full) {
