@@ -61,9 +61,10 @@ struct Check {
     int state = -1;
     bool ok() const { return message.empty(); }
 };
-/// `Accuracy::refined` (exact method) polishes SB02OD's X and Y by Newton steps in extended
-/// precision (control::refine_care): needed wherever X, Y feed J, its gradient or a smooth
-/// root-finder; `verdict` skips it (pass/fail in the gamma bisection).
+/// `Accuracy::refined` (exact method) polishes X and Y (from the Hamiltonian solvers, SB02OD
+/// last; hinf_are.cpp) by Newton steps in extended precision (control::refine_care): needed
+/// wherever X, Y feed J, its gradient or a smooth root-finder; `verdict` skips it (pass/fail in
+/// the gamma bisection).
 enum class Accuracy { verdict, refined };
 Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out,
             Accuracy accuracy = Accuracy::refined);

@@ -196,6 +196,13 @@ NewtonFromStart refined_x_from_x_start_solvers(const ScaledPlant& s, double gamm
         if (second(s, gamma, other)) {
             NewtonFromStart from_second = refined_x_from(s, gamma, std::move(other));
             if (from_second.accepted) return from_second;
+            // Both refused: the one final_fallback would keep (its first rule), if only the
+            // second passes it.
+            auto usable = [](const NewtonFromStart& r) {
+                return r.newton.start_stabilizing && r.newton.residual < acceptance_residuals().repaired &&
+                       symmetric_spectrum(r.newton.X).nonnegative();
+            };
+            if (!usable(from_first) && usable(from_second)) return from_second;
         }
         return from_first;
     }
@@ -362,16 +369,19 @@ struct FinalAre {
 // else the mirror, else the long-double Hamiltonian). False with `c` naming the starts tried.
 bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart hamiltonian, Mat& X, Check& c) {
     const double repaired = detail::acceptance_residuals().repaired;
+    // SB02OD's tier as before the Hamiltonian starts: its mirror held to this bar, not to the
+    // (test-adjustable) `repaired`.
+    constexpr double sb02od_mirror_residual = 1e-10;
     auto kept = [](const control::CareRefinement& f, double bar) {
         return f.start_stabilizing && f.residual < bar && symmetric_spectrum(f.X).nonnegative();
     };
     // The repair of a start whose closed loop has one wrong-side eigenvalue or pair: it counts only
     // where Newton from it reaches the residual the long-double Hamiltonian's solution is held to.
-    auto from_mirror = [&](const Mat& start, control::CareRefinement& f) {
+    auto from_mirror = [&](const Mat& start, double bar, control::CareRefinement& f) {
         const Mat mirrored = mirrored_start(are.A, are.P, are.N, start);
         if (mirrored.size() == 0) return false;
         control::CareRefinement m = control::refine_care(are.A, are.P, are.N, are.M, mirrored);
-        if (!(m.start_stabilizing && m.residual < repaired)) return false;
+        if (!(m.start_stabilizing && m.residual < bar)) return false;
         f = std::move(m);
         return true;
     };
@@ -398,7 +408,7 @@ bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart h
             return true;
         }
         control::CareRefinement f;
-        if (!hamiltonian.newton.start_stabilizing && from_mirror(hamiltonian.start, f) && symmetric_spectrum(f.X).nonnegative()) {
+        if (!hamiltonian.newton.start_stabilizing && from_mirror(hamiltonian.start, repaired, f) && symmetric_spectrum(f.X).nonnegative()) {
             X = std::move(f.X);
             return true;
         }
@@ -408,8 +418,20 @@ bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart h
             return true;
         }
     }
-    // SB02OD, the last resort; the messages name every start tried.
-    const std::string tried = hamiltonian_tried ? "Newton from the Hamiltonian's solution refused and its repairs failed; " : "";
+    // SB02OD, the last resort; the messages name every start tried and why it was refused.
+    std::string tried;
+    if (hamiltonian_tried) {
+        const control::CareRefinement& h = hamiltonian.newton;
+        tried = fmt::format("Newton from the Hamiltonian's solution refused ({}, relative residual {:.3g}){}; ",
+                            h.start_stabilizing ? "start stabilizing" : "start not stabilizing", h.residual,
+                            h.start_stabilizing ? "" : ", its mirror refused or not applicable");
+        if (long_double)
+            tried += fmt::format("Newton from the long-double Hamiltonian refused ({}, relative residual {:.3g}); ",
+                                 long_double->start_stabilizing ? "start stabilizing" : "start not stabilizing",
+                                 long_double->residual);
+        else
+            tried += fmt::format("the long-double Hamiltonian: {}; ", long_double_failure);
+    }
     Mat sb02od;
     try {
         sb02od = control::care(are.A, are.B, are.Q, are.R, Mat(), are.sb02od_margin_factor);
@@ -420,7 +442,7 @@ bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart h
     }
     if (!nonnegative_or_named(sb02od, are.psd_kind, gamma, c)) return false;
     control::CareRefinement f = control::refine_care(are.A, are.P, are.N, are.M, sb02od);
-    if (!f.start_stabilizing) from_mirror(sb02od, f);
+    if (!f.start_stabilizing) from_mirror(sb02od, sb02od_mirror_residual, f);
     if (!f.start_stabilizing) {
         const control::CareRefinement* ld = from_long_double();
         if (!ld) {
@@ -430,11 +452,14 @@ bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart h
                                     are.label, gamma, tried, long_double_failure);
             return false;
         }
-        if (!ld->start_stabilizing) {
+        // Refused above (a Hamiltonian start existed): the same result is not accepted here by
+        // SB02OD's weaker rule.
+        if (!ld->start_stabilizing || (hamiltonian_tried && !kept(*ld, repaired))) {
             c.kind = are.kind;
-            c.message = fmt::format("{} at gamma = {:.8g}: {}no solution that is stabilizing in extended precision "
-                                    "({}SB02OD's and the long-double Hamiltonian's)",
-                                    are.label, gamma, tried, hamiltonian_tried ? "the Hamiltonian's, " : "");
+            c.message = fmt::format("{} at gamma = {:.8g}: {}SB02OD's solution is not stabilizing in extended precision "
+                                    "(nor its mirror), and Newton from the long-double Hamiltonian is {}",
+                                    are.label, gamma, tried,
+                                    ld->start_stabilizing ? "refused (see above)" : "not stabilizing either");
             return false;
         }
         f = *ld;

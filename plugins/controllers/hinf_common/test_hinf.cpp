@@ -681,6 +681,7 @@ TEST(HinfExact, FinalDesignWhereNewtonIsRefusedRefinesTheVerdictsSolutions) {
         const hinf::Check failed = hinf::solve(base.plant, s, hinf::Method::exact, gamma, last_resort);
         EXPECT_EQ(failed.kind, "y_are") << failed.message;
         EXPECT_NE(failed.message.find("Newton from the Hamiltonian's solution refused"), std::string::npos) << failed.message;
+        EXPECT_NE(failed.message.find("long-double Hamiltonian"), std::string::npos) << failed.message;
         EXPECT_NE(failed.message.find("SB02OD"), std::string::npos) << failed.message;
     }
     EXPECT_EQ(hinf::detail::acceptance_residuals().newton, 1e-12);  // the overrides are gone
