@@ -349,16 +349,9 @@ bool nonnegative_or_named(const Mat& M, const char* kind, double gamma, Check& c
     return false;
 }
 
-// One ARE of the final design in both forms: Newton's A'X + XA - X (P P' - N N') X + M M' = 0
-// (control::refine_care) and SB02OD's A'X + XA - X B R^-1 B' X + Q = 0 (control::care,
-// care_long_double), on the same A.
-struct FinalAre {
-    const char* kind;      // "x_are" / "y_are"
-    const char* psd_kind;  // "x_psd" / "y_psd"
-    const char* label;     // "X-ARE (4.23)" / "Y-ARE (4.24)"
-    const Mat &A, &P, &N, &M, &B, &Q, &R;
-    double sb02od_margin_factor;
-};
+}  // namespace
+
+namespace detail {
 
 // The final design's solution where Newton from the Hamiltonian start was refused (or there is
 // none): first the Hamiltonian start's repairs, each kept only at acceptance_residuals().repaired
@@ -468,7 +461,10 @@ bool final_fallback(const FinalAre& are, double gamma, detail::NewtonFromStart h
     return true;
 }
 
-}  // namespace
+}  // namespace detail
+
+using detail::FinalAre;
+using detail::final_fallback;
 
 Check solve(const GeneralizedPlant& plant, const ScaledPlant& s, Method method, double gamma, Riccati& out,
             Accuracy accuracy) {

@@ -109,4 +109,22 @@ bool y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma, Mat& Y);
 /// acceptance rule of NewtonFromStart.
 NewtonFromStart refined_y_from_balanced_hamiltonian(const ScaledPlant& s, double gamma);
 
+/// One ARE of the final design in both forms: Newton's A'X + XA - X (P P' - N N') X + M M' = 0
+/// (control::refine_care) and SB02OD's A'X + XA - X B R^-1 B' X + Q = 0 (control::care,
+/// care_long_double), on the same A.
+struct FinalAre {
+    const char* kind;      // "x_are" / "y_are"
+    const char* psd_kind;  // "x_psd" / "y_psd"
+    const char* label;     // "X-ARE (4.23)" / "Y-ARE (4.24)"
+    const Mat &A, &P, &N, &M, &B, &Q, &R;
+    double sb02od_margin_factor;
+};
+
+/// The final design's fallbacks where Newton from the Hamiltonian start is refused (hinf_are.cpp;
+/// called by solve only). Declared here for its test (HinfRepair.FinalFallback*): its mirrored-start
+/// tier needs a Hamiltonian start that passed the double-precision checks but is not stabilizing in
+/// extended precision, its long-double tier a refused Newton whose long-double alternative passes
+/// the same bar; no plant known reaches either through solve.
+bool final_fallback(const FinalAre& are, double gamma, NewtonFromStart hamiltonian, Mat& X, Check& c);
+
 }  // namespace flexloc::hinf::detail

@@ -714,15 +714,40 @@ TEST(HinfExact, FinalDesignFallsBackToSb02odWhereTheHamiltonianStartsAreRefused)
     EXPECT_FALSE((last_resort.X.array() == accepted.X.array()).all());  // not the Hamiltonian's solution
 }
 
+namespace {
+
+// A'X + XA - X P P' X = 0 (Q = 0), whose X = 0 leaves A_c = A: A has one wrong-side real
+// eigenvalue (0.5), one pair (0.2 +- 3i) or two real ones (0.5, 0.4).
+const Mat repair_p = (Mat(3, 2) << 1.0, 0.2, -0.3, 0.8, 0.5, 0.4).finished();
+const Mat one_real_wrong_side = (Mat(3, 3) << 0.5, 1.0, 0.3, 0.0, -2.0, 0.7, 0.0, 0.0, -1.0).finished();
+const Mat one_pair_wrong_side = (Mat(3, 3) << 0.2, 3.0, 0.4, -3.0, 0.2, -0.5, 0.0, 0.0, -1.5).finished();
+const Mat two_wrong_side = (Mat(3, 3) << 0.5, 1.0, 0.3, 0.0, 0.4, 0.7, 0.0, 0.0, -1.0).finished();
+
+// That ARE as final_fallback takes it: Newton's form (P, N empty, M = 0) and SB02OD's (B, Q = 0,
+// R = I). On this small ARE Newton from every start reaches the same bits, so a test tells the
+// tiers apart by making the later ones fail: `sb02od_b` = 0 (not stabilizable) fails the
+// long-double Hamiltonian and SB02OD, a huge `sb02od_margin` (SB02OD's closed-loop margin,
+// max Re < -margin eps ||A_c||) only SB02OD.
+struct RepairAre {
+    Mat A, sb02od_b = repair_p;
+    double sb02od_margin = 100.0;
+    Mat N, M = Mat::Zero(3, 1), Q = Mat::Zero(3, 3), R = Mat::Identity(2, 2);
+    hinf::detail::FinalAre final_are() const {
+        return {"x_are", "x_psd", "X-ARE (4.23)", A, repair_p, N, M, sb02od_b, Q, R, sb02od_margin};
+    }
+    control::CareRefinement newton_from(const Mat& start) const { return control::refine_care(A, repair_p, N, M, start); }
+    Mat reference() const { return control::care(A, repair_p, Q, R, Mat()); }
+};
+
+}  // namespace
+
 TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {
     // A'X + XA - X P P' X = 0 (Q = 0): X = 0 solves it with A_c = A; A has one wrong-side real
     // eigenvalue (0.5) or one pair (0.2 +- 3i). The mirrored start must solve the same equation
     // with that eigenvalue moved to -mu and the others kept, i.e. be the stabilizing solution
     // (SB02OD's through control::care).
-    const Mat P = (Mat(3, 2) << 1.0, 0.2, -0.3, 0.8, 0.5, 0.4).finished();
-    const Mat real_case = (Mat(3, 3) << 0.5, 1.0, 0.3, 0.0, -2.0, 0.7, 0.0, 0.0, -1.0).finished();
-    const Mat pair_case = (Mat(3, 3) << 0.2, 3.0, 0.4, -3.0, 0.2, -0.5, 0.0, 0.0, -1.5).finished();
-    for (const Mat& A : {real_case, pair_case}) {
+    const Mat& P = repair_p;
+    for (const Mat& A : {one_real_wrong_side, one_pair_wrong_side}) {
         const Mat X = hinf::detail::mirrored_start(A, P, Mat(), Mat::Zero(3, 3));
         ASSERT_EQ(X.rows(), 3);
         const Mat residual = A.transpose() * X + X * A - X * P * P.transpose() * X;
@@ -739,8 +764,89 @@ TEST(HinfRepair, MirroredStartIsTheStabilizingSolution) {
         EXPECT_LT((X - reference).norm(), 1e-10 * reference.norm());
     }
     // Two wrong-side eigenvalues (here all of A's) are not repaired: empty.
-    const Mat two = (Mat(3, 3) << 0.5, 1.0, 0.3, 0.0, 0.4, 0.7, 0.0, 0.0, -1.0).finished();
-    EXPECT_EQ(hinf::detail::mirrored_start(two, P, Mat(), Mat::Zero(3, 3)).size(), 0);
+    EXPECT_EQ(hinf::detail::mirrored_start(two_wrong_side, P, Mat(), Mat::Zero(3, 3)).size(), 0);
+}
+
+TEST(HinfRepair, FinalFallbackTakesNewtonFromTheMirroredStartWhereTheStartIsNotStabilizing) {
+    // final_fallback's mirror tier: the Hamiltonian start X = 0 is not stabilizing, so Newton from
+    // it is refused (start_stabilizing false); Newton from its mirror is kept. The SB02OD form is
+    // given B = 0, so neither the long-double Hamiltonian nor SB02OD can produce a solution: the
+    // design succeeds only through the mirror.
+    for (const Mat& A : {one_real_wrong_side, one_pair_wrong_side}) {
+        RepairAre are;
+        are.A = A;
+        are.sb02od_b = Mat::Zero(3, 2);
+        const Mat start = Mat::Zero(3, 3);
+        const control::CareRefinement refused = are.newton_from(start);
+        ASSERT_FALSE(refused.start_stabilizing);
+        Mat X;
+        hinf::Check c;
+        ASSERT_TRUE(hinf::detail::final_fallback(are.final_are(), 1.0, {start, refused, false}, X, c)) << c.message;
+        EXPECT_TRUE(c.ok());
+        const Mat reference = are.reference();
+        EXPECT_LT((X - reference).norm(), 1e-10 * reference.norm());
+        EXPECT_TRUE((X.array() == are.newton_from(hinf::detail::mirrored_start(A, repair_p, Mat(), start)).X.array()).all());
+        // With the repairs' bar at 0 the mirror is refused too, and the failure names each start.
+        const hinf::detail::AcceptanceResidualsOverride refuse_repairs({.newton = 0.0, .repaired = 0.0});
+        Mat none;
+        EXPECT_FALSE(hinf::detail::final_fallback(are.final_are(), 2.5, {start, refused, false}, none, c));
+        EXPECT_EQ(c.kind, "x_are");
+        for (const char* named : {"X-ARE (4.23) at gamma = 2.5", "start not stabilizing", "its mirror refused or not applicable",
+                                  "the long-double Hamiltonian: ", "SB02OD: "})
+            EXPECT_NE(c.message.find(named), std::string::npos) << named << " in " << c.message;
+    }
+}
+
+TEST(HinfRepair, FinalFallbackTakesNewtonFromTheLongDoubleHamiltonianAfterTheHamiltonianStart) {
+    // final_fallback's long-double tier after a Hamiltonian start, (1) one not stabilizing whose
+    // mirror does not apply (two wrong-side eigenvalues) and (2) a stabilizing one (the solution
+    // times 1.001) whose Newton is refused at the repaired bar: a refinement stalled at residual
+    // 1e-6, written by hand (final_fallback only reads it; the mirror is not tried). SB02OD's
+    // margin factor is set out of reach (1e20: every attempt of control::care, its long-double
+    // retry included, refuses closed-loop poles at -0.2..-2; measured accepted still at 1e17), so
+    // only the long-double Hamiltonian, which final_fallback asks at margin factor 1, can give it.
+    auto expect_long_double_tier = [](const RepairAre& are, const hinf::detail::NewtonFromStart& hamiltonian, const char* start_named) {
+        Mat X;
+        hinf::Check c;
+        ASSERT_TRUE(hinf::detail::final_fallback(are.final_are(), 1.0, hamiltonian, X, c)) << c.message;
+        const Mat reference = are.reference();
+        EXPECT_LT((X - reference).norm(), 1e-10 * reference.norm());
+        const control::CareRefinement long_double = are.newton_from(control::care_long_double(are.A, repair_p, are.Q, are.R, Mat(), 1.0));
+        EXPECT_TRUE((X.array() == long_double.X.array()).all());
+        // Refused as well at a repaired bar of 0: SB02OD fails at its margin, and the message
+        // names both refused starts with their residuals.
+        const hinf::detail::AcceptanceResidualsOverride refuse_repairs({.newton = 0.0, .repaired = 0.0});
+        Mat none;
+        EXPECT_FALSE(hinf::detail::final_fallback(are.final_are(), 1.0, hamiltonian, none, c));
+        EXPECT_EQ(c.kind, "x_are");
+        for (const char* named : {start_named, "Newton from the long-double Hamiltonian refused (start stabilizing", "SB02OD: "})
+            EXPECT_NE(c.message.find(named), std::string::npos) << named << " in " << c.message;
+    };
+    {
+        RepairAre are;
+        are.A = two_wrong_side;
+        are.sb02od_margin = 1e20;
+        const Mat start = Mat::Zero(3, 3);
+        ASSERT_EQ(hinf::detail::mirrored_start(are.A, repair_p, are.N, start).size(), 0);
+        expect_long_double_tier(are, {start, are.newton_from(start), false}, "(start not stabilizing");
+    }
+    for (const Mat& A : {one_real_wrong_side, one_pair_wrong_side, two_wrong_side}) {
+        RepairAre are;
+        are.A = A;
+        are.sb02od_margin = 1e20;
+        const Mat start = 1.001 * are.reference();
+        control::CareRefinement stalled = are.newton_from(start);
+        ASSERT_TRUE(stalled.start_stabilizing);
+        stalled.X = start;
+        stalled.residual = 1e-6;
+        expect_long_double_tier(are, {start, stalled, false}, "(start stabilizing, relative residual 1e-06)");
+        // The same refused result under a bar it passes is kept as it is (the first tier).
+        const hinf::detail::AcceptanceResidualsOverride lenient({.newton = 1e-12, .repaired = 1e-5});
+        Mat kept;
+        hinf::Check c;
+        ASSERT_TRUE(hinf::detail::final_fallback(are.final_are(), 1.0, {start, stalled, false}, kept, c)) << c.message;
+        EXPECT_TRUE((kept.array() == start.array()).all());
+    }
 }
 
 // bracket_gamma_min on synthetic verdicts: true gamma_min 2 (coupling below it), so every
